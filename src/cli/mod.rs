@@ -1,0 +1,108 @@
+//! The `rehabtune` command line. Exit status: 0 success, 1 a run failed, 2 bad input.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::{Config, ConfigError, Layers, Origin};
+
+/// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
+#[derive(Debug, Parser)]
+#[command(name = "rehabtune", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print the complete default configuration of a system as TOML.
+    Config {
+        /// `gait`, `bws` or `all`.
+        system: ConfigSystem,
+    },
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ConfigSystem {
+    Gait,
+    Bws,
+    All,
+}
+
+/// `--config FILE` and repeated `--set key=value`, applied in that order over a preset.
+#[derive(Debug, Clone, Default, Args)]
+pub struct ConfigArgs {
+    /// TOML file overriding the defaults (keys as printed by `rehabtune config`).
+    #[arg(long = "config", value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override one value, e.g. `--set gait.period.n_win=32` (repeatable, applied last).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// Layer the file and the assignments over `base` and validate.
+    pub fn build(&self, base: &Config, origin: Origin) -> Result<Config, ConfigError> {
+        let mut layers = Layers::new(base, origin);
+        if let Some(path) = &self.config {
+            layers.file(path)?;
+        }
+        for a in &self.set {
+            layers.set(a)?;
+        }
+        layers.build()
+    }
+}
+
+/// Run the command line; returns the exit status.
+pub fn main() -> i32 {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            let code = if e.downcast_ref::<ConfigError>().is_some() {
+                2
+            } else {
+                1
+            };
+            eprintln!("error: {e:#}");
+            code
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<i32> {
+    match cli.command {
+        Command::Config { system } => {
+            print!("{}", config_toml(system));
+            Ok(0)
+        }
+    }
+}
+
+fn config_toml(system: ConfigSystem) -> String {
+    #[derive(serde::Serialize)]
+    struct Only<'a, T> {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        gait: Option<&'a T>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        bws: Option<&'a crate::bws::BwsConfig>,
+    }
+    let c = Config::default();
+    let only = match system {
+        ConfigSystem::Gait => Only {
+            gait: Some(&c.gait),
+            bws: None,
+        },
+        ConfigSystem::Bws => Only {
+            gait: None,
+            bws: Some(&c.bws),
+        },
+        ConfigSystem::All => Only {
+            gait: Some(&c.gait),
+            bws: Some(&c.bws),
+        },
+    };
+    toml::to_string(&only).expect("configuration serialises")
+}

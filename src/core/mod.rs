@@ -1,0 +1,45 @@
+//! The shared simulation core: fixed-step RK4 over a fixed-size state, with discrete events
+//! (phase crossings, cycle ends, controller ticks) handled between steps.
+//!
+//! Both systems are written as a [`HybridSystem`]: a continuous right-hand side that reads
+//! piecewise-constant discrete state (weights, Ω, held controller torques), and an
+//! [`HybridSystem::after_step`] hook that updates that discrete state between steps. The driver
+//! [`run`] detects a non-finite state and reports divergence instead of propagating NaN.
+
+mod rk4;
+mod run;
+
+pub use rk4::{rk4_step, State};
+pub use run::{run, HybridSystem, Outcome, StepControl};
+
+/// The time at which a linear interpolant between (t0, v0) and (t1, v1) reaches `level`.
+#[inline]
+pub fn crossing_time(t0: f64, t1: f64, v0: f64, v1: f64, level: f64) -> f64 {
+    if v1 == v0 {
+        t1
+    } else {
+        t0 + (t1 - t0) * (level - v0) / (v1 - v0)
+    }
+}
+
+/// If a monotonically increasing `x` crossed a multiple of `spacing` in (x0, x1], the index of the
+/// last multiple crossed.
+#[inline]
+pub fn multiple_crossed(x0: f64, x1: f64, spacing: f64) -> Option<i64> {
+    let k1 = (x1 / spacing).floor();
+    let k0 = (x0 / spacing).floor();
+    (k1 > k0).then_some(k1 as i64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossings() {
+        assert_eq!(crossing_time(0.0, 1.0, 0.0, 2.0, 1.0), 0.5);
+        assert_eq!(multiple_crossed(0.9, 1.1, 1.0), Some(1));
+        assert_eq!(multiple_crossed(0.1, 0.9, 1.0), None);
+        assert_eq!(multiple_crossed(0.9, 2.1, 1.0), Some(2));
+    }
+}

@@ -1,0 +1,19 @@
+//! # rehabtune
+//!
+//! Simulation and gain tuning of two rehabilitation-robot systems, both from Acta Automatica
+//! Sinica 42(12), 2016:
+//!
+//! - [`gait`]: gait-trajectory adaptation with a Gaussian-kernel nonlinear oscillator driving a
+//!   two-link human–robot leg (Luo, Hou, Wang, Peng) — "[G]";
+//! - [`bws`]: an active body-weight support with a series-elastic unit and three sliding-mode
+//!   controllers (Yu, Yang, Sun, Zou, Wang) — "[B]".
+//!
+//! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
+//! [`config`]. Results leave through [`output`]; models never depend on it.
+
+pub mod bws;
+pub mod cli;
+pub mod config;
+pub mod core;
+pub mod gait;
+pub mod output;

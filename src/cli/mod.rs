@@ -6,6 +6,8 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::{Config, ConfigError, Layers, Origin};
 
+pub mod gait;
+
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
 #[command(name = "rehabtune", version, about)]
@@ -21,6 +23,24 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
+    /// Simulate one system and write its tables and metrics.
+    #[command(subcommand)]
+    Simulate(SimulateCommand),
+    /// Time the simulations (release build, one core).
+    Bench {
+        /// `gait`, or `all`.
+        #[arg(default_value = "all")]
+        target: String,
+        /// Repetitions per benchmark.
+        #[arg(long, default_value_t = 20)]
+        repeats: usize,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum SimulateCommand {
+    /// Gait-trajectory adaptation [G].
+    Gait(gait::GaitArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -78,6 +98,17 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
+        Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
+        Command::Bench { target, repeats } => {
+            let all = target == "all";
+            if all || target == "gait" {
+                gait::bench(repeats)?;
+            }
+            if !all && target != "gait" {
+                anyhow::bail!("unknown benchmark `{target}` (gait, all)");
+            }
+            Ok(0)
+        }
     }
 }
 
@@ -105,4 +136,18 @@ fn config_toml(system: ConfigSystem) -> String {
         },
     };
     toml::to_string(&only).expect("configuration serialises")
+}
+
+/// Print min and median wall time and the simulated-time-per-wall-time ratio.
+pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) {
+    times.sort_by(f64::total_cmp);
+    let min = times[0];
+    let median = times[times.len() / 2];
+    println!(
+        "{name}: min {:.2} ms, median {:.2} ms over {} runs; {:.0}x real time (median)",
+        min * 1e3,
+        median * 1e3,
+        times.len(),
+        simulated / median
+    );
 }

@@ -207,9 +207,12 @@ impl Layers {
         let value = toml::Value::Table(self.tree.clone());
         let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
-            let message = e.inner().to_string();
+            // The deserialiser's own message, without its "in `path`" trailer.
+            let inner = e.inner().to_string();
+            let message = inner.lines().next().unwrap_or("").trim().to_string();
             let key = match unknown_field(&message) {
                 Some(field) if path == "." || path.is_empty() => field.to_string(),
+                Some(field) if path == field || path.ends_with(&format!(".{field}")) => path,
                 Some(field) => format!("{path}.{field}"),
                 None => path,
             };

@@ -4,6 +4,41 @@
 //! the area of the phase-deviation curve; a two-link human–robot leg closes the loop.
 //! Equations: `MODEL.md` §1.
 
+pub mod adaptation;
 pub mod config;
+pub mod fitting;
+pub mod leg;
+pub mod metrics;
+pub mod oscillator;
+pub mod simulation;
+pub mod trajectory;
 
 pub use config::{Condition, GaitConfig};
+pub use metrics::GaitMetrics;
+pub use simulation::{simulate, simulate_model, GaitModel, GaitRun, TimeSeries};
+
+use config::{DesiredConfig, DesiredSource};
+use trajectory::{Fourier, Normative};
+
+/// The desired trajectories [hip, knee] of the configuration (Fourier table or fitted CSV).
+pub fn desired_trajectories(cfg: &DesiredConfig) -> anyhow::Result<[Fourier; 2]> {
+    match cfg.source {
+        DesiredSource::Fourier => Ok([
+            Fourier::from_degrees(&cfg.fourier.hip),
+            Fourier::from_degrees(&cfg.fourier.knee),
+        ]),
+        DesiredSource::Csv => {
+            let path = std::path::Path::new(&cfg.csv);
+            let data = Normative::read(path).map_err(|e| crate::config::ConfigError::Invalid {
+                origin: crate::config::Origin::File(path.to_path_buf()),
+                key: "gait.desired.csv".into(),
+                message: e.to_string(),
+            })?;
+            let zero = |_: f64| 0.0;
+            Ok([
+                data.hip.fit(cfg.csv_order, &zero),
+                data.knee.fit(cfg.csv_order, &zero),
+            ])
+        }
+    }
+}

@@ -129,7 +129,9 @@ impl Normative {
             .lines()
             .enumerate()
             .filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty());
-        let (_, header) = lines.next().ok_or_else(|| anyhow::anyhow!("no header row"))?;
+        let (_, header) = lines
+            .next()
+            .ok_or_else(|| anyhow::anyhow!("no header row"))?;
         let names: Vec<&str> = header.split(',').map(str::trim).collect();
         let col = |n: &str| {
             names
@@ -148,12 +150,12 @@ impl Normative {
         for (lineno, line) in lines {
             let fields: Vec<&str> = line.split(',').map(str::trim).collect();
             for (c, &i) in cols.iter_mut().zip(&idx) {
-                let f = fields.get(i).ok_or_else(|| {
-                    anyhow::anyhow!("line {}: too few fields", lineno + 1)
-                })?;
-                let v: f64 = f.parse().map_err(|_| {
-                    anyhow::anyhow!("line {}: `{f}` is not a number", lineno + 1)
-                })?;
+                let f = fields
+                    .get(i)
+                    .ok_or_else(|| anyhow::anyhow!("line {}: too few fields", lineno + 1))?;
+                let v: f64 = f
+                    .parse()
+                    .map_err(|_| anyhow::anyhow!("line {}: `{f}` is not a number", lineno + 1))?;
                 c.push(v);
             }
         }
@@ -219,7 +221,9 @@ mod tests {
             a: vec![0.2, -0.05],
             b: vec![-0.1, 0.03],
         };
-        let phi: Vec<f64> = (0..100).map(|i| i as f64 * std::f64::consts::TAU / 100.0).collect();
+        let phi: Vec<f64> = (0..100)
+            .map(|i| i as f64 * std::f64::consts::TAU / 100.0)
+            .collect();
         let y: Vec<f64> = phi.iter().map(|&p| f.eval(p)[0]).collect();
         let g = Fourier::fit(&phi, &y, 2);
         assert!((g.a0 - f.a0).abs() < 1e-12);

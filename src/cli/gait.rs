@@ -1,0 +1,130 @@
+//! `rehabtune simulate gait` and `rehabtune bench gait`.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::ConfigArgs;
+use crate::config::{Config, Origin};
+use crate::gait::{self, Condition, GaitRun};
+use crate::output::{write_json, Column, Table};
+
+/// Arguments of `simulate gait`.
+#[derive(Debug, Clone, Args)]
+pub struct GaitArgs {
+    /// [G] §3.2 condition: 1 (waveform), 2 (period) or 3 (both).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub condition: u8,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Output folder (default `results/runs/gait-c<condition>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The configuration of a condition with the file and `--set` layers applied.
+pub fn gait_config(condition: u8, args: &ConfigArgs) -> Result<Config, crate::config::ConfigError> {
+    let cond = Condition::from_number(condition).expect("clap checks the range");
+    let mut base = Config::default();
+    cond.apply(&mut base.gait);
+    args.build(&base, Origin::Preset(format!("condition {condition}")))
+}
+
+/// Run `simulate gait`.
+pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
+    let cfg = gait_config(args.condition, &args.config)?;
+    let run = gait::simulate(&cfg.gait, true)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("results/runs/gait-c{}", args.condition)));
+    write_outputs(&out, &run)?;
+    print_summary(&run);
+    println!("wrote {}", out.display());
+    Ok(if run.metrics.ok() { 0 } else { 1 })
+}
+
+/// Write `timeseries.parquet`, `cycles.parquet`, `cycles.csv` and `metrics.json` to `dir`.
+pub fn write_outputs(dir: &Path, run: &GaitRun) -> anyhow::Result<()> {
+    if let Some(ts) = &run.timeseries {
+        let mut t = Table::new()
+            .f64("t", ts.t.clone())
+            .f64("phi", ts.phi.clone())
+            .f64("omega", ts.omega.clone())
+            .f64("delta_s", ts.delta_s.clone());
+        for (name, j) in ["hip", "knee"].iter().zip(&ts.joints) {
+            t = t
+                .f64(&format!("y_d_{name}"), j.y_d.clone())
+                .f64(&format!("y_r_{name}"), j.y_r.clone())
+                .f64(&format!("q_{name}"), j.q.clone())
+                .f64(&format!("qd_{name}"), j.qd.clone())
+                .f64(&format!("tau_r_{name}"), j.tau_r.clone())
+                .f64(&format!("tau_h_{name}"), j.tau_h.clone());
+        }
+        t.write_parquet(&dir.join("timeseries.parquet"))?;
+    }
+    let cycles = cycles_table(run);
+    cycles.write_parquet(&dir.join("cycles.parquet"))?;
+    cycles.write_csv(&dir.join("cycles.csv"))?;
+    write_json(&dir.join("metrics.json"), &run.metrics_json())?;
+    Ok(())
+}
+
+/// One row per cycle k: the RRMSE of window k and the period of reference cycle k.
+pub fn cycles_table(run: &GaitRun) -> Table {
+    let m = &run.metrics;
+    let rows = m.rrmse_hip.len().max(m.period.len());
+    let opt = |v: &Vec<f64>| (0..rows).map(|k| v.get(k).copied()).collect::<Vec<_>>();
+    Table::new()
+        .with("cycle", Column::I64((1..=rows as i64).collect()))
+        .with(
+            "window_start",
+            Column::F64((0..rows).map(|k| k as f64 * m.desired_period).collect()),
+        )
+        .with("rrmse_hip", Column::OptF64(opt(&m.rrmse_hip)))
+        .with("rrmse_knee", Column::OptF64(opt(&m.rrmse_knee)))
+        .with("ref_cycle_start", Column::OptF64(opt(&m.ref_cycle_start)))
+        .with("period", Column::OptF64(opt(&m.period)))
+}
+
+fn print_summary(run: &GaitRun) {
+    let m = &run.metrics;
+    let fmt = |v: Option<f64>, p: usize| v.map_or("-".into(), |x| format!("{x:.p$}"));
+    println!("cycle  window_start  rrmse_hip  rrmse_knee  period");
+    let rows = m.rrmse_hip.len().max(m.period.len());
+    for k in 0..rows {
+        println!(
+            "{:>5}  {:>12.1}  {:>9}  {:>10}  {:>6}",
+            k + 1,
+            k as f64 * m.desired_period,
+            fmt(m.rrmse_hip.get(k).copied(), 4),
+            fmt(m.rrmse_knee.get(k).copied(), 4),
+            fmt(m.period.get(k).copied(), 3),
+        );
+    }
+    let s = |v: Option<usize>| v.map_or("never".into(), |c| format!("cycle {c}"));
+    println!(
+        "status {}{}; settled: hip {}, knee {}; final period {:.3} s",
+        m.status,
+        m.diverged_at
+            .map_or(String::new(), |t| format!(" at {t:.3} s")),
+        s(m.settle_cycle_hip),
+        s(m.settle_cycle_knee),
+        m.final_period
+    );
+}
+
+/// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording.
+pub fn bench(repeats: usize) -> anyhow::Result<()> {
+    let cfg = Condition::Three.config();
+    let model = gait::GaitModel::new(&cfg)?;
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let t0 = std::time::Instant::now();
+        let run = gait::simulate_model(&model, false);
+        times.push(t0.elapsed().as_secs_f64());
+        std::hint::black_box(run);
+    }
+    super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut times);
+    Ok(())
+}

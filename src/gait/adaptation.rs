@@ -1,0 +1,161 @@
+//! The two adaptation laws of [G] (`MODEL.md` §1.3–1.4).
+//!
+//! - Waveform (G9–G11), once per reference cycle, at every stored sample indexed by phase:
+//!   Y_{r,n+1} = Y_{r,n} + k_s (Y_n − Y_{r,n}), and likewise Y′ with k_v and Y″ with k_a.
+//! - Period (G12–G15), once per phase window of 2π/n_win: the area S of the phase-deviation curve
+//!   Δs over the window, divided by its duration, drives Ω_{m+1} = Ω_m − K_p(S_{m+1} − S_m) − K_i S_{m+1}.
+
+use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, WaveformGains};
+use super::simulation::CycleSamples;
+
+/// The phase deviation Δs of [G] eq. (12): the reference-minus-actual error, signed so that a
+/// leading reference is positive, where reference and actual move in the same direction.
+#[inline]
+pub fn phase_deviation(y_r: f64, yd_r: f64, q: f64, qd: f64) -> f64 {
+    if yd_r > 0.0 && qd > 0.0 {
+        y_r - q
+    } else if yd_r < 0.0 && qd < 0.0 {
+        -(y_r - q)
+    } else {
+        0.0
+    }
+}
+
+/// Waveform adaptation of both joints, [G] eqs. (9)–(11).
+#[derive(Debug, Clone)]
+pub struct WaveformAdaptation {
+    gains: [WaveformGains; 2],
+    threshold: f64,
+    acceleration: AccelerationSource,
+}
+
+impl WaveformAdaptation {
+    /// From the configuration.
+    pub fn new(cfg: &WaveformConfig, _osc: &OscillatorConfig) -> Self {
+        WaveformAdaptation {
+            gains: [cfg.gains.hip, cfg.gains.knee],
+            threshold: cfg.error_threshold,
+            acceleration: cfg.acceleration,
+        }
+    }
+
+    /// The adapted (Y, Y′, Y″) of joint `j` at every sample of the finished cycle.
+    pub fn adapt(&self, j: usize, s: &CycleSamples, dt: f64) -> [Vec<f64>; 3] {
+        let g = self.gains[j];
+        let [yr, yrp, yrpp] = &s.reference[j];
+        let [q, qd, qdd_model] = &s.actual[j];
+        let m = s.phi.len();
+        let qdd: Vec<f64> = match self.acceleration {
+            AccelerationSource::Model => qdd_model.clone(),
+            AccelerationSource::Differentiated => differentiate(qd, dt),
+        };
+        let mut out = [
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+            Vec::with_capacity(m),
+        ];
+        for t in 0..m {
+            let om = s.omega[t];
+            // Actual trajectory in the phase domain: Y′ = q̇/Ω, Y″ = q̈/Ω².
+            let (y, yp, ypp) = (q[t], qd[t] / om, qdd[t] / (om * om));
+            if (y - yr[t]).abs() <= self.threshold {
+                out[0].push(yr[t]);
+                out[1].push(yrp[t]);
+                out[2].push(yrpp[t]);
+                continue;
+            }
+            out[0].push(yr[t] + g.k_s * (y - yr[t])); // [G] eq. (9)
+            out[1].push(yrp[t] + g.k_v * (yp - yrp[t])); // [G] eq. (10)
+            out[2].push(yrpp[t] + g.k_a * (ypp - yrpp[t])); // [G] eq. (11)
+        }
+        out
+    }
+}
+
+/// Time derivative of equally spaced samples: central differences, one-sided at both ends.
+fn differentiate(v: &[f64], dt: f64) -> Vec<f64> {
+    let m = v.len();
+    if m < 2 {
+        return vec![0.0; m];
+    }
+    (0..m)
+        .map(|t| {
+            if t == 0 {
+                (v[1] - v[0]) / dt
+            } else if t == m - 1 {
+                (v[m - 1] - v[m - 2]) / dt
+            } else {
+                (v[t + 1] - v[t - 1]) / (2.0 * dt)
+            }
+        })
+        .collect()
+}
+
+/// Period adaptation, [G] eqs. (13)–(15). Holds the window's running area and S_m.
+#[derive(Debug, Clone, Default)]
+pub struct PeriodAdaptation {
+    k_p: f64,
+    k_i: f64,
+    area: f64,
+    elapsed: f64,
+    /// S of the last completed window (S_0 = 0).
+    pub s_last: f64,
+    /// S of every completed window.
+    pub history: Vec<f64>,
+}
+
+impl PeriodAdaptation {
+    /// With gains K_p, K_i (s⁻¹).
+    pub fn new(k_p: f64, k_i: f64) -> Self {
+        PeriodAdaptation {
+            k_p,
+            k_i,
+            ..Default::default()
+        }
+    }
+
+    /// Add Δs·dt to the current window.
+    #[inline]
+    pub fn accumulate(&mut self, delta_s: f64, dt: f64) {
+        self.area += delta_s * dt;
+        self.elapsed += dt;
+    }
+
+    /// Close the window: S_{m+1} = area/elapsed ([G] eq. (13)); return Ω_{m+1} (eq. (14)).
+    pub fn update(&mut self, omega: f64) -> f64 {
+        let s = if self.elapsed > 0.0 {
+            self.area / self.elapsed
+        } else {
+            0.0
+        };
+        let next = omega - self.k_p * (s - self.s_last) - self.k_i * s;
+        self.s_last = s;
+        self.history.push(s);
+        self.area = 0.0;
+        self.elapsed = 0.0;
+        next
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phase_deviation_signs() {
+        assert_eq!(phase_deviation(1.0, 1.0, 0.5, 1.0), 0.5);
+        assert_eq!(phase_deviation(1.0, -1.0, 0.5, -1.0), -0.5);
+        assert_eq!(phase_deviation(1.0, 1.0, 0.5, -1.0), 0.0);
+    }
+
+    #[test]
+    fn a_leading_reference_slows_the_oscillator() {
+        let mut p = PeriodAdaptation::new(2.5, 1.1);
+        for _ in 0..100 {
+            p.accumulate(0.1, 0.01);
+        }
+        let o = p.update(3.0);
+        assert!((p.s_last - 0.1).abs() < 1e-12);
+        assert!((o - (3.0 - 2.5 * 0.1 - 1.1 * 0.1)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,134 @@
+//! Kernel-weight fitting, [G] eqs. (5)–(8) and `MODEL.md` §1.2: from phase samples of a target
+//! forcing f_target(φ_t), find the weights w with f(φ; w) ≈ f_target.
+//!
+//! - [`fit_eq8`]: [G] eq. (8), w_i = f_target(c_i)/r, linearly interpolated at c_i from the
+//!   samples, periodically in φ;
+//! - [`fit_least_squares`]: minimise Σ_t (f_target(φ_t) − f(φ_t; w))², linear in w, through the
+//!   (banded) normal equations.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{DMatrix, DVector};
+
+use super::oscillator::Kernels;
+
+/// Why a fit could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// Fewer than two samples.
+    #[error("fewer than two phase samples")]
+    TooFewSamples,
+    /// The normal equations are singular (samples do not cover every kernel).
+    #[error("the least-squares normal equations are singular")]
+    Singular,
+}
+
+/// [G] eq. (8): w_i = f_target(c_i)/r. `phi` ascending within one period [φ_0, φ_0 + 2π).
+pub fn fit_eq8(k: &Kernels, phi: &[f64], f: &[f64]) -> Result<Vec<f64>, FitError> {
+    let m = phi.len();
+    if m < 2 {
+        return Err(FitError::TooFewSamples);
+    }
+    // Phases reduced to [0, 2π) are ascending after a rotation; find the wrap point.
+    let u: Vec<f64> = phi.iter().map(|p| p.rem_euclid(TAU)).collect();
+    let start = (1..m).find(|&j| u[j] < u[j - 1]).unwrap_or(0);
+    let ord: Vec<usize> = (0..m).map(|j| (start + j) % m).collect();
+    let mut w = Vec::with_capacity(k.n);
+    let mut j = 0usize; // ord[j] ≤ c < ord[j+1]
+    for i in 0..k.n {
+        let c = k.centre(i);
+        while j < m && u[ord[j]] <= c {
+            j += 1;
+        }
+        // bracket (left, right) with periodic wrap
+        let (l, r, ul, ur) = if j == 0 {
+            let l = ord[m - 1];
+            (l, ord[0], u[l] - TAU, u[ord[0]])
+        } else if j == m {
+            let r = ord[0];
+            (ord[m - 1], r, u[ord[m - 1]], u[r] + TAU)
+        } else {
+            (ord[j - 1], ord[j], u[ord[j - 1]], u[ord[j]])
+        };
+        let s = if ur > ul { (c - ul) / (ur - ul) } else { 0.0 };
+        w.push((f[l] + s * (f[r] - f[l])) / k.amplitude);
+    }
+    Ok(w)
+}
+
+/// Least-squares weights over all samples.
+pub fn fit_least_squares(k: &Kernels, phi: &[f64], f: &[f64]) -> Result<Vec<f64>, FitError> {
+    if phi.len() < 2 {
+        return Err(FitError::TooFewSamples);
+    }
+    let (ata, atb) = normal_equations(k, phi, f);
+    solve_normal(ata, atb)
+}
+
+/// AᵀA and Aᵀb of the least-squares problem, A[t, i] = r ψ_i(φ_t)/Σψ(φ_t).
+pub fn normal_equations(k: &Kernels, phi: &[f64], f: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+    let n = k.n;
+    let mut ata = DMatrix::<f64>::zeros(n, n);
+    let mut atb = DVector::<f64>::zeros(n);
+    let mut basis = Vec::new();
+    for (&p, &ft) in phi.iter().zip(f) {
+        k.basis(p, &mut basis);
+        for &(i, a) in &basis {
+            atb[i] += a * ft;
+            for &(j, b) in &basis {
+                ata[(i, j)] += a * b;
+            }
+        }
+    }
+    (ata, atb)
+}
+
+fn solve_normal(mut ata: DMatrix<f64>, atb: DVector<f64>) -> Result<Vec<f64>, FitError> {
+    // A relative ridge far below the data's scale keeps the factorisation defined.
+    let scale = (0..ata.nrows()).map(|i| ata[(i, i)]).fold(0.0, f64::max);
+    if scale <= 0.0 {
+        return Err(FitError::Singular);
+    }
+    for i in 0..ata.nrows() {
+        ata[(i, i)] += 1e-12 * scale;
+    }
+    let chol = ata.cholesky().ok_or(FitError::Singular)?;
+    Ok(chol.solve(&atb).iter().copied().collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::config::OscillatorConfig;
+
+    #[test]
+    fn eq8_interpolates_at_centres_and_wraps() {
+        let k = Kernels::new(&OscillatorConfig::default());
+        // samples offset from the centres, starting mid-period
+        let m = 1000;
+        let phi: Vec<f64> = (0..m)
+            .map(|j| 3.0 + (j as f64 + 0.3) * TAU / m as f64)
+            .collect();
+        let f: Vec<f64> = phi.iter().map(|p| p.sin()).collect();
+        let w = fit_eq8(&k, &phi, &f).unwrap();
+        for (i, wi) in w.iter().enumerate() {
+            assert!((wi - k.centre(i).sin()).abs() < 1e-4, "kernel {i}");
+        }
+    }
+
+    #[test]
+    fn least_squares_reproduces_weights() {
+        let cfg = OscillatorConfig::default();
+        let k = Kernels::new(&cfg);
+        let w0: Vec<f64> = (0..cfg.kernels).map(|i| (i as f64 * 0.2).cos()).collect();
+        let phi: Vec<f64> = (0..2000).map(|j| j as f64 * TAU / 2000.0).collect();
+        let f: Vec<f64> = phi.iter().map(|&p| k.forcing_exact(&w0, p)).collect();
+        let w = fit_least_squares(&k, &phi, &f).unwrap();
+        let err = w
+            .iter()
+            .zip(&w0)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-6, "max weight error {err}");
+    }
+}

@@ -1,0 +1,295 @@
+//! The Gaussian-kernel nonlinear oscillator of [G] eqs. (1)–(4) (`MODEL.md` §1.1):
+//!
+//! ```text
+//! ż = Ω( α(β(g − y) − z) + f(φ) ),   ẏ = Ω z,   φ̇ = Ω
+//! f(φ) = r Σ_i ψ_i w_i / Σ_i ψ_i,    ψ_i = exp( h (cos(φ − c_i) − 1) ),  c_i = 2π i/N
+//! ```
+//!
+//! The weights change only between gait cycles and only the kernels within about ±0.5 rad of φ
+//! contribute, so [`ForcingTable`] samples f on a fine periodic phase grid once per weight update
+//! (the kernel values on that grid are shift-invariant, so a rebuild is a banded convolution) and
+//! evaluates it by 4-point Lagrange interpolation. [`Kernels::forcing_exact`] is the plain N-kernel
+//! sum, kept for checking.
+
+use std::f64::consts::TAU;
+
+use super::config::OscillatorConfig;
+
+/// Relative kernel value below which a kernel is taken as zero.
+const KERNEL_CUTOFF: f64 = 1e-17;
+/// Minimum number of points of the forcing table.
+const TABLE_MIN_POINTS: usize = 4096;
+
+/// The kernel set: centres c_i and width h.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernels {
+    /// N.
+    pub n: usize,
+    /// h.
+    pub width: f64,
+    /// r.
+    pub amplitude: f64,
+    /// Kernels on each side of φ that contribute above [`KERNEL_CUTOFF`].
+    pub half_band: usize,
+}
+
+impl Kernels {
+    /// From the oscillator configuration.
+    pub fn new(cfg: &OscillatorConfig) -> Self {
+        let n = cfg.kernels;
+        let spacing = TAU / n as f64;
+        // ψ(d) < cutoff  ⇔  cos d < 1 + ln(cutoff)/h
+        let c = 1.0 + KERNEL_CUTOFF.ln() / cfg.width;
+        let half_band = if c <= -1.0 {
+            n / 2
+        } else {
+            ((c.acos() / spacing).ceil() as usize + 1).min(n / 2)
+        };
+        Kernels {
+            n,
+            width: cfg.width,
+            amplitude: cfg.amplitude,
+            half_band,
+        }
+    }
+
+    /// Centre c_i = 2π i/N.
+    #[inline]
+    pub fn centre(&self, i: usize) -> f64 {
+        TAU * i as f64 / self.n as f64
+    }
+
+    /// ψ at phase distance d. [G] eq. (4).
+    #[inline]
+    pub fn psi(&self, d: f64) -> f64 {
+        (self.width * (d.cos() - 1.0)).exp()
+    }
+
+    /// f(φ) by the exact N-kernel sum. [G] eq. (3).
+    pub fn forcing_exact(&self, w: &[f64], phi: f64) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (i, &wi) in w.iter().enumerate() {
+            let p = self.psi(phi - self.centre(i));
+            num += p * wi;
+            den += p;
+        }
+        self.amplitude * num / den
+    }
+
+    /// The normalised basis a_i(φ) = r ψ_i/Σψ of the kernels that contribute at φ, as
+    /// (index, value) pairs: f(φ) = Σ a_i w_i.
+    pub fn basis(&self, phi: f64, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let n = self.n as i64;
+        let nearest = (phi.rem_euclid(TAU) / TAU * self.n as f64).round() as i64;
+        let hb = self.half_band as i64;
+        let lo = nearest - hb;
+        let hi = if 2 * hb + 1 > n {
+            lo + n - 1
+        } else {
+            nearest + hb
+        };
+        let mut den = 0.0;
+        for j in lo..=hi {
+            let i = j.rem_euclid(n) as usize;
+            let p = self.psi(phi - self.centre(i));
+            den += p;
+            out.push((i, p));
+        }
+        for (_, v) in out.iter_mut() {
+            *v *= self.amplitude / den;
+        }
+    }
+}
+
+/// f(φ) of both joints on a periodic grid, interpolated between grid points.
+#[derive(Debug, Clone)]
+pub struct ForcingTable {
+    kernels: Kernels,
+    /// Grid points per kernel spacing.
+    per_kernel: usize,
+    /// Grid points over 2π.
+    points: usize,
+    /// Grid offsets summed on each side of a point.
+    band: usize,
+    /// ψ at grid offsets −band..=band.
+    psi_band: Vec<f64>,
+    /// r/Σψ at every grid point.
+    norm: Vec<f64>,
+    /// Padded table: value at grid j is `values[j + 1]`, for j = −1 ..= points + 1; one pair per
+    /// point ([hip, knee]).
+    values: Vec<[f64; 2]>,
+    inv_step: f64,
+}
+
+impl ForcingTable {
+    /// Precompute the kernel values on the grid; the table itself is set by [`Self::set_weights`].
+    pub fn new(kernels: Kernels) -> Self {
+        let per_kernel = TABLE_MIN_POINTS.div_ceil(kernels.n);
+        let points = per_kernel * kernels.n;
+        let step = TAU / points as f64;
+        let band = band_points(&kernels, per_kernel, points);
+        // offsets −band ..= band, without counting the antipode twice when all kernels are summed
+        let len = (2 * band + 1).min(points);
+        let psi_band: Vec<f64> = (0..len)
+            .map(|k| kernels.psi((k as f64 - band as f64) * step))
+            .collect();
+        let mut table = ForcingTable {
+            kernels,
+            per_kernel,
+            points,
+            band,
+            psi_band,
+            norm: Vec::new(),
+            values: vec![[0.0; 2]; points + 3],
+            inv_step: points as f64 / TAU,
+        };
+        // r/Σψ from the same banded sum with unit weights.
+        let ones = vec![1.0; table.kernels.n];
+        table.norm = table
+            .convolve([&ones, &ones])
+            .iter()
+            .map(|s| table.kernels.amplitude / s[0])
+            .collect();
+        table
+    }
+
+    /// The kernel set.
+    pub fn kernels(&self) -> &Kernels {
+        &self.kernels
+    }
+
+    /// Σ_i ψ(φ_j − c_i) w_i at every grid point j, for both weight vectors: each kernel's band of
+    /// ψ values is added, weighted, into the table (a periodic banded convolution).
+    fn convolve(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+        let points = self.points;
+        let mut acc = vec![[0.0f64; 2]; points];
+        for (i, (&wa, &wb)) in w[0].iter().zip(w[1]).enumerate() {
+            // grid index of offset d from centre i: (i·pk + d) mod points, d ∈ [−band, band]
+            let start = (i * self.per_kernel + points - self.band) % points;
+            let mut k = 0;
+            while k < self.psi_band.len() {
+                let j0 = (start + k) % points;
+                let run = (points - j0).min(self.psi_band.len() - k);
+                for (a, &p) in acc[j0..j0 + run].iter_mut().zip(&self.psi_band[k..k + run]) {
+                    a[0] += p * wa;
+                    a[1] += p * wb;
+                }
+                k += run;
+            }
+        }
+        acc
+    }
+
+    /// Rebuild the table for new weights of both joints.
+    pub fn set_weights(&mut self, w: [&[f64]; 2]) {
+        let acc = self.convolve(w);
+        for (j, (a, s)) in acc.iter().zip(&self.norm).enumerate() {
+            self.values[j + 1] = [a[0] * s, a[1] * s];
+        }
+        let p = self.points;
+        self.values[0] = self.values[p];
+        self.values[p + 1] = self.values[1];
+        self.values[p + 2] = self.values[2];
+    }
+
+    /// f(φ) of [hip, knee], 4-point Lagrange interpolation on the table.
+    #[inline]
+    pub fn eval(&self, phi: f64) -> [f64; 2] {
+        let mut u = phi * self.inv_step;
+        let p = self.points as f64;
+        if !(0.0..p).contains(&u) {
+            u -= (u / p).floor() * p;
+        }
+        let j = (u as usize).min(self.points - 1);
+        let s = u - j as f64;
+        // weights of points j−1, j, j+1, j+2
+        let c0 = -s * (s - 1.0) * (s - 2.0) / 6.0;
+        let c1 = (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0;
+        let c2 = -(s + 1.0) * s * (s - 2.0) / 2.0;
+        let c3 = (s + 1.0) * s * (s - 1.0) / 6.0;
+        let v = &self.values[j..j + 4];
+        [
+            c0 * v[0][0] + c1 * v[1][0] + c2 * v[2][0] + c3 * v[3][0],
+            c0 * v[0][1] + c1 * v[1][1] + c2 * v[2][1] + c3 * v[3][1],
+        ]
+    }
+}
+
+/// Grid offsets on each side of a point within which kernels are summed.
+fn band_points(k: &Kernels, per_kernel: usize, points: usize) -> usize {
+    if 2 * k.half_band + 1 >= k.n {
+        points / 2
+    } else {
+        k.half_band * per_kernel
+    }
+}
+
+/// The oscillator's right-hand side for one joint: (ẏ, ż) given (y, z), Ω and f. [G] eqs. (1)–(2).
+#[inline]
+pub fn oscillator_rhs(cfg: &OscillatorConfig, omega: f64, y: f64, z: f64, f: f64) -> (f64, f64) {
+    let zdot = omega * (cfg.alpha * (cfg.beta * (cfg.goal - y) - z) + f);
+    (omega * z, zdot)
+}
+
+/// Target forcing of a phase-domain sample (y, y′, y″): f = y″ − α(β(g − y) − y′).
+/// [G] eq. (5)–(6) in phase form (`MODEL.md` §1.2).
+#[inline]
+pub fn target_forcing(cfg: &OscillatorConfig, y: f64, yp: f64, ypp: f64) -> f64 {
+    ypp - cfg.alpha * (cfg.beta * (cfg.goal - y) - yp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn weights(n: usize, seed: f64) -> Vec<f64> {
+        (0..n)
+            .map(|i| (i as f64 * 0.37 + seed).sin() * 3.0 + (i as f64 * 1.7).cos())
+            .collect()
+    }
+
+    #[test]
+    fn table_agrees_with_exact_sum() {
+        for &(n, width) in &[(100usize, 250.0), (30, 75.0), (7, 2.0)] {
+            let cfg = OscillatorConfig {
+                kernels: n,
+                width,
+                ..Default::default()
+            };
+            let k = Kernels::new(&cfg);
+            let (w0, w1) = (weights(n, 0.1), weights(n, 2.0));
+            let mut t = ForcingTable::new(k.clone());
+            t.set_weights([&w0, &w1]);
+            let (mut lo, mut hi, mut err) = (f64::MAX, f64::MIN, 0.0f64);
+            for i in 0..20_000 {
+                let phi = i as f64 * 0.001_234_5 - 3.0;
+                let e = k.forcing_exact(&w0, phi);
+                lo = lo.min(e);
+                hi = hi.max(e);
+                err = err.max((t.eval(phi)[0] - e).abs());
+                err = err.max((t.eval(phi)[1] - k.forcing_exact(&w1, phi)).abs());
+            }
+            assert!(
+                err <= 1e-6 * (hi - lo),
+                "N={n}: err {err} range {}",
+                hi - lo
+            );
+        }
+    }
+
+    #[test]
+    fn basis_sums_to_amplitude_and_matches_exact() {
+        let cfg = OscillatorConfig::default();
+        let k = Kernels::new(&cfg);
+        let w = weights(cfg.kernels, 0.5);
+        let mut b = Vec::new();
+        for &phi in &[0.0, 0.01, 3.1, 6.27] {
+            k.basis(phi, &mut b);
+            let s: f64 = b.iter().map(|(_, v)| v).sum();
+            assert!((s - cfg.amplitude).abs() < 1e-12);
+            let f: f64 = b.iter().map(|&(i, v)| v * w[i]).sum();
+            assert!((f - k.forcing_exact(&w, phi)).abs() < 1e-12);
+        }
+    }
+}

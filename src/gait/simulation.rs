@@ -1,0 +1,511 @@
+//! The closed loop of [G]: oscillator → impedance-controlled human–robot leg → once-per-cycle
+//! waveform adaptation (G9–G11) and once-per-window period adaptation (G12–G15), integrated by
+//! the fixed-step RK4 core with both adaptations as events between steps.
+//!
+//! State x = [φ, y_hip, z_hip, y_knee, z_knee, q1, q2, q̇1, q̇2].
+
+use std::cell::Cell;
+use std::f64::consts::TAU;
+
+use crate::core::{self, HybridSystem, Outcome, State, StepControl};
+
+use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
+use super::config::{FitMethod, GaitConfig, PhaseSource};
+use super::fitting::{fit_eq8, fit_least_squares, FitError};
+use super::leg::{Leg, Trig};
+use super::metrics::{GaitMetrics, WindowAccumulator};
+use super::oscillator::{oscillator_rhs, target_forcing, ForcingTable, Kernels};
+use super::trajectory::Fourier;
+
+const N: usize = 9;
+
+/// Everything of one step that is not state: the signals the adaptation and the output need.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Signals {
+    /// Desired y_d, rad, per joint.
+    pub y_d: [f64; 2],
+    /// Desired ẏ_d, rad/s.
+    pub yd_d: [f64; 2],
+    /// Reference velocity ẏ_r = Ω z, rad/s.
+    pub yd_r: [f64; 2],
+    /// Reference acceleration ÿ_r = Ω ż, rad/s².
+    pub ydd_r: [f64; 2],
+    /// Joint acceleration q̈, rad/s².
+    pub qdd: [f64; 2],
+    /// Robot torque τ_r, N·m.
+    pub tau_r: [f64; 2],
+    /// Human torque τ_h, N·m.
+    pub tau_h: [f64; 2],
+}
+
+/// A recorded time series, one row per step (t = 0 included).
+#[derive(Debug, Clone, Default)]
+pub struct TimeSeries {
+    /// s.
+    pub t: Vec<f64>,
+    /// Oscillator phase φ, rad (unwrapped).
+    pub phi: Vec<f64>,
+    /// Ω, rad/s.
+    pub omega: Vec<f64>,
+    /// Phase deviation Δs of the period adaptation's source, rad.
+    pub delta_s: Vec<f64>,
+    /// Per joint [hip, knee]: desired, reference, angle, velocity, robot and human torque.
+    pub joints: [JointSeries; 2],
+}
+
+/// One joint's columns.
+#[derive(Debug, Clone, Default)]
+pub struct JointSeries {
+    /// y_d, rad.
+    pub y_d: Vec<f64>,
+    /// y_r, rad.
+    pub y_r: Vec<f64>,
+    /// q, rad.
+    pub q: Vec<f64>,
+    /// q̇, rad/s.
+    pub qd: Vec<f64>,
+    /// τ_r, N·m.
+    pub tau_r: Vec<f64>,
+    /// τ_h, N·m.
+    pub tau_h: Vec<f64>,
+}
+
+/// The result of one gait run.
+#[derive(Debug, Clone)]
+pub struct GaitRun {
+    /// Per-window and per-cycle metrics.
+    pub metrics: GaitMetrics,
+    /// Time series, when recorded.
+    pub timeseries: Option<TimeSeries>,
+    /// Final weights [hip, knee].
+    pub weights: [Vec<f64>; 2],
+}
+
+impl GaitRun {
+    /// The metrics as the `metrics.json` object.
+    pub fn metrics_json(&self) -> serde_json::Value {
+        self.metrics.to_json()
+    }
+}
+
+/// The fixed parts of the model, built once from the configuration.
+#[derive(Debug, Clone)]
+pub struct GaitModel {
+    /// The configuration it was built from.
+    pub cfg: GaitConfig,
+    /// Kernel set.
+    pub kernels: Kernels,
+    /// Leg parameters.
+    pub leg: Leg,
+    /// Desired trajectories [hip, knee], in φ_d = 2π t/T_d.
+    pub desired: [Fourier; 2],
+    /// Initial references [hip, knee].
+    pub initial: [Fourier; 2],
+    /// Robot stiffness, damping per joint.
+    k_r: [f64; 2],
+    b_r: [f64; 2],
+    k_h: [f64; 2],
+    b_h: [f64; 2],
+}
+
+impl GaitModel {
+    /// Build the model. Fails only on a desired-trajectory CSV that cannot be read.
+    pub fn new(cfg: &GaitConfig) -> anyhow::Result<Self> {
+        let desired = super::desired_trajectories(&cfg.desired)?;
+        let offsets = [cfg.initial.offset_deg.hip, cfg.initial.offset_deg.knee];
+        let initial = [
+            desired[0].initial_reference(&cfg.initial, offsets[0]),
+            desired[1].initial_reference(&cfg.initial, offsets[1]),
+        ];
+        Ok(GaitModel {
+            kernels: Kernels::new(&cfg.oscillator),
+            leg: Leg::new(&cfg.leg),
+            desired,
+            initial,
+            k_r: [cfg.robot.hip.stiffness, cfg.robot.knee.stiffness],
+            b_r: [cfg.robot.hip.damping, cfg.robot.knee.damping],
+            k_h: [cfg.human.hip.stiffness, cfg.human.knee.stiffness],
+            b_h: [cfg.human.hip.damping, cfg.human.knee.damping],
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// Fit weights to phase samples of a trajectory (y, y′, y″) by the configured method.
+    pub fn fit(
+        &self,
+        phi: &[f64],
+        y: &[f64],
+        yp: &[f64],
+        ypp: &[f64],
+    ) -> Result<Vec<f64>, FitError> {
+        let f: Vec<f64> = (0..phi.len())
+            .map(|t| target_forcing(&self.cfg.oscillator, y[t], yp[t], ypp[t]))
+            .collect();
+        match self.cfg.fit.method {
+            FitMethod::Eq8 => fit_eq8(&self.kernels, phi, &f),
+            FitMethod::LeastSquares => fit_least_squares(&self.kernels, phi, &f),
+        }
+    }
+
+    /// Weights of a Fourier trajectory, evaluated analytically on the dense phase grid.
+    pub fn fit_fourier(&self, traj: &Fourier) -> Result<Vec<f64>, FitError> {
+        let m = self.cfg.fit.initial_grid;
+        let phi: Vec<f64> = (0..m).map(|j| j as f64 * TAU / m as f64).collect();
+        let e: Vec<[f64; 3]> = phi.iter().map(|&p| traj.eval(p)).collect();
+        let col = |k: usize| e.iter().map(|v| v[k]).collect::<Vec<_>>();
+        self.fit(&phi, &col(0), &col(1), &col(2))
+    }
+}
+
+/// The samples of one reference cycle, indexed by oscillator phase.
+#[derive(Debug, Clone, Default)]
+pub struct CycleSamples {
+    /// Oscillator phase φ (unwrapped), rad.
+    pub phi: Vec<f64>,
+    /// Ω at the sample, rad/s.
+    pub omega: Vec<f64>,
+    /// Per joint: reference y, y′ = z, y″ = ż/Ω (phase domain).
+    pub reference: [[Vec<f64>; 3]; 2],
+    /// Per joint: actual q, q̇, q̈ (time domain).
+    pub actual: [[Vec<f64>; 3]; 2],
+}
+
+impl CycleSamples {
+    fn clear(&mut self) {
+        self.phi.clear();
+        self.omega.clear();
+        for j in 0..2 {
+            for k in 0..3 {
+                self.reference[j][k].clear();
+                self.actual[j][k].clear();
+            }
+        }
+    }
+
+    fn push(&mut self, x: &State<N>, omega: f64, s: &Signals, zdot: [f64; 2]) {
+        self.phi.push(x[0]);
+        self.omega.push(omega);
+        for j in 0..2 {
+            self.reference[j][0].push(x[1 + 2 * j]);
+            self.reference[j][1].push(x[2 + 2 * j]);
+            self.reference[j][2].push(zdot[j] / omega);
+            self.actual[j][0].push(x[5 + j]);
+            self.actual[j][1].push(x[7 + j]);
+            self.actual[j][2].push(s.qdd[j]);
+        }
+    }
+}
+
+/// y_d(t) and ẏ_d(t) of both joints. RK4 evaluates them only at multiples of dt/2; when the
+/// desired period is a whole number of half-steps, one period is tabulated at those points.
+#[derive(Debug, Clone)]
+struct DesiredSignal {
+    series: [Fourier; 2],
+    omega_d: f64,
+    /// Half-steps per desired period and the table, when they are commensurate.
+    table: Option<(f64, Vec<[[f64; 2]; 2]>)>,
+}
+
+impl DesiredSignal {
+    fn new(series: &[Fourier; 2], period: f64, dt: f64) -> Self {
+        let omega_d = TAU / period;
+        let half = 0.5 * dt;
+        let n = (period / half).round();
+        let commensurate = (4.0..=1e7).contains(&n) && (n * half - period).abs() <= 1e-9 * period;
+        let mut d = DesiredSignal {
+            series: series.clone(),
+            omega_d,
+            table: None,
+        };
+        if commensurate {
+            let rows = (0..n as usize)
+                .map(|i| d.exact(i as f64 * half))
+                .map(|(y, yd)| [y, yd]);
+            d.table = Some((1.0 / half, rows.collect()));
+        }
+        d
+    }
+
+    #[inline]
+    fn exact(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        let phi = self.omega_d * t;
+        let [h, hd, _] = self.series[0].eval(phi);
+        let [k, kd, _] = self.series[1].eval(phi);
+        ([h, k], [hd * self.omega_d, kd * self.omega_d])
+    }
+
+    #[inline]
+    fn eval(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        if let Some((inv_half, rows)) = &self.table {
+            let u = t * inv_half;
+            let i = u.round();
+            if (u - i).abs() < 1e-6 {
+                let r = rows[(i as usize) % rows.len()];
+                return (r[0], r[1]);
+            }
+        }
+        self.exact(t)
+    }
+}
+
+/// The running simulation: model plus discrete state.
+struct GaitSim<'m> {
+    model: &'m GaitModel,
+    table: ForcingTable,
+    weights: [Vec<f64>; 2],
+    omega: f64,
+    omega_max: f64,
+    waveform: WaveformAdaptation,
+    period: PeriodAdaptation,
+    samples: CycleSamples,
+    /// Reference cycles completed.
+    cycles_done: usize,
+    ref_cycle_start: Vec<f64>,
+    windows: WindowAccumulator,
+    step: usize,
+    dt: f64,
+    series: Option<TimeSeries>,
+    diverged: bool,
+    fit_failures: Vec<(usize, String)>,
+    desired: DesiredSignal,
+    /// (t, x, ẋ) of the last evaluation in `after_step`.
+    cache: Cell<Option<(f64, State<N>, State<N>)>>,
+}
+
+impl GaitSim<'_> {
+    /// Right-hand side and the step's signals at (t, x).
+    #[inline]
+    fn eval(&self, t: f64, x: &State<N>) -> (State<N>, Signals, [f64; 2]) {
+        let m = self.model;
+        let omega = self.omega;
+        let osc = &m.cfg.oscillator;
+        let f = if osc.exact_forcing {
+            [
+                m.kernels.forcing_exact(&self.weights[0], x[0]),
+                m.kernels.forcing_exact(&self.weights[1], x[0]),
+            ]
+        } else {
+            self.table.eval(x[0])
+        };
+        let mut s = Signals::default();
+        let mut dx = State::<N>::zeros();
+        dx[0] = omega;
+        let mut zdot = [0.0; 2];
+        let q = [x[5], x[6]];
+        let qd = [x[7], x[8]];
+        let mut y_r = [0.0; 2];
+        for j in 0..2 {
+            let (y, z) = (x[1 + 2 * j], x[2 + 2 * j]);
+            let (ydot, zd) = oscillator_rhs(osc, omega, y, z, f[j]);
+            dx[1 + 2 * j] = ydot;
+            dx[2 + 2 * j] = zd;
+            zdot[j] = zd;
+            y_r[j] = y;
+            s.yd_r[j] = ydot;
+            s.ydd_r[j] = omega * zd;
+        }
+        (s.y_d, s.yd_d) = self.desired.eval(t);
+        let trig = Trig::new(q);
+        let h = m.leg.bias_trig(trig, qd);
+        let cq2 = trig.c2;
+        let ff = if m.cfg.leg.inertia_feedforward {
+            m.leg.mass_times(cq2, s.ydd_r)
+        } else {
+            [0.0; 2]
+        };
+        let mut rhs = [0.0; 2];
+        for j in 0..2 {
+            // [G] eqs. (18)–(19): impedance + Coriolis/gravity compensation (+ optional M ÿ_r)
+            s.tau_r[j] = m.k_r[j] * (y_r[j] - q[j]) + m.b_r[j] * (s.yd_r[j] - qd[j]) + h[j] + ff[j];
+            // [G] eq. (17): the human as a spring–damper toward y_d
+            s.tau_h[j] = m.k_h[j] * (s.y_d[j] - q[j]) + m.b_h[j] * (s.yd_d[j] - qd[j]);
+            rhs[j] = s.tau_r[j] + s.tau_h[j] - h[j] - m.leg.friction[j] * qd[j];
+        }
+        // [G] eq. (16)
+        s.qdd = m.leg.solve(cq2, rhs);
+        dx[5] = qd[0];
+        dx[6] = qd[1];
+        dx[7] = s.qdd[0];
+        dx[8] = s.qdd[1];
+        (dx, s, zdot)
+    }
+
+    fn record(&mut self, t: f64, x: &State<N>, s: &Signals, delta_s: f64) {
+        let Some(ts) = self.series.as_mut() else {
+            return;
+        };
+        ts.t.push(t);
+        ts.phi.push(x[0]);
+        ts.omega.push(self.omega);
+        ts.delta_s.push(delta_s);
+        for j in 0..2 {
+            let c = &mut ts.joints[j];
+            c.y_d.push(s.y_d[j]);
+            c.y_r.push(x[1 + 2 * j]);
+            c.q.push(x[5 + j]);
+            c.qd.push(x[7 + j]);
+            c.tau_r.push(s.tau_r[j]);
+            c.tau_h.push(s.tau_h[j]);
+        }
+    }
+
+    fn delta_s(&self, x: &State<N>, s: &Signals) -> f64 {
+        let ds = |j: usize| phase_deviation(x[1 + 2 * j], s.yd_r[j], x[5 + j], x[7 + j]);
+        match self.model.cfg.period.source {
+            PhaseSource::Hip => ds(0),
+            PhaseSource::Knee => ds(1),
+            PhaseSource::Both => ds(0) + ds(1),
+        }
+    }
+
+    /// The waveform adaptation at the end of a reference cycle.
+    fn end_cycle(&mut self) {
+        if !self.model.cfg.waveform.enabled {
+            return;
+        }
+        let mut new = [Vec::new(), Vec::new()];
+        for (j, slot) in new.iter_mut().enumerate() {
+            let adapted = self.waveform.adapt(j, &self.samples, self.dt);
+            let w = self
+                .model
+                .fit(&self.samples.phi, &adapted[0], &adapted[1], &adapted[2]);
+            match w {
+                Ok(w) => *slot = w,
+                Err(e) => {
+                    self.fit_failures.push((self.cycles_done, e.to_string()));
+                    *slot = self.weights[j].clone();
+                }
+            }
+        }
+        self.weights = new;
+        self.table.set_weights([&self.weights[0], &self.weights[1]]);
+    }
+}
+
+impl HybridSystem<N> for GaitSim<'_> {
+    #[inline]
+    fn derivative(&self, t: f64, x: &State<N>) -> State<N> {
+        // The first RK4 stage of a step is evaluated at the point `after_step` just evaluated.
+        if let Some((tc, xc, dx)) = self.cache.get() {
+            if tc == t && xc == *x {
+                return dx;
+            }
+        }
+        self.eval(t, x).0
+    }
+
+    fn after_step(&mut self, _t0: f64, x0: &State<N>, t1: f64, x1: &mut State<N>) -> StepControl {
+        self.step += 1;
+        let (mut dx, mut s, mut zdot) = self.eval(t1, x1);
+        let delta_s = self.delta_s(x1, &s);
+        self.period.accumulate(delta_s, self.dt);
+        self.windows.add(self.step, [x1[1], x1[3]], s.y_d);
+        let mut changed = false;
+        // Reference cycle end: φ crossed 2π k.
+        if let Some(k) = core::multiple_crossed(x0[0], x1[0], TAU) {
+            let tc = core::crossing_time(t1 - self.dt, t1, x0[0], x1[0], k as f64 * TAU);
+            self.ref_cycle_start.push(tc);
+            self.cycles_done = k as usize;
+            self.end_cycle();
+            self.samples.clear();
+            changed = true;
+        }
+        // Period window end: φ crossed a multiple of 2π/n_win. [G] eqs. (13)–(15)
+        if self.model.cfg.period.enabled {
+            let spacing = TAU / self.model.cfg.period.n_win as f64;
+            if core::multiple_crossed(x0[0], x1[0], spacing).is_some() {
+                let o = self.period.update(self.omega);
+                self.omega = o.max(self.model.cfg.oscillator.omega_min);
+                changed = true;
+            }
+        }
+        if changed {
+            (dx, s, zdot) = self.eval(t1, x1);
+        }
+        self.cache.set(Some((t1, *x1, dx)));
+        self.samples.push(x1, self.omega, &s, zdot);
+        self.record(t1, x1, &s, delta_s);
+        // A runaway is a divergence: angles beyond a full turn, or Ω beyond the step's resolution.
+        let runaway = (1..N - 2).any(|i| x1[i].abs() > 4.0 * TAU) || self.omega > self.omega_max;
+        if runaway {
+            self.diverged = true;
+            return StepControl::Stop;
+        }
+        StepControl::Continue
+    }
+}
+
+/// Simulate one run of the gait system.
+pub fn simulate(cfg: &GaitConfig, record: bool) -> anyhow::Result<GaitRun> {
+    let model = GaitModel::new(cfg)?;
+    Ok(simulate_model(&model, record))
+}
+
+/// Simulate with a prebuilt model.
+pub fn simulate_model(model: &GaitModel, record: bool) -> GaitRun {
+    let cfg = &model.cfg;
+    let omega0 = TAU / cfg.initial_period;
+    let mut fit_failures = Vec::new();
+    let weights = [0, 1].map(|j| {
+        model.fit_fourier(&model.initial[j]).unwrap_or_else(|e| {
+            fit_failures.push((0, e.to_string()));
+            vec![0.0; model.kernels.n]
+        })
+    });
+    let mut table = ForcingTable::new(model.kernels.clone());
+    table.set_weights([&weights[0], &weights[1]]);
+    let n_steps = (cfg.duration / cfg.dt).round() as usize;
+    let mut sim = GaitSim {
+        model,
+        table,
+        weights,
+        omega: omega0,
+        omega_max: TAU / (10.0 * cfg.dt),
+        waveform: WaveformAdaptation::new(&cfg.waveform, &cfg.oscillator),
+        period: PeriodAdaptation::new(cfg.period.k_p, cfg.period.k_i),
+        samples: CycleSamples::default(),
+        cycles_done: 0,
+        ref_cycle_start: vec![0.0],
+        windows: WindowAccumulator::new(cfg.dt, cfg.desired_period),
+        step: 0,
+        dt: cfg.dt,
+        series: record.then(TimeSeries::default),
+        diverged: false,
+        fit_failures,
+        desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
+        cache: Cell::new(None),
+    };
+    // Start on the trajectory: oscillator at (y_r(0), y_r′(0)), leg at (y_r(0), ẏ_r(0)).
+    let mut x0 = State::<N>::zeros();
+    for j in 0..2 {
+        let [y, yp, _] = model.initial[j].eval(0.0);
+        x0[1 + 2 * j] = y;
+        x0[2 + 2 * j] = yp;
+        x0[5 + j] = y;
+        x0[7 + j] = yp * omega0;
+    }
+    let (_, s, zdot) = sim.eval(0.0, &x0);
+    let ds0 = sim.delta_s(&x0, &s);
+    sim.windows.add(0, [x0[1], x0[3]], s.y_d);
+    sim.samples.push(&x0, omega0, &s, zdot);
+    sim.record(0.0, &x0, &s, ds0);
+    let (outcome, _) = core::run(&mut sim, x0, 0.0, cfg.dt, n_steps);
+    let diverged_at = match outcome {
+        Outcome::Diverged { t } => Some(t),
+        Outcome::Stopped { t } if sim.diverged => Some(t),
+        _ => None,
+    };
+    let metrics = GaitMetrics::new(
+        cfg,
+        &sim.windows,
+        &sim.ref_cycle_start,
+        diverged_at,
+        sim.fit_failures.clone(),
+        sim.omega,
+    );
+    GaitRun {
+        metrics,
+        timeseries: sim.series,
+        weights: sim.weights,
+    }
+}

@@ -33,12 +33,12 @@ impl fmt::Display for Origin {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {reason}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The file is not valid TOML.
     #[error("{}: {message}", path.display())]
@@ -105,9 +105,9 @@ impl Layers {
 
     /// Merge a TOML file.
     pub fn file(&mut self, path: &Path) -> Result<&mut Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| ConfigError::Io {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         self.toml_text(&text, Origin::File(path.to_path_buf()))
     }

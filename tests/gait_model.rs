@@ -208,8 +208,10 @@ fn frictionless_unactuated_leg_conserves_energy() {
 
 #[test]
 fn uniform_rods_follow_the_rod_formulas() {
-    let mut cfg = LegConfig::default();
-    cfg.segments = rehabtune::gait::config::SegmentModel::UniformRods;
+    let cfg = LegConfig {
+        segments: rehabtune::gait::config::SegmentModel::UniformRods,
+        ..Default::default()
+    };
     let leg = Leg::new(&cfg);
     for l in [leg.thigh, leg.shank] {
         assert!((l.lc - l.l / 2.0).abs() < 1e-12);

@@ -239,6 +239,32 @@ pub fn target_forcing(cfg: &OscillatorConfig, y: f64, yp: f64, ypp: f64) -> f64 
     ypp - cfg.alpha * (cfg.beta * (cfg.goal - y) - yp)
 }
 
+/// One joint's oscillator alone at constant Ω, integrated by RK4 from (y0, z0) at φ = 0 with the
+/// exact forcing; returns (φ, y) at every step. For checking the oscillator's own behaviour.
+pub fn free_run(
+    cfg: &OscillatorConfig,
+    kernels: &Kernels,
+    w: &[f64],
+    omega: f64,
+    start: (f64, f64),
+    dt: f64,
+    steps: usize,
+) -> Vec<(f64, f64)> {
+    use crate::core::{rk4_step, State};
+    let f = |_t: f64, x: &State<3>| {
+        let (yd, zd) = oscillator_rhs(cfg, omega, x[1], x[2], kernels.forcing_exact(w, x[0]));
+        State::<3>::new(omega, yd, zd)
+    };
+    let mut x = State::<3>::new(0.0, start.0, start.1);
+    let mut out = Vec::with_capacity(steps + 1);
+    out.push((x[0], x[1]));
+    for i in 0..steps {
+        x = rk4_step(f, i as f64 * dt, &x, dt);
+        out.push((x[0], x[1]));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,30 +318,4 @@ mod tests {
             assert!((f - k.forcing_exact(&w, phi)).abs() < 1e-12);
         }
     }
-}
-
-/// One joint's oscillator alone at constant Ω, integrated by RK4 from (y0, z0) at φ = 0 with the
-/// exact forcing; returns (φ, y) at every step. For checking the oscillator's own behaviour.
-pub fn free_run(
-    cfg: &OscillatorConfig,
-    kernels: &Kernels,
-    w: &[f64],
-    omega: f64,
-    start: (f64, f64),
-    dt: f64,
-    steps: usize,
-) -> Vec<(f64, f64)> {
-    use crate::core::{rk4_step, State};
-    let f = |_t: f64, x: &State<3>| {
-        let (yd, zd) = oscillator_rhs(cfg, omega, x[1], x[2], kernels.forcing_exact(w, x[0]));
-        State::<3>::new(omega, yd, zd)
-    };
-    let mut x = State::<3>::new(0.0, start.0, start.1);
-    let mut out = Vec::with_capacity(steps + 1);
-    out.push((x[0], x[1]));
-    for i in 0..steps {
-        x = rk4_step(f, i as f64 * dt, &x, dt);
-        out.push((x[0], x[1]));
-    }
-    out
 }

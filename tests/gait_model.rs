@@ -17,7 +17,7 @@ fn fit_rrmse(method: FitMethod) -> [f64; 2] {
     let dt = 1e-3;
     [0, 1].map(|j| {
         let d = &model.desired[j];
-        let w = model.fit_fourier(d).unwrap();
+        let w = model.fit_fourier(j, d, omega).unwrap();
         let [y0, yp0, _] = d.eval(0.0);
         let run = free_run(
             &cfg.oscillator,
@@ -68,7 +68,7 @@ fn shape(run: &[(f64, f64)], m: usize) -> Vec<f64> {
 fn steady_state_shape_is_independent_of_omega() {
     let cfg = GaitConfig::default();
     let model = GaitModel::new(&cfg).unwrap();
-    let w = model.fit_fourier(&model.desired[0]).unwrap();
+    let w = model.fit_fourier(0, &model.desired[0], 1.0).unwrap();
     let s = |period: f64| {
         let dt = 5e-4;
         let steps = (6.5 * period / dt) as usize;
@@ -98,7 +98,7 @@ fn started_on_the_trajectory_there_is_no_transient() {
     let cfg = GaitConfig::default();
     let model = GaitModel::new(&cfg).unwrap();
     let d = &model.desired[1];
-    let w = model.fit_fourier(d).unwrap();
+    let w = model.fit_fourier(1, d, 1.0).unwrap();
     let [y0, yp0, _] = d.eval(0.0);
     let dt = 1e-3;
     let on = free_run(

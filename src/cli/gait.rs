@@ -15,6 +15,9 @@ pub struct GaitArgs {
     /// [G] §3.2 condition: 1 (waveform), 2 (period) or 3 (both).
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
     pub condition: u8,
+    /// Add the spasm preset (`gait.spasm.enabled = true`; see `gait.spasm.*`).
+    #[arg(long)]
+    pub spasm: bool,
     #[command(flatten)]
     pub config: ConfigArgs,
     /// Output folder (default `results/runs/gait-c<condition>`).
@@ -23,21 +26,30 @@ pub struct GaitArgs {
 }
 
 /// The configuration of a condition with the file and `--set` layers applied.
-pub fn gait_config(condition: u8, args: &ConfigArgs) -> Result<Config, crate::config::ConfigError> {
+pub fn gait_config(
+    condition: u8,
+    spasm: bool,
+    args: &ConfigArgs,
+) -> Result<Config, crate::config::ConfigError> {
     let cond = Condition::from_number(condition).expect("clap checks the range");
     let mut base = Config::default();
     cond.apply(&mut base.gait);
-    args.build(&base, Origin::Preset(format!("condition {condition}")))
+    base.gait.spasm.enabled |= spasm;
+    let name = format!(
+        "condition {condition}{}",
+        if spasm { " + spasm" } else { "" }
+    );
+    args.build(&base, Origin::Preset(name))
 }
 
 /// Run `simulate gait`.
 pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
-    let cfg = gait_config(args.condition, &args.config)?;
+    let cfg = gait_config(args.condition, args.spasm, &args.config)?;
     let run = gait::simulate(&cfg.gait, true)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("results/runs/gait-c{}", args.condition)));
+    let out = args.out.clone().unwrap_or_else(|| {
+        let spasm = if args.spasm { "-spasm" } else { "" };
+        PathBuf::from(format!("results/runs/gait-c{}{spasm}", args.condition))
+    });
     write_outputs(&out, &run)?;
     print_summary(&run);
     println!("wrote {}", out.display());
@@ -114,17 +126,61 @@ fn print_summary(run: &GaitRun) {
     );
 }
 
-/// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording.
+/// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording, with the paper's fit and
+/// with the constrained fit; and one constrained fit (N = 100, K = 200) with an active limit.
 pub fn bench(repeats: usize) -> anyhow::Result<()> {
+    let time_run = |cfg: &crate::gait::GaitConfig| -> anyhow::Result<Vec<f64>> {
+        let model = gait::GaitModel::new(cfg)?;
+        let mut times = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let t0 = std::time::Instant::now();
+            let run = gait::simulate_model(&model, false)?;
+            times.push(t0.elapsed().as_secs_f64());
+            std::hint::black_box(run);
+        }
+        Ok(times)
+    };
     let cfg = Condition::Three.config();
-    let model = gait::GaitModel::new(&cfg)?;
+    let mut plain = time_run(&cfg)?;
+    let plain_median =
+        super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut plain);
+    let mut ls = cfg.clone();
+    ls.fit.method = crate::gait::config::FitMethod::LeastSquares;
+    let mut times = time_run(&ls)?;
+    let ls_median = super::report_bench(
+        "gait condition 3, least-squares fit",
+        cfg.duration,
+        &mut times,
+    );
+    let mut cons = cfg.clone();
+    cons.fit.method = crate::gait::config::FitMethod::Constrained;
+    cons.constraints.limits.knee.y_max = 0.9;
+    let mut times = time_run(&cons)?;
+    let cons_median = super::report_bench(
+        "gait condition 3, constrained fit (knee y_max 0.9 rad)",
+        cfg.duration,
+        &mut times,
+    );
+    println!(
+        "  constrained / least-squares run time: {:.2}; constrained / eq8: {:.2}",
+        cons_median / ls_median,
+        cons_median / plain_median
+    );
+    // one constrained fit of the desired knee trajectory with its peak cut
+    let model = gait::GaitModel::new(&cons)?;
+    let d = &model.desired[1];
     let mut times = Vec::with_capacity(repeats);
-    for _ in 0..repeats {
+    for _ in 0..repeats.max(50) {
         let t0 = std::time::Instant::now();
-        let run = gait::simulate_model(&model, false);
+        let w = model.fit_fourier(1, d, std::f64::consts::PI)?;
         times.push(t0.elapsed().as_secs_f64());
-        std::hint::black_box(run);
+        std::hint::black_box(w);
     }
-    super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut times);
+    times.sort_by(f64::total_cmp);
+    println!(
+        "one constrained fit (N = 100, K = 200, 2000 samples, active limit): median {:.3} ms, min {:.3} ms",
+        times[times.len() / 2] * 1e3,
+        times[0] * 1e3
+    );
     Ok(())
 }

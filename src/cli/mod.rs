@@ -139,7 +139,7 @@ fn config_toml(system: ConfigSystem) -> String {
 }
 
 /// Print min and median wall time and the simulated-time-per-wall-time ratio.
-pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) {
+pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) -> f64 {
     times.sort_by(f64::total_cmp);
     let min = times[0];
     let median = times[times.len() / 2];
@@ -150,4 +150,5 @@ pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) {
         times.len(),
         simulated / median
     );
+    median
 }

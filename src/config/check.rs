@@ -15,6 +15,8 @@ pub enum Range {
     Above(f64),
     /// v ≥ lo
     AtLeast(f64),
+    /// v > lo, or +∞ (a limit that may be switched off)
+    AboveOrInfinite(f64),
 }
 
 impl Range {
@@ -26,6 +28,14 @@ impl Range {
             Range::Open(lo, hi) => v > lo && v < hi,
             Range::Above(lo) => v > lo && v.is_finite(),
             Range::AtLeast(lo) => v >= lo && v.is_finite(),
+            Range::AboveOrInfinite(lo) => v > lo,
+        }
+    }
+    /// The same lower bound, also allowing +∞.
+    pub fn or_infinite(self) -> Range {
+        match self {
+            Range::Above(lo) => Range::AboveOrInfinite(lo),
+            other => other,
         }
     }
     /// v > 0 (and finite).
@@ -42,6 +52,7 @@ impl fmt::Display for Range {
             Range::Open(lo, hi) => write!(f, "({lo}, {hi})"),
             Range::Above(lo) => write!(f, "> {lo}"),
             Range::AtLeast(lo) => write!(f, ">= {lo}"),
+            Range::AboveOrInfinite(lo) => write!(f, "> {lo}, or inf for no limit"),
         }
     }
 }

@@ -197,7 +197,9 @@ impl Layers {
         self.set_by
             .iter()
             .rev()
-            .find(|(k, _)| k == key || key.starts_with(&format!("{k}.")))
+            .find(|(k, _)| {
+                k == key || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+            })
             .map(|(_, o)| o.clone())
             .unwrap_or_else(|| self.base_origin.clone())
     }

@@ -37,6 +37,10 @@ pub struct GaitConfig {
     pub initial: InitialConfig,
     /// Metrics (G20).
     pub metrics: MetricsConfig,
+    /// Limits of the constrained fit (`fit.method = "constrained"`).
+    pub constraints: ConstraintsConfig,
+    /// A spasm of the human during chosen cycles.
+    pub spasm: SpasmConfig,
 }
 
 impl Default for GaitConfig {
@@ -74,6 +78,89 @@ impl Default for GaitConfig {
             desired: DesiredConfig::default(),
             initial: InitialConfig::default(),
             metrics: MetricsConfig::default(),
+            constraints: ConstraintsConfig::default(),
+            spasm: SpasmConfig::default(),
+        }
+    }
+}
+
+/// A clinician's limits on one joint for the constrained fit; `inf` (or `-inf`) = no limit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JointLimits {
+    /// Lowest reference angle y_min, rad.
+    pub y_min: f64,
+    /// Highest reference angle y_max, rad.
+    pub y_max: f64,
+    /// Highest reference speed |Ω y′|, rad/s.
+    pub v_max: f64,
+    /// Per-cycle trust region δ: largest change of any weight between cycles.
+    pub trust_region: f64,
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        JointLimits {
+            y_min: f64::NEG_INFINITY,
+            y_max: f64::INFINITY,
+            v_max: f64::INFINITY,
+            trust_region: f64::INFINITY,
+        }
+    }
+}
+
+/// The constrained fit (`MODEL.md` §1.2): least squares + λ‖D w‖² subject to per-joint limits
+/// on the periodic steady state at K phase points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConstraintsConfig {
+    /// Smoothness weight λ on the periodic second difference of the weights †.
+    pub smoothness: f64,
+    /// Phase grid points K on which the limits are imposed †.
+    pub grid: usize,
+    /// Limits per joint.
+    pub limits: JointPair<JointLimits>,
+}
+
+impl Default for ConstraintsConfig {
+    fn default() -> Self {
+        ConstraintsConfig {
+            smoothness: 1e-6,
+            grid: 200,
+            limits: JointPair {
+                hip: JointLimits::default(),
+                knee: JointLimits::default(),
+            },
+        }
+    }
+}
+
+/// A spasm (`simulate gait --spasm`): during the chosen desired-period windows the human's
+/// desired knee trajectory bulges to a larger flexion around its swing peak and the human knee
+/// stiffens.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpasmConfig {
+    /// Apply the spasm at all.
+    pub enabled: bool,
+    /// The windows (1-based, of length T_d) during which it acts.
+    pub cycles: Vec<usize>,
+    /// Extra knee flexion at the swing peak, degrees.
+    pub knee_flexion_deg: f64,
+    /// Width of the raised-cosine bulge, as a fraction of the cycle.
+    pub width: f64,
+    /// Factor on the human knee stiffness during the spasm.
+    pub stiffness_scale: f64,
+}
+
+impl Default for SpasmConfig {
+    fn default() -> Self {
+        SpasmConfig {
+            enabled: false,
+            cycles: vec![6, 7],
+            knee_flexion_deg: 30.0,
+            width: 0.3,
+            stiffness_scale: 3.0,
         }
     }
 }
@@ -144,6 +231,8 @@ pub enum FitMethod {
     Eq8,
     /// Least squares over all samples.
     LeastSquares,
+    /// Least squares with smoothness and a clinician's limits, a QP solved by clarabel.
+    Constrained,
 }
 
 /// Weight fitting (G5–G8, `MODEL.md` §1.2).
@@ -604,6 +693,46 @@ impl Validate for GaitConfig {
         c.scope("initial", |c| {
             c.int("harmonics", self.initial.harmonics as i64, 0, Some(100));
             c.range("scale", self.initial.scale, Range::AtLeast(0.0));
+        });
+        c.scope("constraints", |c| {
+            let k = &self.constraints;
+            c.range("smoothness", k.smoothness, Range::NON_NEGATIVE);
+            c.int("grid", k.grid as i64, 8, Some(100_000));
+            c.scope("limits", |c| {
+                for (name, l) in JOINTS.iter().zip(k.limits.as_array()) {
+                    c.scope(name, |c| {
+                        c.require("y_min", !l.y_min.is_nan(), l.y_min, "a number or -inf");
+                        c.require(
+                            "y_max",
+                            !l.y_max.is_nan() && l.y_max > l.y_min,
+                            l.y_max,
+                            &format!("a number above y_min = {}", l.y_min),
+                        );
+                        c.range("v_max", l.v_max, Range::Above(0.0).or_infinite());
+                        c.range(
+                            "trust_region",
+                            l.trust_region,
+                            Range::Above(0.0).or_infinite(),
+                        );
+                    });
+                }
+            });
+        });
+        c.scope("spasm", |c| {
+            let s = &self.spasm;
+            c.require(
+                "cycles",
+                s.cycles.iter().all(|&k| k >= 1),
+                format!("{:?}", s.cycles),
+                "window numbers >= 1",
+            );
+            c.range(
+                "knee_flexion_deg",
+                s.knee_flexion_deg,
+                Range::Closed(-90.0, 90.0),
+            );
+            c.range("width", s.width, Range::OpenClosed(0.0, 1.0));
+            c.range("stiffness_scale", s.stiffness_scale, Range::POSITIVE);
         });
         c.scope("metrics", |c| {
             c.scope("settle_threshold", |c| {

@@ -21,6 +21,12 @@ pub enum FitError {
     /// The normal equations are singular (samples do not cover every kernel).
     #[error("the least-squares normal equations are singular")]
     Singular,
+    /// No weights meet every limit (range of motion, speed, trust region).
+    #[error("the limits cannot all be met (infeasible constrained fit)")]
+    Infeasible,
+    /// The QP solver failed.
+    #[error("constrained fit failed: {0}")]
+    Solver(String),
 }
 
 /// [G] eq. (8): w_i = f_target(c_i)/r. `phi` ascending within one period [φ_0, φ_0 + 2π).
@@ -65,18 +71,53 @@ pub fn fit_least_squares(k: &Kernels, phi: &[f64], f: &[f64]) -> Result<Vec<f64>
     solve_normal(ata, atb)
 }
 
-/// AᵀA and Aᵀb of the least-squares problem, A[t, i] = r ψ_i(φ_t)/Σψ(φ_t).
+/// AᵀA and Aᵀb of the least-squares problem, A[t, i] = r ψ_i(φ_t)/Σψ(φ_t). Each sample touches
+/// only the 2·half_band + 1 kernels around it, so AᵀA is accumulated as a periodic band.
 pub fn normal_equations(k: &Kernels, phi: &[f64], f: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
     let n = k.n;
-    let mut ata = DMatrix::<f64>::zeros(n, n);
+    let width = (2 * k.half_band + 1).min(n);
+    // band[i * width + d] = AᵀA[i, (i + d) mod n]
+    let mut band = vec![0.0f64; n * width];
     let mut atb = DVector::<f64>::zeros(n);
-    let mut basis = Vec::new();
+    let spacing = TAU / n as f64;
+    let (sd, cd) = spacing.sin_cos();
+    let mut a = vec![0.0f64; width];
     for (&p, &ft) in phi.iter().zip(f) {
-        k.basis(p, &mut basis);
-        for &(i, a) in &basis {
-            atb[i] += a * ft;
-            for &(j, b) in &basis {
-                ata[(i, j)] += a * b;
+        // kernels lo, lo+1, …, lo+width−1 (mod n) around φ
+        let nearest = (p.rem_euclid(TAU) / spacing).round() as i64;
+        let lo = nearest - (width as i64 - 1) / 2;
+        // cos and sin of φ − c_lo, then the angle-subtraction recurrence
+        let (mut s, mut c) = (p - lo as f64 * spacing).sin_cos();
+        let mut den = 0.0;
+        for v in a.iter_mut() {
+            *v = (k.width * (c - 1.0)).exp();
+            den += *v;
+            let (sn, cn) = (s * cd - c * sd, c * cd + s * sd);
+            s = sn;
+            c = cn;
+        }
+        let scale = k.amplitude / den;
+        for v in a.iter_mut() {
+            *v *= scale;
+        }
+        let base = lo.rem_euclid(n as i64) as usize;
+        for (u, &au) in a.iter().enumerate() {
+            let i = (base + u) % n;
+            atb[i] += au * ft;
+            let row = &mut band[i * width..(i + 1) * width];
+            for (d, &av) in a[u..].iter().enumerate() {
+                row[d] += au * av;
+            }
+        }
+    }
+    let mut ata = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for d in 0..width {
+            let j = (i + d) % n;
+            let v = band[i * width + d];
+            ata[(i, j)] += v;
+            if d != 0 {
+                ata[(j, i)] += v;
             }
         }
     }

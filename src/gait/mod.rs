@@ -6,6 +6,7 @@
 
 pub mod adaptation;
 pub mod config;
+pub mod constrained;
 pub mod fitting;
 pub mod leg;
 pub mod metrics;

@@ -6,11 +6,13 @@
 
 use std::cell::Cell;
 use std::f64::consts::TAU;
+use std::sync::{Arc, OnceLock};
 
 use crate::core::{self, HybridSystem, Outcome, State, StepControl};
 
 use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
-use super::config::{FitMethod, GaitConfig, PhaseSource};
+use super::config::{FitMethod, GaitConfig, PhaseSource, SpasmConfig};
+use super::constrained::{fit_constrained, Limits, SteadyStateMap};
 use super::fitting::{fit_eq8, fit_least_squares, FitError};
 use super::leg::{Leg, Trig};
 use super::metrics::{GaitMetrics, WindowAccumulator};
@@ -79,6 +81,8 @@ pub struct GaitRun {
     pub timeseries: Option<TimeSeries>,
     /// Final weights [hip, knee].
     pub weights: [Vec<f64>; 2],
+    /// The weights after every waveform adaptation, in cycle order.
+    pub weight_history: Vec<[Vec<f64>; 2]>,
 }
 
 impl GaitRun {
@@ -106,6 +110,10 @@ pub struct GaitModel {
     b_r: [f64; 2],
     k_h: [f64; 2],
     b_h: [f64; 2],
+    /// The constrained fit's limits per joint.
+    pub limits: [Limits; 2],
+    steady_map: OnceLock<Arc<SteadyStateMap>>,
+    spasm: Option<Spasm>,
 }
 
 impl GaitModel {
@@ -117,6 +125,10 @@ impl GaitModel {
             desired[0].initial_reference(&cfg.initial, offsets[0]),
             desired[1].initial_reference(&cfg.initial, offsets[1]),
         ];
+        let spasm = cfg
+            .spasm
+            .enabled
+            .then(|| Spasm::new(&cfg.spasm, &desired[1], cfg.desired_period));
         Ok(GaitModel {
             kernels: Kernels::new(&cfg.oscillator),
             leg: Leg::new(&cfg.leg),
@@ -126,17 +138,31 @@ impl GaitModel {
             b_r: [cfg.robot.hip.damping, cfg.robot.knee.damping],
             k_h: [cfg.human.hip.stiffness, cfg.human.knee.stiffness],
             b_h: [cfg.human.hip.damping, cfg.human.knee.damping],
+            limits: [cfg.constraints.limits.hip, cfg.constraints.limits.knee].map(|l| Limits {
+                y_min: l.y_min,
+                y_max: l.y_max,
+                v_max: l.v_max,
+                delta: l.trust_region,
+            }),
+            steady_map: OnceLock::new(),
+            spasm,
             cfg: cfg.clone(),
         })
     }
 
-    /// Fit weights to phase samples of a trajectory (y, y′, y″) by the configured method.
+    /// Fit joint `j`'s weights to phase samples of a trajectory (y, y′, y″) by the configured
+    /// method. The constrained fit imposes the joint's limits at Ω = `omega`, and its trust
+    /// region around `w_prev` when given.
+    #[allow(clippy::too_many_arguments)]
     pub fn fit(
         &self,
+        j: usize,
         phi: &[f64],
         y: &[f64],
         yp: &[f64],
         ypp: &[f64],
+        omega: f64,
+        w_prev: Option<&[f64]>,
     ) -> Result<Vec<f64>, FitError> {
         let f: Vec<f64> = (0..phi.len())
             .map(|t| target_forcing(&self.cfg.oscillator, y[t], yp[t], ypp[t]))
@@ -144,16 +170,85 @@ impl GaitModel {
         match self.cfg.fit.method {
             FitMethod::Eq8 => fit_eq8(&self.kernels, phi, &f),
             FitMethod::LeastSquares => fit_least_squares(&self.kernels, phi, &f),
+            FitMethod::Constrained => fit_constrained(
+                &self.kernels,
+                self.steady_state_map(),
+                phi,
+                &f,
+                &self.limits[j],
+                omega,
+                w_prev,
+                self.cfg.constraints.smoothness,
+            ),
         }
     }
 
-    /// Weights of a Fourier trajectory, evaluated analytically on the dense phase grid.
-    pub fn fit_fourier(&self, traj: &Fourier) -> Result<Vec<f64>, FitError> {
+    /// The linear map from weights to the periodic steady state on the constraint grid.
+    pub fn steady_state_map(&self) -> &SteadyStateMap {
+        self.steady_map.get_or_init(|| {
+            SteadyStateMap::shared(
+                &self.kernels,
+                &self.cfg.oscillator,
+                self.cfg.constraints.grid,
+            )
+        })
+    }
+
+    /// Weights of joint `j`'s Fourier trajectory, evaluated analytically on the dense phase grid.
+    pub fn fit_fourier(&self, j: usize, traj: &Fourier, omega: f64) -> Result<Vec<f64>, FitError> {
         let m = self.cfg.fit.initial_grid;
-        let phi: Vec<f64> = (0..m).map(|j| j as f64 * TAU / m as f64).collect();
+        let phi: Vec<f64> = (0..m).map(|i| i as f64 * TAU / m as f64).collect();
         let e: Vec<[f64; 3]> = phi.iter().map(|&p| traj.eval(p)).collect();
         let col = |k: usize| e.iter().map(|v| v[k]).collect::<Vec<_>>();
-        self.fit(&phi, &col(0), &col(1), &col(2))
+        self.fit(j, &phi, &col(0), &col(1), &col(2), omega, None)
+    }
+}
+
+/// The spasm of [`SpasmConfig`]: a raised-cosine bulge of the desired knee flexion centred on
+/// its swing peak, with a stiffer human knee, during chosen windows of the desired period.
+#[derive(Debug, Clone)]
+struct Spasm {
+    windows: Vec<usize>,
+    period: f64,
+    amplitude: f64,
+    centre: f64,
+    half_width: f64,
+    stiffness_scale: f64,
+}
+
+impl Spasm {
+    fn new(cfg: &SpasmConfig, knee: &Fourier, period: f64) -> Self {
+        // the swing peak: the maximum of the desired knee flexion
+        let centre = (0..3600)
+            .map(|i| i as f64 * TAU / 3600.0)
+            .max_by(|a, b| knee.eval(*a)[0].total_cmp(&knee.eval(*b)[0]))
+            .unwrap_or(0.0);
+        Spasm {
+            windows: cfg.cycles.clone(),
+            period,
+            amplitude: cfg.knee_flexion_deg.to_radians(),
+            centre,
+            half_width: cfg.width * std::f64::consts::PI,
+            stiffness_scale: cfg.stiffness_scale,
+        }
+    }
+
+    /// (Δy_d, Δẏ_d) of the knee at t, if the spasm acts then.
+    #[inline]
+    fn offset(&self, t: f64) -> Option<(f64, f64)> {
+        let window = (t / self.period).floor() as usize + 1;
+        if !self.windows.contains(&window) {
+            return None;
+        }
+        let phi = TAU * t / self.period;
+        let u = (phi - self.centre + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
+        if u.abs() >= self.half_width {
+            return Some((0.0, 0.0));
+        }
+        let k = std::f64::consts::PI / self.half_width;
+        let dy = 0.5 * self.amplitude * (1.0 + (k * u).cos());
+        let dyd = -0.5 * self.amplitude * k * (k * u).sin() * TAU / self.period;
+        Some((dy, dyd))
     }
 }
 
@@ -268,6 +363,7 @@ struct GaitSim<'m> {
     diverged: bool,
     fit_failures: Vec<(usize, String)>,
     desired: DesiredSignal,
+    weight_history: Vec<[Vec<f64>; 2]>,
     /// (t, x, ẋ) of the last evaluation in `after_step`.
     cache: Cell<Option<(f64, State<N>, State<N>)>>,
 }
@@ -305,6 +401,14 @@ impl GaitSim<'_> {
             s.ydd_r[j] = omega * zd;
         }
         (s.y_d, s.yd_d) = self.desired.eval(t);
+        let mut k_h = m.k_h;
+        if let Some(sp) = &m.spasm {
+            if let Some((dy, dyd)) = sp.offset(t) {
+                s.y_d[1] += dy;
+                s.yd_d[1] += dyd;
+                k_h[1] *= sp.stiffness_scale;
+            }
+        }
         let trig = Trig::new(q);
         let h = m.leg.bias_trig(trig, qd);
         let cq2 = trig.c2;
@@ -318,7 +422,7 @@ impl GaitSim<'_> {
             // [G] eqs. (18)–(19): impedance + Coriolis/gravity compensation (+ optional M ÿ_r)
             s.tau_r[j] = m.k_r[j] * (y_r[j] - q[j]) + m.b_r[j] * (s.yd_r[j] - qd[j]) + h[j] + ff[j];
             // [G] eq. (17): the human as a spring–damper toward y_d
-            s.tau_h[j] = m.k_h[j] * (s.y_d[j] - q[j]) + m.b_h[j] * (s.yd_d[j] - qd[j]);
+            s.tau_h[j] = k_h[j] * (s.y_d[j] - q[j]) + m.b_h[j] * (s.yd_d[j] - qd[j]);
             rhs[j] = s.tau_r[j] + s.tau_h[j] - h[j] - m.leg.friction[j] * qd[j];
         }
         // [G] eq. (16)
@@ -366,9 +470,15 @@ impl GaitSim<'_> {
         let mut new = [Vec::new(), Vec::new()];
         for (j, slot) in new.iter_mut().enumerate() {
             let adapted = self.waveform.adapt(j, &self.samples, self.dt);
-            let w = self
-                .model
-                .fit(&self.samples.phi, &adapted[0], &adapted[1], &adapted[2]);
+            let w = self.model.fit(
+                j,
+                &self.samples.phi,
+                &adapted[0],
+                &adapted[1],
+                &adapted[2],
+                self.omega,
+                Some(&self.weights[j]),
+            );
             match w {
                 Ok(w) => *slot = w,
                 Err(e) => {
@@ -379,6 +489,7 @@ impl GaitSim<'_> {
         }
         self.weights = new;
         self.table.set_weights([&self.weights[0], &self.weights[1]]);
+        self.weight_history.push(self.weights.clone());
     }
 }
 
@@ -435,23 +546,37 @@ impl HybridSystem<N> for GaitSim<'_> {
     }
 }
 
-/// Simulate one run of the gait system.
+/// Simulate one run of the gait system. Fails on input that cannot be simulated: a desired
+/// trajectory CSV that cannot be read, or limits that no reference can meet (a [`ConfigError`]).
+///
+/// [`ConfigError`]: crate::config::ConfigError
 pub fn simulate(cfg: &GaitConfig, record: bool) -> anyhow::Result<GaitRun> {
     let model = GaitModel::new(cfg)?;
-    Ok(simulate_model(&model, record))
+    simulate_model(&model, record)
+}
+
+/// The weights of the initial references. An infeasible constrained fit here is a configuration
+/// error: no reference meets the limits.
+pub fn initial_weights(model: &GaitModel, omega: f64) -> anyhow::Result<[Vec<f64>; 2]> {
+    let mut out = [Vec::new(), Vec::new()];
+    for (j, slot) in out.iter_mut().enumerate() {
+        *slot = model
+            .fit_fourier(j, &model.initial[j], omega)
+            .map_err(|e| crate::config::ConfigError::Invalid {
+                origin: crate::config::Origin::Default,
+                key: format!("gait.constraints.limits.{}", super::config::JOINTS[j]),
+                message: format!("the initial reference cannot be fitted: {e}"),
+            })?;
+    }
+    Ok(out)
 }
 
 /// Simulate with a prebuilt model.
-pub fn simulate_model(model: &GaitModel, record: bool) -> GaitRun {
+pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun> {
     let cfg = &model.cfg;
     let omega0 = TAU / cfg.initial_period;
-    let mut fit_failures = Vec::new();
-    let weights = [0, 1].map(|j| {
-        model.fit_fourier(&model.initial[j]).unwrap_or_else(|e| {
-            fit_failures.push((0, e.to_string()));
-            vec![0.0; model.kernels.n]
-        })
-    });
+    let fit_failures = Vec::new();
+    let weights = initial_weights(model, omega0)?;
     let mut table = ForcingTable::new(model.kernels.clone());
     table.set_weights([&weights[0], &weights[1]]);
     let n_steps = (cfg.duration / cfg.dt).round() as usize;
@@ -474,6 +599,7 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> GaitRun {
         fit_failures,
         desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
         cache: Cell::new(None),
+        weight_history: Vec::new(),
     };
     // Start on the trajectory: oscillator at (y_r(0), y_r′(0)), leg at (y_r(0), ẏ_r(0)).
     let mut x0 = State::<N>::zeros();
@@ -503,9 +629,10 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> GaitRun {
         sim.fit_failures.clone(),
         sim.omega,
     );
-    GaitRun {
+    Ok(GaitRun {
         metrics,
         timeseries: sim.series,
         weights: sim.weights,
-    }
+        weight_history: sim.weight_history,
+    })
 }

@@ -1,14 +1,21 @@
-//! Active body-weight support [B] (Yu et al., 2016) — placeholder until the BWS system lands.
+//! Active body-weight support [B] (Yu, Yang, Sun, Zou, Wang, 2016): a single-rope gravity
+//! offloading system with a gantry that follows the patient, a series-elastic unit (electric
+//! cylinder, two springs, plate 2 on a 2:1 rope) that regulates the rope force, and a winch that
+//! keeps plate 2 centred; three sliding-mode controllers, safety limits and the scenarios of
+//! [B] §4. Equations: `MODEL.md` §2 (plant, reconstructed) and §3 (controllers).
 
-use serde::{Deserialize, Serialize};
+pub mod config;
+pub mod controllers;
+pub mod filter;
+pub mod friction;
+pub mod metrics;
+pub mod plant;
+pub mod safety;
+pub mod scenario;
+pub mod simulation;
 
-use crate::config::{Checker, Validate};
-
-/// Configuration of the body-weight support (filled in by the BWS system).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BwsConfig {}
-
-impl Validate for BwsConfig {
-    fn validate(&self, _c: &mut Checker) {}
-}
+pub use config::{BwsConfig, ScenarioKind};
+pub use metrics::{BwsMetrics, Saturation, Status};
+pub use safety::{Event, EventKind};
+pub use scenario::CsvError;
+pub use simulation::{simulate, BwsRun, BwsSeries};

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+pub mod bws;
+
 use crate::config::{Config, ConfigError, Layers, Origin};
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
@@ -21,6 +23,30 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
+    /// Simulate one system and write its time series and metrics.
+    Simulate {
+        #[command(subcommand)]
+        command: SimulateCommand,
+    },
+    /// Time a system's main scenario (several repetitions, recording off).
+    Bench {
+        #[command(subcommand)]
+        target: BenchTarget,
+    },
+}
+
+/// The systems `simulate` can run.
+#[derive(Debug, Subcommand)]
+pub enum SimulateCommand {
+    /// Active body-weight support [B].
+    Bws(bws::BwsArgs),
+}
+
+/// The systems `bench` can time.
+#[derive(Debug, Subcommand)]
+pub enum BenchTarget {
+    /// The BWS walking scenario (25 s simulated).
+    Bws(bws::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -78,6 +104,12 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
+        Command::Simulate { command } => match command {
+            SimulateCommand::Bws(args) => bws::simulate(&args),
+        },
+        Command::Bench { target } => match target {
+            BenchTarget::Bws(args) => bws::bench(&args),
+        },
     }
 }
 

@@ -1,0 +1,145 @@
+//! Plate-2 position controller of the winch, [B] §3.3 (A22–A28), `MODEL.md` §3: a slow,
+//! integral-dominant PID keeps plate 2 at x_r,d = s0 by reeling rope in or out; a sliding mode
+//! on the winch angle tracks the filtered reference.
+//!
+//! e_r = x_r,d − x_r (with an optional deadband d),
+//! θ_d2 = −(2/k_r)(K_pX e_r + K_iX ∫e_r − K_dX ẋ_r) → 2nd-order filter → (θ_d2, θ̇_d2, θ̈_d2),
+//! e_θ = θ_d2 − θ2, r2 = ė_θ + λ2 e_θ,
+//! τ_m2 = J_m2 θ̈_d2 + J_m2 λ2 ė_θ + c_m2 θ̇2 + [(r/(j2η2)) F_r] + ρ2 sw(r2) + k_r2 r2.
+//! [B]'s A25/A26 print λ2 ė_θ without J_m2 — a typo (taken literally the winch saturates 97 % of
+//! the time at 5 kHz); it is corrected here in both bound modes. "Compensated": bracket included,
+//! ρ2 = (r/(j2η2))(ΔF_rmax + f_vmax); "literal" (A26/A28): no bracket,
+//! ρ2 = (r/(j2η2))(F_rmax + f_vmax).
+
+use super::switching;
+use crate::bws::config::{Bounds, Switching};
+use crate::bws::filter::ReferenceFilter;
+
+/// Gains, model constants and the state of the plate-2 position loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatePositionController {
+    /// Plate-2 set point x_r,d = s0, m.
+    pub setpoint: f64,
+    /// K_pX.
+    pub k_p: f64,
+    /// K_iX, 1/s.
+    pub k_i: f64,
+    /// K_dX, s.
+    pub k_d: f64,
+    /// Deadband d on e_r, m.
+    pub deadband: f64,
+    /// λ2, 1/s.
+    pub lambda: f64,
+    /// k_r2, N·m·s/rad.
+    pub k_r: f64,
+    /// Φ2, rad/s.
+    pub phi: f64,
+    /// ΔF_rmax, N.
+    pub delta_f_rmax: f64,
+    /// F_rmax, N.
+    pub f_rmax: f64,
+    /// f_vmax, N.
+    pub f_vmax: f64,
+    /// k_r = r/j2, m/rad.
+    pub rope_ratio: f64,
+    /// r/(j2 η2), m/rad.
+    pub winch_gain: f64,
+    /// J_m2, kg·m².
+    pub j_m2: f64,
+    /// c_m2, N·m·s/rad.
+    pub c_m2: f64,
+    /// Compensated or literal ρ2.
+    pub bounds: Bounds,
+    /// Switching function.
+    pub switching: Switching,
+    /// Reference filter of θ_d2.
+    pub filter: ReferenceFilter,
+    /// ∫e_r, m·s.
+    pub integral: f64,
+}
+
+impl Default for PlatePositionController {
+    /// The `MODEL.md` defaults with the default winch.
+    fn default() -> Self {
+        PlatePositionController {
+            setpoint: 0.20,
+            k_p: 0.0,
+            k_i: 15.0,
+            k_d: 0.0,
+            deadband: 0.0,
+            lambda: 30.0,
+            k_r: 0.03,
+            phi: 2.0,
+            delta_f_rmax: 20.0,
+            f_rmax: 800.0,
+            f_vmax: 10.0,
+            rope_ratio: 0.03 / 10.0,
+            winch_gain: 0.03 / (10.0 * 0.9),
+            j_m2: 1.2e-4,
+            c_m2: 1e-3,
+            bounds: Bounds::Compensated,
+            switching: Switching::BoundaryLayer,
+            filter: ReferenceFilter::new(80.0),
+            integral: 0.0,
+        }
+    }
+}
+
+/// What the position loop measures.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlatePositionMeasurement {
+    /// Plate-2 position x_r, m.
+    pub x_r: f64,
+    /// Plate-2 velocity ẋ_r, m/s.
+    pub xd_r: f64,
+    /// Winch angle θ2, rad.
+    pub theta2: f64,
+    /// Winch speed θ̇2, rad/s.
+    pub theta2_d: f64,
+    /// Rope force F_r, N.
+    pub f_r: f64,
+}
+
+impl PlatePositionController {
+    /// Back to rest: integrator and reference filter cleared.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.filter.reset();
+    }
+
+    /// ρ2, N·m.
+    #[inline]
+    pub fn rho(&self) -> f64 {
+        match self.bounds {
+            Bounds::Compensated => self.winch_gain * (self.delta_f_rmax + self.f_vmax),
+            Bounds::Literal => self.winch_gain * (self.f_rmax + self.f_vmax), // (A28)
+        }
+    }
+
+    /// One control tick of length `dt`: the commanded winch torque τ_m2, N·m.
+    #[inline]
+    pub fn update(&mut self, dt: f64, m: &PlatePositionMeasurement) -> f64 {
+        let mut e_r = self.setpoint - m.x_r; // (A22) e_r = x_r,d − x_r
+        if self.deadband > 0.0 {
+            e_r = if e_r.abs() < self.deadband {
+                0.0
+            } else {
+                e_r - self.deadband * e_r.signum()
+            };
+        }
+        self.integral += e_r * dt;
+        // θ_d2 = −(2/k_r)(K_pX e_r + K_iX ∫e_r − K_dX ẋ_r): positive e_r pays rope out.
+        let theta_d = -(2.0 / self.rope_ratio)
+            * (self.k_p * e_r + self.k_i * self.integral - self.k_d * m.xd_r);
+        let (th_d, thd_d, thdd_d) = self.filter.update(dt, theta_d);
+        let e = th_d - m.theta2; // e_θ
+        let ed = thd_d - m.theta2_d;
+        let r2 = ed + self.lambda * e; // r2 = ė_θ + λ2 e_θ
+                                       // (A25) with J_m2 restored on λ2 ė_θ (typo in [B]).
+        let mut tau = self.j_m2 * thdd_d + self.j_m2 * self.lambda * ed + self.c_m2 * m.theta2_d;
+        if self.bounds == Bounds::Compensated {
+            tau += self.winch_gain * m.f_r; // [(r/(j2η2)) F_r]
+        }
+        tau + self.rho() * switching(self.switching, r2, self.phi) + self.k_r * r2
+    }
+}

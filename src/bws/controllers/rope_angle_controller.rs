@@ -1,0 +1,96 @@
+//! Rope-angle sliding-mode controller of the gantry, [B] (A1–A8), `MODEL.md` §3: the gantry
+//! follows the patient so that the rope stays vertical.
+//!
+//! e_x = x_p − x, r3 = ė_x + λ3 e_x,
+//! τ_m3 = ε ẍ_p + λ3 ε ė_x + (c_m3/R) ẋ + ρ3 sw(r3) + k_r3 r3,
+//! ρ3 = |φ (F_r + ΔF_rmax) sin θ_x| + |φ f_hmax|, φ = R.
+
+use super::switching;
+use crate::bws::config::Switching;
+
+/// Gains and model constants of the rope-angle loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RopeAngleController {
+    /// λ3, 1/s.
+    pub lambda: f64,
+    /// k_r3, N·m·s/m.
+    pub k_r: f64,
+    /// Φ3, m/s.
+    pub phi: f64,
+    /// ΔF_rmax, N.
+    pub delta_f_rmax: f64,
+    /// f_hmax, N.
+    pub f_hmax: f64,
+    /// ε = J_m3/R + M R, kg·m.
+    pub epsilon: f64,
+    /// R (= φ), m.
+    pub radius: f64,
+    /// c_m3, N·m·s/rad.
+    pub c_m3: f64,
+    /// ε ẍ_p feed-forward on.
+    pub feedforward: bool,
+    /// Switching function.
+    pub switching: Switching,
+}
+
+impl Default for RopeAngleController {
+    /// The `MODEL.md` defaults with the default gantry (ε = 0.4075 kg·m, R = 0.02 m).
+    fn default() -> Self {
+        RopeAngleController {
+            lambda: 20.0,
+            k_r: 40.0,
+            phi: 0.01,
+            delta_f_rmax: 20.0,
+            f_hmax: 30.0,
+            epsilon: 1.5e-4 / 0.02 + 20.0 * 0.02,
+            radius: 0.02,
+            c_m3: 1e-3,
+            feedforward: true,
+            switching: Switching::BoundaryLayer,
+        }
+    }
+}
+
+/// What the rope-angle loop measures.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RopeAngleMeasurement {
+    /// Patient position, velocity, acceleration along x.
+    pub x_p: f64,
+    /// ẋ_p, m/s.
+    pub xd_p: f64,
+    /// ẍ_p, m/s².
+    pub xdd_p: f64,
+    /// Gantry position x, m.
+    pub x: f64,
+    /// Gantry velocity ẋ, m/s.
+    pub xd: f64,
+    /// Rope force F_r, N.
+    pub f_r: f64,
+    /// sin θ_x.
+    pub sin_theta: f64,
+}
+
+impl RopeAngleController {
+    /// The loop has no internal state.
+    pub fn reset(&mut self) {}
+
+    /// The commanded gantry torque τ_m3, N·m (before saturation).
+    #[inline]
+    pub fn update(&mut self, _dt: f64, m: &RopeAngleMeasurement) -> f64 {
+        let e = m.x_p - m.x; // (A1) e_x
+        let ed = m.xd_p - m.xd;
+        let r3 = ed + self.lambda * e; // (A2) r3 = ė_x + λ3 e_x
+        let rho = (self.radius * (m.f_r + self.delta_f_rmax) * m.sin_theta).abs()
+            + (self.radius * self.f_hmax).abs(); // (A8) ρ3
+        let ff = if self.feedforward {
+            self.epsilon * m.xdd_p
+        } else {
+            0.0
+        };
+        // (A7) τ_m3 = ε ẍ_p + λ3 ε ė_x + (c_m3/R) ẋ + ρ3 sw(r3) + k_r3 r3
+        ff + self.lambda * self.epsilon * ed
+            + (self.c_m3 / self.radius) * m.xd
+            + rho * switching(self.switching, r3, self.phi)
+            + self.k_r * r3
+    }
+}

@@ -1,0 +1,185 @@
+//! Rope-force controller, [B] §3.2 (A14–A21), `MODEL.md` §3: an outer PID on the rope force
+//! gives the desired spring force F_sd; an inner sliding mode on the spring deformation Δs drives
+//! the electric cylinder (plate 1).
+//!
+//! F_r,d = F_d / cos θ_x (B14), e_F = F_r,d − F_r,
+//! F_sd = F_r,d + K_pF e_F + K_iF ∫e_F + K_dF ė_F  (integral term clamped, ė_F low-passed),
+//! Δs_d = F_sd / K_s1 → 2nd-order filter → (Δs_d, Δṡ_d, Δs̈_d),
+//! e_s = Δs_d − Δs, r1 = ė_s + λ1 e_s,
+//! τ_m1 = σΔs̈_d + λ1σΔṡ_d + λ1σ(ẋ_r − ẋ_l) − 2σF_r/m_r + c_m1βẋ_l + [(2σ/m_r + 2α) F_s]
+//!        + ρ1 sw(r1) + k_r1 r1.
+//! "Compensated" bounds include the bracket with F_s = K_s1 Δs (measured) and
+//! ρ1 = (2σ/m_r + 2α)·u·|K_s1 Δs| + σ f_rmax/m_r + α f_lmax; "literal" (A21) omits the bracket and
+//! uses ρ1 = (2σ/m_r + 2α) F_smax + σ f_rmax/m_r + α f_lmax.
+
+use super::switching;
+use crate::bws::config::{Bounds, Switching};
+use crate::bws::filter::ReferenceFilter;
+
+/// Gains, model constants and the state of the force loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RopeForceController {
+    /// K_pF.
+    pub k_p: f64,
+    /// K_iF, 1/s.
+    pub k_i: f64,
+    /// K_dF, s.
+    pub k_d: f64,
+    /// Clamp of K_iF ∫e_F, N.
+    pub integral_limit: f64,
+    /// Cut-off of the derivative low-pass, rad/s.
+    pub derivative_cutoff: f64,
+    /// λ1, 1/s.
+    pub lambda: f64,
+    /// k_r1, N·m·s/m.
+    pub k_r: f64,
+    /// Φ1, m/s.
+    pub phi: f64,
+    /// F_smax, N.
+    pub f_smax: f64,
+    /// f_rmax, N.
+    pub f_rmax: f64,
+    /// f_lmax, N.
+    pub f_lmax: f64,
+    /// Relative spring uncertainty of the compensated ρ1.
+    pub spring_uncertainty: f64,
+    /// K_s1, N/m.
+    pub k_s1: f64,
+    /// σ, kg·m.
+    pub sigma: f64,
+    /// α, m/rad.
+    pub alpha: f64,
+    /// β, rad/m.
+    pub beta: f64,
+    /// m_r, kg.
+    pub m_r: f64,
+    /// c_m1, N·m·s/rad.
+    pub c_m1: f64,
+    /// Compensated or literal ρ1.
+    pub bounds: Bounds,
+    /// Switching function.
+    pub switching: Switching,
+    /// Reference filter of Δs_d.
+    pub filter: ReferenceFilter,
+    /// ∫e_F, N·s.
+    pub integral: f64,
+    /// Low-passed ė_F, N/s.
+    pub derivative: f64,
+    /// e_F of the previous tick (None before the first).
+    pub last_error: Option<f64>,
+}
+
+impl Default for RopeForceController {
+    /// The `MODEL.md` defaults with the default series-elastic unit.
+    fn default() -> Self {
+        let lead = 0.010;
+        let alpha = lead / (std::f64::consts::TAU * 0.9);
+        let beta = std::f64::consts::TAU / lead;
+        RopeForceController {
+            k_p: 0.3,
+            k_i: 40.0,
+            k_d: 0.008,
+            integral_limit: 100.0,
+            derivative_cutoff: 300.0,
+            lambda: 60.0,
+            k_r: 25.0,
+            phi: 0.05,
+            f_smax: 800.0,
+            f_rmax: 10.0,
+            f_lmax: 20.0,
+            spring_uncertainty: 0.05,
+            k_s1: 10_000.0,
+            sigma: alpha * 1.0 + 4e-5 * beta,
+            alpha,
+            beta,
+            m_r: 1.0,
+            c_m1: 1e-3,
+            bounds: Bounds::Compensated,
+            switching: Switching::BoundaryLayer,
+            filter: ReferenceFilter::new(1000.0),
+            integral: 0.0,
+            derivative: 0.0,
+            last_error: None,
+        }
+    }
+}
+
+/// What the force loop measures.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RopeForceMeasurement {
+    /// Desired vertical force F_d (after the safety clamp), N.
+    pub f_d: f64,
+    /// cos θ_x.
+    pub cos_theta: f64,
+    /// Rope force F_r, N.
+    pub f_r: f64,
+    /// Spring compression Δs, m.
+    pub ds: f64,
+    /// Plate-1 velocity ẋ_l, m/s.
+    pub xd_l: f64,
+    /// Plate-2 velocity ẋ_r, m/s.
+    pub xd_r: f64,
+}
+
+impl RopeForceController {
+    /// Back to rest: integrator, derivative and reference filter cleared.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.derivative = 0.0;
+        self.last_error = None;
+        self.filter.reset();
+    }
+
+    /// The coefficient (2σ/m_r + 2α) of F_s in (A17).
+    #[inline]
+    fn spring_coefficient(&self) -> f64 {
+        2.0 * self.sigma / self.m_r + 2.0 * self.alpha
+    }
+
+    /// ρ1 for the measured spring compression `ds`, N·m.
+    #[inline]
+    pub fn rho(&self, ds: f64) -> f64 {
+        let friction = self.sigma * self.f_rmax / self.m_r + self.alpha * self.f_lmax;
+        match self.bounds {
+            Bounds::Compensated => {
+                self.spring_coefficient() * self.spring_uncertainty * (self.k_s1 * ds).abs()
+                    + friction
+            }
+            Bounds::Literal => self.spring_coefficient() * self.f_smax + friction, // (A21)
+        }
+    }
+
+    /// One control tick of length `dt`: the commanded cylinder torque τ_m1, N·m.
+    #[inline]
+    pub fn update(&mut self, dt: f64, m: &RopeForceMeasurement) -> f64 {
+        // Outer PID on the rope force, §3.2.
+        let f_rd = m.f_d / m.cos_theta; // (B14) F_r,d = F_d / cos θ_x
+        let e = f_rd - m.f_r; // e_F
+        if self.k_i > 0.0 {
+            let lim = self.integral_limit / self.k_i;
+            self.integral = (self.integral + e * dt).clamp(-lim, lim); // K_iF ∫e_F within ±limit
+        }
+        if let Some(prev) = self.last_error {
+            let a = (self.derivative_cutoff * dt).min(1.0);
+            self.derivative += a * ((e - prev) / dt - self.derivative); // low-passed backward difference
+        }
+        self.last_error = Some(e);
+        let f_sd = f_rd + self.k_p * e + self.k_i * self.integral + self.k_d * self.derivative;
+
+        // Reference Δs_d = F_sd / K_s1 through the 2nd-order filter.
+        let (ds_d, dsd_d, dsdd_d) = self.filter.update(dt, f_sd / self.k_s1);
+
+        // Inner sliding mode on the spring deformation (A14–A21).
+        let dsd = m.xd_l - m.xd_r; // Δṡ = ẋ_l − ẋ_r
+        let e_s = ds_d - m.ds;
+        let r1 = (dsd_d - dsd) + self.lambda * e_s; // r1 = ė_s + λ1 e_s
+        let s = self.sigma;
+        let mut tau = s * dsdd_d + self.lambda * s * dsd_d + self.lambda * s * (m.xd_r - m.xd_l)
+            - 2.0 * s * m.f_r / self.m_r
+            + self.c_m1 * self.beta * m.xd_l; // (A17)
+        if self.bounds == Bounds::Compensated {
+            tau += self.spring_coefficient() * self.k_s1 * m.ds; // [(2σ/m_r + 2α) F_s], F_s = K_s1 Δs
+        }
+        tau + self.rho(m.ds) * switching(self.switching, r1, self.phi) + self.k_r * r1
+    }
+}

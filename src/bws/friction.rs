@@ -1,0 +1,91 @@
+//! Friction of the four moving bodies (gantry, plate 1, plate 2, rope), [B] (B15) with the
+//! stiction clamp of `MODEL.md` §2.
+//!
+//! d(v) = z sgn(v) + k v,  d_a = d + (sat(T, F_st) − d) exp(−(v/l)²), where T is the net
+//! non-friction force on the body. At v = 0 the friction equals sat(T, F_st): a resting body stays
+//! at rest until |T| exceeds the stiction level, then breaks away (the clamp is rehabtune's
+//! reconstruction; literally (B15) never lets a resting body break away).
+
+use super::config::FrictionConfig;
+
+/// The friction law of one body, plain data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Coulomb level z, N.
+    pub coulomb: f64,
+    /// Viscous coefficient k, N·s/m.
+    pub viscous: f64,
+    /// 1/l², (s/m)².
+    inv_l2: f64,
+    /// Stiction level F_st, N.
+    pub stiction: f64,
+}
+
+impl Friction {
+    /// From its configuration.
+    pub fn new(c: &FrictionConfig) -> Self {
+        Friction {
+            coulomb: c.coulomb,
+            viscous: c.viscous,
+            inv_l2: 1.0 / (c.stribeck_velocity * c.stribeck_velocity),
+            stiction: c.stiction,
+        }
+    }
+
+    /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
+    /// acting on the body. [B] (B15) with the stiction clamp.
+    #[inline]
+    pub fn force(&self, v: f64, t: f64) -> f64 {
+        let sgn = if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let d = self.coulomb * sgn + self.viscous * v; // (B15) d(v) = z sgn(v) + k v
+        let q = v * v * self.inv_l2;
+        if q > 60.0 {
+            // exp(−60) ≈ 1e-26: the Stribeck term is gone.
+            return d;
+        }
+        let clamp = t.clamp(-self.stiction, self.stiction); // sat(T, F_st)
+        d + (clamp - d) * (-q).exp() // (B15) d_a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f() -> Friction {
+        Friction::new(&FrictionConfig {
+            coulomb: 2.5,
+            viscous: 5.0,
+            stribeck_velocity: 1e-3,
+            stiction: 3.0,
+        })
+    }
+
+    #[test]
+    fn at_rest_friction_balances_the_net_force_up_to_stiction() {
+        assert_eq!(f().force(0.0, 2.0), 2.0);
+        assert_eq!(f().force(0.0, -2.9), -2.9);
+        assert_eq!(f().force(0.0, 10.0), 3.0);
+    }
+
+    #[test]
+    fn sliding_friction_is_coulomb_plus_viscous() {
+        // v = 0.1 m/s ≫ l: d = 2.5 + 5·0.1, independent of T (tolerance 1e-12 N).
+        assert!((f().force(0.1, 100.0) - 3.0).abs() < 1e-12);
+        assert!((f().force(-0.1, 0.0) + 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn continuous_through_zero_velocity() {
+        // Within 1e-9 m/s of rest the force differs from the resting value by < 1e-6 N.
+        let r = f().force(0.0, 1.0);
+        assert!((f().force(1e-9, 1.0) - r).abs() < 1e-6);
+        assert!((f().force(-1e-9, 1.0) - r).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,384 @@
+//! The scenarios of [B] §4.1 (`MODEL.md` §3 "Scenarios"): the patient's prescribed motion
+//! (x_p, z_p and their derivatives) after a pretension of F_d from a just-taut rope.
+//!
+//! - step: the pretension alone, patient at rest;
+//! - squat: linear ramps down Δz, hold, up, hold;
+//! - walk: τ = t − t_pre, s(u) = 3u² − 2u³ (u = τ/onset, clamped to [0, 1]; raw onset: s = 1),
+//!   x_p = s·(v τ + A sin 2πfτ), z_p = z_p0 + s·B sin 2πfτ, derivatives by the product rule;
+//! - csv: t (from the end of pretension), x_p, z_p, linearly interpolated; velocity and
+//!   acceleration by finite differences, held at the ends.
+
+use std::path::Path;
+
+use super::config::{BwsConfig, ScenarioKind, SquatConfig, WalkConfig};
+
+/// The patient's motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PatientSample {
+    /// x_p, m.
+    pub x: f64,
+    /// ẋ_p, m/s.
+    pub xd: f64,
+    /// ẍ_p, m/s².
+    pub xdd: f64,
+    /// z_p, m.
+    pub z: f64,
+    /// ż_p, m/s.
+    pub zd: f64,
+}
+
+/// A CSV patient motion could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum CsvError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A line is malformed.
+    #[error("{path}:{line}: {message}")]
+    Line {
+        /// The file.
+        path: String,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// Too few samples.
+    #[error("{path}: needs at least 2 samples of t, x_p, z_p, found {found}")]
+    TooShort {
+        /// The file.
+        path: String,
+        /// Samples found.
+        found: usize,
+    },
+}
+
+/// Tabulated motion with per-sample velocity and acceleration.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Tabulated {
+    t: Vec<f64>,
+    x: Vec<f64>,
+    xd: Vec<f64>,
+    xdd: Vec<f64>,
+    z: Vec<f64>,
+    zd: Vec<f64>,
+}
+
+impl Tabulated {
+    /// From samples (t strictly increasing, at least 2).
+    pub fn new(t: Vec<f64>, x: Vec<f64>, z: Vec<f64>) -> Self {
+        let n = t.len();
+        let diff = |v: &[f64]| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    let (a, b) = if i == 0 {
+                        (0, 1)
+                    } else if i == n - 1 {
+                        (n - 2, n - 1)
+                    } else {
+                        (i - 1, i + 1)
+                    };
+                    (v[b] - v[a]) / (t[b] - t[a])
+                })
+                .collect()
+        };
+        let xd = diff(&x);
+        let xdd = diff(&xd);
+        let zd = diff(&z);
+        Tabulated {
+            t,
+            x,
+            xd,
+            xdd,
+            z,
+            zd,
+        }
+    }
+
+    /// Read `t, x_p, z_p` rows (comma-separated; a non-numeric first line is a header).
+    pub fn read(path: &str) -> Result<Self, CsvError> {
+        let text = std::fs::read_to_string(Path::new(path)).map_err(|source| CsvError::Io {
+            path: path.to_string(),
+            source,
+        })?;
+        let (mut t, mut x, mut z) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            let nums: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+            let err = |message: String| CsvError::Line {
+                path: path.to_string(),
+                line: i + 1,
+                message,
+            };
+            let nums = match nums {
+                Ok(v) => v,
+                Err(_) if t.is_empty() && i == 0 => continue, // header
+                Err(_) => return Err(err(format!("not three numbers: {line:?}"))),
+            };
+            if nums.len() != 3 {
+                return Err(err(format!(
+                    "expected 3 columns t, x_p, z_p, found {}",
+                    nums.len()
+                )));
+            }
+            if !nums.iter().all(|v| v.is_finite()) {
+                return Err(err("non-finite value".into()));
+            }
+            if let Some(&last) = t.last() {
+                if nums[0] <= last {
+                    return Err(err(format!("t = {} does not increase", nums[0])));
+                }
+            }
+            t.push(nums[0]);
+            x.push(nums[1]);
+            z.push(nums[2]);
+        }
+        if t.len() < 2 {
+            return Err(CsvError::TooShort {
+                path: path.to_string(),
+                found: t.len(),
+            });
+        }
+        Ok(Self::new(t, x, z))
+    }
+
+    fn locate(&self, tau: f64) -> (usize, f64) {
+        let n = self.t.len();
+        if tau <= self.t[0] {
+            return (0, 0.0);
+        }
+        if tau >= self.t[n - 1] {
+            return (n - 2, 1.0);
+        }
+        let i = self.t.partition_point(|&v| v <= tau) - 1;
+        (i, (tau - self.t[i]) / (self.t[i + 1] - self.t[i]))
+    }
+
+    fn lerp(v: &[f64], i: usize, w: f64) -> f64 {
+        v[i] + w * (v[i + 1] - v[i])
+    }
+
+    /// Duration from the first to the last sample, s.
+    pub fn end(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+
+    fn position(&self, tau: f64) -> (f64, f64) {
+        let (i, w) = self.locate(tau);
+        (Self::lerp(&self.x, i, w), Self::lerp(&self.z, i, w))
+    }
+
+    fn sample(&self, tau: f64) -> PatientSample {
+        let (i, w) = self.locate(tau);
+        let inside = tau > self.t[0] && tau < self.end();
+        PatientSample {
+            x: Self::lerp(&self.x, i, w),
+            xd: if inside {
+                Self::lerp(&self.xd, i, w)
+            } else {
+                0.0
+            },
+            xdd: if inside {
+                Self::lerp(&self.xdd, i, w)
+            } else {
+                0.0
+            },
+            z: Self::lerp(&self.z, i, w),
+            zd: if inside {
+                Self::lerp(&self.zd, i, w)
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// A patient motion: plain data, evaluated as a pure function of time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    /// At rest.
+    Rest,
+    /// Squat ramps.
+    Squat(SquatConfig),
+    /// Walking.
+    Walk(WalkConfig),
+    /// From a CSV.
+    Tabulated(Tabulated),
+}
+
+/// The scenario: pretension, then a motion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Pretension duration t_pre, s.
+    pub pretension: f64,
+    /// Initial patient height z_p0, m.
+    pub z0: f64,
+    /// The motion after pretension.
+    pub motion: Motion,
+    /// Total simulated duration, s.
+    pub duration: f64,
+}
+
+impl Scenario {
+    /// Build the scenario of `cfg` (reads the CSV if any).
+    pub fn new(cfg: &BwsConfig) -> Result<Self, CsvError> {
+        let s = &cfg.scenario;
+        let motion = match s.kind {
+            ScenarioKind::Step => Motion::Rest,
+            ScenarioKind::Squat => Motion::Squat(s.squat),
+            ScenarioKind::Walk => Motion::Walk(s.walk),
+            ScenarioKind::Csv => Motion::Tabulated(Tabulated::read(&s.csv.path)?),
+        };
+        let duration = match &motion {
+            Motion::Tabulated(tab) => s.pretension + tab.end().max(0.0),
+            _ => cfg.duration(),
+        };
+        Ok(Scenario {
+            pretension: s.pretension,
+            z0: cfg.patient.z0,
+            motion,
+            duration,
+        })
+    }
+
+    /// Patient position (x_p, z_p) at time `t` (the plant needs no more).
+    #[inline]
+    pub fn position(&self, t: f64) -> (f64, f64) {
+        let tau = t - self.pretension;
+        match &self.motion {
+            Motion::Tabulated(tab) => tab.position(tau),
+            _ if tau <= 0.0 => (0.0, self.z0),
+            Motion::Rest => (0.0, self.z0),
+            Motion::Squat(q) => (0.0, self.z0 + squat(q, tau).0),
+            Motion::Walk(w) => walk_position(w, tau, self.z0),
+        }
+    }
+
+    /// Patient position, velocity and acceleration at time `t`.
+    pub fn sample(&self, t: f64) -> PatientSample {
+        let tau = t - self.pretension;
+        match &self.motion {
+            Motion::Tabulated(tab) => tab.sample(tau),
+            _ if tau <= 0.0 => PatientSample {
+                z: self.z0,
+                ..Default::default()
+            },
+            Motion::Rest => PatientSample {
+                z: self.z0,
+                ..Default::default()
+            },
+            Motion::Squat(q) => {
+                let (dz, zd) = squat(q, tau);
+                PatientSample {
+                    z: self.z0 + dz,
+                    zd,
+                    ..Default::default()
+                }
+            }
+            Motion::Walk(w) => {
+                let mut s = walk(w, tau);
+                s.z += self.z0;
+                s
+            }
+        }
+    }
+}
+
+/// Squat height change and its rate at τ after pretension: linear ramps.
+fn squat(q: &SquatConfig, tau: f64) -> (f64, f64) {
+    let v_down = q.depth / q.down;
+    let v_up = q.depth / q.up;
+    let t1 = q.down;
+    let t2 = t1 + q.hold;
+    let t3 = t2 + q.up;
+    if tau < t1 {
+        (-v_down * tau, -v_down)
+    } else if tau < t2 {
+        (-q.depth, 0.0)
+    } else if tau < t3 {
+        (-q.depth + v_up * (tau - t2), v_up)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// Walking position (x_p, z_p) at τ ≥ 0 after pretension (no derivatives: the plant's input).
+#[inline]
+fn walk_position(w: &WalkConfig, tau: f64, z0: f64) -> (f64, f64) {
+    let s = if w.smooth_onset && tau < w.onset {
+        let u = tau / w.onset;
+        u * u * (3.0 - 2.0 * u) // s(u) = 3u² − 2u³
+    } else {
+        1.0
+    };
+    let sn = (std::f64::consts::TAU * w.frequency * tau).sin();
+    (
+        s * (w.speed * tau + w.sway_amplitude * sn),
+        z0 + s * w.bob_amplitude * sn,
+    )
+}
+
+/// Walking offsets (z relative to z_p0) at τ ≥ 0 after pretension.
+#[inline]
+fn walk(w: &WalkConfig, tau: f64) -> PatientSample {
+    // Smooth onset s(u) = 3u² − 2u³ with its τ-derivatives; raw onset s = 1.
+    let (s, sd, sdd) = if w.smooth_onset && tau < w.onset {
+        let u = tau / w.onset;
+        (
+            u * u * (3.0 - 2.0 * u),
+            6.0 * u * (1.0 - u) / w.onset,
+            (6.0 - 12.0 * u) / (w.onset * w.onset),
+        )
+    } else {
+        (1.0, 0.0, 0.0)
+    };
+    let om = std::f64::consts::TAU * w.frequency;
+    let (sn, cs) = (om * tau).sin_cos();
+    let g = w.speed * tau + w.sway_amplitude * sn; // v τ + A sin ωτ
+    let gd = w.speed + w.sway_amplitude * om * cs;
+    let gdd = -w.sway_amplitude * om * om * sn;
+    let b = w.bob_amplitude * sn;
+    let bd = w.bob_amplitude * om * cs;
+    PatientSample {
+        x: s * g,
+        xd: sd * g + s * gd,
+        xdd: sdd * g + 2.0 * sd * gd + s * gdd,
+        z: s * b,
+        zd: sd * b + s * bd,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn walk_derivatives_match_finite_differences() {
+        // Central differences with h = 1e-5 s agree with the product rule to 1e-5 (m/s, m/s²).
+        let cfg = {
+            let mut c = BwsConfig::default();
+            c.scenario.kind = ScenarioKind::Walk;
+            c
+        };
+        let sc = Scenario::new(&cfg).unwrap();
+        let h = 1e-5;
+        for &t in &[5.1, 5.3, 5.45, 6.0, 9.7] {
+            let s = sc.sample(t);
+            let (xp, _) = sc.position(t + h);
+            let (xm, _) = sc.position(t - h);
+            assert!(((xp - xm) / (2.0 * h) - s.xd).abs() < 1e-5);
+            let vp = sc.sample(t + h).xd;
+            let vm = sc.sample(t - h).xd;
+            assert!(((vp - vm) / (2.0 * h) - s.xdd).abs() < 1e-4);
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! `rehabtune simulate bws` and `rehabtune bench bws`: the body-weight support [B] from the
+//! command line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::{Args, ValueEnum};
+
+use super::ConfigArgs;
+use crate::bws::{simulate as simulate_bws, BwsConfig, BwsRun, ScenarioKind, Status};
+use crate::config::{Config, ConfigError, Origin};
+use crate::output::{write_json, Table};
+
+/// The scenario presets of [B] §4.1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioArg {
+    /// Pretension step 0 → F_d (5 s).
+    Step,
+    /// Squat by ramps (12 s).
+    Squat,
+    /// Walking (25 s).
+    Walk,
+}
+
+impl ScenarioArg {
+    fn kind(self) -> ScenarioKind {
+        match self {
+            ScenarioArg::Step => ScenarioKind::Step,
+            ScenarioArg::Squat => ScenarioKind::Squat,
+            ScenarioArg::Walk => ScenarioKind::Walk,
+        }
+    }
+}
+
+/// Arguments of `rehabtune simulate bws`.
+#[derive(Debug, Clone, Args)]
+pub struct BwsArgs {
+    /// Scenario preset (default: `bws.scenario.kind` of the configuration).
+    #[arg(long, value_enum)]
+    pub scenario: Option<ScenarioArg>,
+    /// Brake the winch (plate-2 position control off).
+    #[arg(long)]
+    pub no_position_control: bool,
+    /// Configuration file and `--set` overrides.
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Output folder (default `results/runs/bws-<scenario>[-nopc]`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `rehabtune bench bws`.
+#[derive(Debug, Clone, Args)]
+pub struct BenchArgs {
+    /// Repetitions.
+    #[arg(long, default_value_t = 10)]
+    pub repeat: usize,
+    /// Configuration file and `--set` overrides (default: the walking scenario).
+    #[command(flatten)]
+    pub config: ConfigArgs,
+}
+
+/// Build the configuration: defaults → presets → `--config` → `--set`.
+fn build(
+    scenario: Option<ScenarioArg>,
+    no_pc: bool,
+    args: &ConfigArgs,
+) -> Result<BwsConfig, ConfigError> {
+    let mut base = Config::default();
+    let mut names = Vec::new();
+    if let Some(s) = scenario {
+        base.bws.apply_scenario(s.kind());
+        names.push(format!("--scenario {}", s.kind().name()));
+    }
+    if no_pc {
+        base.bws.position_control.enabled = false;
+        names.push("--no-position-control".into());
+    }
+    let origin = if names.is_empty() {
+        Origin::Default
+    } else {
+        Origin::Preset(names.join(" "))
+    };
+    Ok(args.build(&base, origin)?.bws)
+}
+
+/// The time series as a table.
+pub fn series_table(run: &BwsRun) -> Table {
+    let mut t = Table::new();
+    if let Some(s) = &run.series {
+        for (name, v) in s.columns() {
+            t = t.f64(name, v.clone());
+        }
+    }
+    t
+}
+
+/// `rehabtune simulate bws`: run, write `timeseries.parquet` and `metrics.json`, summarise.
+pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
+    let cfg = build(args.scenario, args.no_position_control, &args.config)?;
+    let run = match simulate_bws(&cfg, true) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(2);
+        }
+    };
+    let dir = args.out.clone().unwrap_or_else(|| {
+        let pc = if cfg.position_control.enabled {
+            ""
+        } else {
+            "-nopc"
+        };
+        PathBuf::from(format!("results/runs/bws-{}{pc}", cfg.scenario.kind.name()))
+    });
+    series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
+    write_json(&dir.join("metrics.json"), &run.to_json())?;
+    print!("{}", summary(&run));
+    println!("wrote {}", dir.display());
+    Ok(match run.metrics.status {
+        Status::Diverged => 1,
+        _ => 0,
+    })
+}
+
+fn opt(v: Option<f64>, unit: &str) -> String {
+    v.map_or("—".into(), |v| format!("{v:.4} {unit}"))
+}
+
+/// A short human-readable summary of a run.
+pub fn summary(run: &BwsRun) -> String {
+    let m = &run.metrics;
+    let mut s = String::new();
+    let status = match m.status {
+        Status::Ok => "ok".to_string(),
+        Status::Diverged => format!(
+            "DIVERGED at t = {:.4} s",
+            m.diverged_at.unwrap_or(m.end_time)
+        ),
+        Status::Stopped => format!("stopped at t = {:.4} s", m.stopped_at.unwrap_or(m.end_time)),
+    };
+    s += &format!(
+        "bws {} (position control {}): {status}\n",
+        m.scenario,
+        if m.position_control { "on" } else { "off" }
+    );
+    s += &format!(
+        "  force error from t = {:.1} s: max {}, rms {}\n",
+        m.force_window_start,
+        opt(m.force_error_max, "N"),
+        opt(m.force_error_rms, "N")
+    );
+    s += &format!(
+        "  pretension: rise {}, settle {}, steady-state error {}\n",
+        opt(m.rise_time, "s"),
+        opt(m.settle_time, "s"),
+        opt(m.steady_state_error, "N")
+    );
+    s += &format!(
+        "  rope angle max {:.4}°, plate-2 excursion [{:.4}, {:.4}] m\n",
+        m.rope_angle_max_deg, m.plate2_min, m.plate2_max
+    );
+    s += &format!(
+        "  saturation: cylinder {:.3}, winch {:.3}, gantry {:.3}\n",
+        m.saturation.cylinder, m.saturation.winch, m.saturation.gantry
+    );
+    s += &format!(
+        "  e-stops: {}; slack events: {}\n",
+        if m.estops.is_empty() {
+            "none".to_string()
+        } else {
+            m.estops
+                .iter()
+                .map(|e| format!("{:?} at {:.3} s", e.kind, e.time))
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
+        m.slack_events.len()
+    );
+    s
+}
+
+/// `rehabtune bench bws`: time the walking scenario (recording off).
+pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
+    let cfg = build(Some(ScenarioArg::Walk), false, &args.config)?;
+    let repeat = args.repeat.max(1);
+    let mut times = Vec::with_capacity(repeat);
+    let mut last = None;
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        let run = match simulate_bws(&cfg, false) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Ok(2);
+            }
+        };
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(run);
+    }
+    times.sort_by(f64::total_cmp);
+    let run = last.expect("at least one repetition");
+    let sim = run.metrics.end_time;
+    let min = times[0];
+    let median = times[times.len() / 2];
+    println!(
+        "bws {} ({} s simulated, plant step {} s, control {} Hz), {repeat} runs:",
+        run.metrics.scenario, sim, cfg.control.plant_step, cfg.control.rate
+    );
+    println!(
+        "  min {:.2} ms, median {:.2} ms; simulated/wall time {:.0}× (min), {:.0}× (median)",
+        min * 1e3,
+        median * 1e3,
+        sim / min,
+        sim / median
+    );
+    println!("  status {:?}", run.metrics.status);
+    Ok(0)
+}

@@ -34,15 +34,9 @@ impl Friction {
 
     /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
     /// acting on the body. [B] (B15) with the stiction clamp.
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, v: f64, t: f64) -> f64 {
-        let sgn = if v > 0.0 {
-            1.0
-        } else if v < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let sgn = ((v > 0.0) as i32 - (v < 0.0) as i32) as f64; // sgn(v), sgn(0) = 0
         let d = self.coulomb * sgn + self.viscous * v; // (B15) d(v) = z sgn(v) + k v
         let q = v * v * self.inv_l2;
         if q > 60.0 {

@@ -116,19 +116,23 @@ struct Loop<'a> {
     runaway_torque: f64,
     runaway_at: Option<f64>,
     halted_at: Option<f64>,
-    /// The last patient position evaluated: (t, x_p, z_p). RK4 asks for each time twice.
-    cache: Cell<(f64, f64, f64)>,
+    /// The last two patient positions evaluated, (t, x_p, z_p): RK4 asks for t + h/2 twice and
+    /// for t + h once more in the next step (as t0 + (i+1)h, which may differ in the last bit).
+    cache: Cell<[(f64, f64, f64); 2]>,
 }
 
 impl Loop<'_> {
     #[inline]
     fn patient(&self, t: f64) -> (f64, f64) {
-        let (tc, x, z) = self.cache.get();
-        if tc == t {
-            return (x, z);
+        let [a, b] = self.cache.get();
+        if a.0 == t {
+            return (a.1, a.2);
+        }
+        if b.0 == t {
+            return (b.1, b.2);
         }
         let (x, z) = self.scenario.position(t);
-        self.cache.set((t, x, z));
+        self.cache.set([(t, x, z), a]);
         (x, z)
     }
 
@@ -380,7 +384,7 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
         runaway_torque: cfg.control.runaway_torque,
         runaway_at: None,
         halted_at: None,
-        cache: Cell::new((f64::NAN, 0.0, 0.0)),
+        cache: Cell::new([(f64::NAN, 0.0, 0.0); 2]),
     };
 
     // The first tick acts on the initial state; then the loop runs.

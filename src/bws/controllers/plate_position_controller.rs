@@ -143,3 +143,72 @@ impl PlatePositionController {
         tau + self.rho() * switching(self.switching, r2, self.phi) + self.k_r * r2
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plate 2 displaced toward +x (e_r < 0) → θ_d2 grows: the winch reels in; the deadband
+    /// zeroes errors below d and removes d from larger ones.
+    #[test]
+    fn sign_convention_and_deadband() {
+        let mut c = PlatePositionController::default();
+        let m = PlatePositionMeasurement {
+            x_r: 0.26,
+            f_r: 600.0,
+            ..Default::default()
+        };
+        for _ in 0..100 {
+            c.update(2e-4, &m);
+        }
+        assert!(
+            c.filter.y > 0.0,
+            "θ_d2 {} must be > 0 (reel in)",
+            c.filter.y
+        );
+        let mut d = PlatePositionController {
+            deadband: 0.002,
+            ..Default::default()
+        };
+        d.update(
+            1e-3,
+            &PlatePositionMeasurement {
+                x_r: 0.201,
+                ..Default::default()
+            },
+        );
+        assert_eq!(d.integral, 0.0);
+        d.update(
+            1e-3,
+            &PlatePositionMeasurement {
+                x_r: 0.205,
+                ..Default::default()
+            },
+        );
+        assert!(
+            (d.integral - (-0.003 * 1e-3)).abs() < 1e-15,
+            "{}",
+            d.integral
+        );
+    }
+
+    /// Holding θ2 on the filtered reference with F_r = 600 N, the compensated law gives the static
+    /// winch torque of (10): τ_m2 = (r/(j2η2)) F_r = 2.0 N·m (to 1e-9).
+    #[test]
+    fn static_torque_with_feed_forward() {
+        let mut c = PlatePositionController {
+            k_i: 0.0,
+            ..Default::default()
+        };
+        let tau = c.update(
+            2e-4,
+            &PlatePositionMeasurement {
+                x_r: 0.2,
+                f_r: 600.0,
+                ..Default::default()
+            },
+        );
+        assert!((tau - 2.0).abs() < 1e-9, "τ {tau}");
+        assert!((c.rho() - 0.1).abs() < 1e-12);
+    }
+}

@@ -94,3 +94,48 @@ impl RopeAngleController {
             + self.k_r * r3
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With the gantry on the patient and moving with it, only the feed-forward ε ẍ_p and the
+    /// damping compensation (c_m3/R) ẋ remain (to 1e-12 N·m).
+    #[test]
+    fn tracking_leaves_only_feed_forward() {
+        let mut c = RopeAngleController::default();
+        let m = RopeAngleMeasurement {
+            x_p: 1.0,
+            xd_p: 0.7,
+            xdd_p: 2.0,
+            x: 1.0,
+            xd: 0.7,
+            f_r: 600.0,
+            sin_theta: 0.0,
+        };
+        let tau = c.update(2e-4, &m);
+        assert!(
+            (tau - (c.epsilon * 2.0 + 0.05 * 0.7)).abs() < 1e-12,
+            "τ {tau}"
+        );
+        c.feedforward = false;
+        let tau = c.update(2e-4, &m);
+        assert!((tau - 0.05 * 0.7).abs() < 1e-12);
+    }
+
+    /// The patient ahead of the gantry (e_x > 0) drives the gantry forward.
+    #[test]
+    fn patient_ahead_pulls_the_gantry_forward() {
+        let mut c = RopeAngleController::default();
+        let tau = c.update(
+            2e-4,
+            &RopeAngleMeasurement {
+                x_p: 0.01,
+                f_r: 600.0,
+                sin_theta: 0.01,
+                ..Default::default()
+            },
+        );
+        assert!(tau > 0.0);
+    }
+}

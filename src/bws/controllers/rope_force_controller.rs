@@ -183,3 +183,63 @@ impl RopeForceController {
         tau + self.rho(m.ds) * switching(self.switching, r1, self.phi) + self.k_r * r1
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// At equilibrium (Δs = Δs_d settled, bodies at rest, F_s = F_r = F_d) the compensated law
+    /// reduces to the static cylinder torque of (8): τ_m1 = 2αF_s (to 1e-9 N·m).
+    #[test]
+    fn equilibrium_torque_is_the_static_balance() {
+        let mut c = RopeForceController {
+            k_i: 0.0, // no integrator drift for this check
+            ..Default::default()
+        };
+        let m = RopeForceMeasurement {
+            f_d: 600.0,
+            cos_theta: 1.0,
+            f_r: 600.0,
+            ds: 0.06,
+            xd_l: 0.0,
+            xd_r: 0.0,
+        };
+        let mut tau = 0.0;
+        for _ in 0..20_000 {
+            tau = c.update(2e-4, &m);
+        }
+        assert!((c.filter.y - 0.06).abs() < 1e-12);
+        assert!((tau - 2.0 * c.alpha * 600.0).abs() < 1e-9, "τ {tau}");
+        c.reset();
+        assert_eq!((c.integral, c.filter.y, c.last_error), (0.0, 0.0, None));
+    }
+
+    /// The integral term K_iF ∫e_F is clamped to ±100 N: a persistent 50 N error cannot wind the
+    /// spring reference beyond F_r,d + K_pF e + 100 N.
+    #[test]
+    fn integral_term_is_clamped() {
+        let mut c = RopeForceController::default();
+        let m = RopeForceMeasurement {
+            f_d: 600.0,
+            cos_theta: 1.0,
+            f_r: 550.0,
+            ds: 0.06,
+            ..Default::default()
+        };
+        for _ in 0..50_000 {
+            c.update(2e-4, &m);
+        }
+        assert!((c.k_i * c.integral - 100.0).abs() < 1e-9);
+        let expected = (600.0 + 0.3 * 50.0 + 100.0) / 10_000.0; // derivative term → 0
+        assert!((c.filter.y - expected).abs() < 1e-9, "Δs_d {}", c.filter.y);
+    }
+
+    /// Literal ρ1 (A21) ≈ 46 N·m, compensated ρ1 at Δs = 0.06 m ≈ 2 N·m (MODEL.md §3.2), ±0.1.
+    #[test]
+    fn robustness_bounds() {
+        let mut c = RopeForceController::default();
+        assert!((c.rho(0.06) - 2.03).abs() < 0.1, "{}", c.rho(0.06));
+        c.bounds = Bounds::Literal;
+        assert!((c.rho(0.06) - 46.2).abs() < 0.1, "{}", c.rho(0.06));
+    }
+}

@@ -43,8 +43,10 @@ impl Friction {
             // exp(−60) ≈ 1e-26: the Stribeck term is gone.
             return d;
         }
-        let clamp = t.clamp(-self.stiction, self.stiction); // sat(T, F_st)
-        d + (clamp - d) * (-q).exp() // (B15) d_a
+        let e = (-q).exp();
+        let clamp = t.max(-self.stiction).min(self.stiction); // sat(T, F_st)
+                                                              // (B15) d_a = d + (sat(T, F_st) − d) e, arranged so that only e·sat waits on T.
+        e * clamp + (d - e * d)
     }
 }
 

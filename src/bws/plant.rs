@@ -236,16 +236,19 @@ impl Plant {
     }
 
     /// ṡ = f(s) with the torques held and the patient at (x_p, z_p). Eqs (1)–(10), (B15).
-    #[inline]
+    #[inline(always)]
     pub fn derivative(&self, s: &PlantState, tau: &Torques, x_p: f64, z_p: f64) -> PlantState {
         let dx = x_p - s[ix::X];
         let dz = self.height - z_p;
-        let hang = (dx * dx + dz * dz).sqrt(); // (1)
-        let sin = dx / hang; // sin θ_x
+        // The terms of (5), (6) that do not wait on the square root are formed first: the
+        // right-hand side is latency-bound, and L_h is on every body's critical path.
+        let ds2_rest = 2.0 * (s[ix::XR] - self.x_r0) + self.k_r * s[ix::TH2] - self.hang0;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]);
         let f_s = self.k_s1 * ds.max(0.0); // (5)
-        let ds2 = 2.0 * (s[ix::XR] - self.x_r0) + (hang - self.hang0) + self.k_r * s[ix::TH2];
-        let f_r = self.k_s2 * ds2.max(0.0); // (5), (6)
+        let hang = (dx * dx + dz * dz).sqrt(); // (1)
+        let sin = dx / hang; // sin θ_x
+        let stretch = (hang + ds2_rest).max(0.0); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
+        let f_r = self.k_s2 * stretch; // (5) F_r = K_s2 max(0, Δs2)
 
         let k = &self.k;
         // Gantry, (3): ε ẍ = τ_m3 − (c_m3/R) ẋ + φ (F_r sin θ_x − f_h), φ = R.
@@ -265,7 +268,7 @@ impl Plant {
 
         // Plate 2, (9): m_r ẍ_r = 2 F_s − 2 F_r − f_r.
         let xrd = s[ix::XRD];
-        let t_r = 2.0 * (f_s - f_r);
+        let t_r = 2.0 * f_s - (2.0 * self.k_s2) * stretch; // 2F_s − 2F_r
         let f_rr = self.f_r.force(xrd, t_r);
         let xrdd = (t_r - f_rr) * k.inv_m_r;
 

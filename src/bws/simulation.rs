@@ -122,7 +122,7 @@ struct Loop<'a> {
 }
 
 impl Loop<'_> {
-    #[inline]
+    #[inline(always)]
     fn patient(&self, t: f64) -> (f64, f64) {
         let [a, b] = self.cache.get();
         if a.0 == t {
@@ -219,7 +219,7 @@ impl Loop<'_> {
 }
 
 impl HybridSystem<N> for Loop<'_> {
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, t: f64, x: &State<N>) -> State<N> {
         let (x_p, z_p) = self.patient(t);
         self.plant.derivative(x, &self.tau, x_p, z_p)

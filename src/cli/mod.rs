@@ -6,6 +6,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::{Config, ConfigError, Layers, Origin};
 
+pub mod bws;
 pub mod gait;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
@@ -23,24 +24,38 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
-    /// Simulate one system and write its tables and metrics.
-    #[command(subcommand)]
-    Simulate(SimulateCommand),
-    /// Time the simulations (release build, one core).
+    /// Simulate one system and write its time series and metrics.
+    Simulate {
+        #[command(subcommand)]
+        command: SimulateCommand,
+    },
+    /// Time a system's main scenario (several repetitions, recording off).
     Bench {
-        /// `gait`, or `all`.
-        #[arg(default_value = "all")]
-        target: String,
-        /// Repetitions per benchmark.
-        #[arg(long, default_value_t = 20)]
-        repeats: usize,
+        #[command(subcommand)]
+        target: BenchTarget,
     },
 }
 
+/// The systems `simulate` can run.
 #[derive(Debug, Subcommand)]
-enum SimulateCommand {
+pub enum SimulateCommand {
     /// Gait-trajectory adaptation [G].
     Gait(gait::GaitArgs),
+    /// Active body-weight support [B].
+    Bws(bws::BwsArgs),
+}
+
+/// The systems `bench` can time.
+#[derive(Debug, Subcommand)]
+pub enum BenchTarget {
+    /// Gait condition 3 (40 s simulated) with each fit method, and one constrained fit.
+    Gait {
+        /// Repetitions.
+        #[arg(long, default_value_t = 20)]
+        repeat: usize,
+    },
+    /// The BWS walking scenario (25 s simulated).
+    Bws(bws::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -98,17 +113,14 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
-        Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
-        Command::Bench { target, repeats } => {
-            let all = target == "all";
-            if all || target == "gait" {
-                gait::bench(repeats)?;
-            }
-            if !all && target != "gait" {
-                anyhow::bail!("unknown benchmark `{target}` (gait, all)");
-            }
-            Ok(0)
-        }
+        Command::Simulate { command } => match command {
+            SimulateCommand::Gait(args) => gait::simulate(&args),
+            SimulateCommand::Bws(args) => bws::simulate(&args),
+        },
+        Command::Bench { target } => match target {
+            BenchTarget::Gait { repeat } => gait::bench(repeat).map(|()| 0),
+            BenchTarget::Bws(args) => bws::bench(&args),
+        },
     }
 }
 

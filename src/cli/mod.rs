@@ -8,6 +8,7 @@ use crate::config::{Config, ConfigError, Layers, Origin};
 
 pub mod bws;
 pub mod gait;
+pub mod reproduce;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
@@ -29,6 +30,8 @@ enum Command {
         #[command(subcommand)]
         command: SimulateCommand,
     },
+    /// Run every experiment of both papers and check the claims of MODEL.md §4.
+    Reproduce(reproduce::ReproduceArgs),
     /// Time a system's main scenario (several repetitions, recording off).
     Bench {
         #[command(subcommand)]
@@ -117,6 +120,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             SimulateCommand::Gait(args) => gait::simulate(&args),
             SimulateCommand::Bws(args) => bws::simulate(&args),
         },
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::Bench { target } => match target {
             BenchTarget::Gait { repeat } => gait::bench(repeat).map(|()| 0),
             BenchTarget::Bws(args) => bws::bench(&args),

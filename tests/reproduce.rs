@@ -1,0 +1,38 @@
+//! The main job's claims: every claim of MODEL.md §4 passes with the defaults, and the figures
+//! equal the committed `results/paper/summary.json`, so a change in the physics cannot land
+//! unnoticed.
+
+use rehabtune::reproduce::{evaluate, experiments, run_all, Results};
+
+/// Relative tolerance on every reproduced figure. The runs are deterministic; what may differ
+/// between machines is the last bits of libm's transcendental functions, amplified over tens of
+/// thousands of steps, which stays far below this.
+const REL_TOL: f64 = 1e-6;
+
+#[test]
+fn every_claim_passes_and_matches_the_committed_summary() {
+    let exps = experiments();
+    let outcomes = run_all(&exps, false).unwrap();
+    let claims = evaluate(&Results::new(&exps, &outcomes));
+    for c in &claims {
+        assert!(c.pass, "claim {} fails: {}", c.id, c.figure);
+    }
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/results/paper/summary.json");
+    let committed: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("committed summary")).unwrap();
+    let stored = committed["claims"].as_array().unwrap();
+    assert_eq!(stored.len(), claims.len(), "the set of claims changed");
+    for (c, s) in claims.iter().zip(stored) {
+        assert_eq!(s["id"], c.id);
+        assert_eq!(s["pass"], c.pass, "{}", c.id);
+        for (name, &v) in &c.values {
+            let sv = s["values"][name].as_f64().unwrap_or(f64::NAN);
+            let tol = REL_TOL * sv.abs().max(1e-3);
+            assert!(
+                (v - sv).abs() <= tol || (v.is_nan() && sv.is_nan()),
+                "{} {name}: now {v}, committed {sv} (tolerance {tol})",
+                c.id
+            );
+        }
+    }
+}

@@ -17,3 +17,4 @@ pub mod config;
 pub mod core;
 pub mod gait;
 pub mod output;
+pub mod tune;

@@ -6,6 +6,11 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::{Config, ConfigError, Layers, Origin};
 
+pub mod check;
+pub mod eval;
+pub mod merge;
+pub mod study;
+
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
 #[command(name = "rehabtune", version, about)]
@@ -21,6 +26,14 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
+    /// Run a tuning study (a TOML file in `studies/`).
+    Study(study::StudyArgs),
+    /// Join the shards of a study into one result.
+    Merge(merge::MergeArgs),
+    /// Run one evaluation and print its metrics (and objective) as JSON.
+    Eval(eval::EvalArgs),
+    /// Re-evaluate stored best gains; exit 0 only if within their tolerance.
+    Check(check::CheckArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -61,7 +74,10 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            let code = if e.downcast_ref::<ConfigError>().is_some() {
+            let code = if e.downcast_ref::<ConfigError>().is_some()
+                || e.downcast_ref::<crate::tune::StudyError>().is_some()
+                || e.downcast_ref::<study::UsageError>().is_some()
+            {
                 2
             } else {
                 1
@@ -78,6 +94,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
+        Command::Study(a) => study::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Check(a) => check::run(a),
     }
 }
 

@@ -1,0 +1,150 @@
+//! `rehabtune eval`: one evaluation, printed as JSON on stdout — the hook for external
+//! optimisers (Optuna, nevergrad) that drive rehabtune from outside.
+//!
+//! Without `--study`: the system's preset, `--config`, `--set` → its metrics, and, with
+//! `--objective METRIC[:REDUCE[:FROM[:TO]]]` (repeatable, summed), an objective. With
+//! `--study FILE`: the study's base configuration, objectives, constraints and population;
+//! `--set` on a study parameter sets that parameter, on any other key the base.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+
+use super::study::UsageError;
+use super::ConfigArgs;
+use crate::config::{Layers, Origin};
+use crate::tune::budget::BudgetSpec;
+use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::objective::{Reduce, Term};
+use crate::tune::{system_by_name, Study};
+
+/// Arguments of `rehabtune eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// `gait`, `bws` or `synthetic` (not needed with `--study`).
+    #[arg(long)]
+    pub system: Option<String>,
+    /// Preset: a gait condition (1, 2, 3) or a BWS scenario (step, squat, walk).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Score with this study's objectives, constraints and population.
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+    /// Objective term `METRIC[:REDUCE[:FROM[:TO]]]`, e.g. `rrmse_hip:mean:8:15` (summed).
+    #[arg(long)]
+    pub objective: Vec<String>,
+    #[command(flatten)]
+    pub config: ConfigArgs,
+}
+
+fn parse_term(s: &str) -> Result<Term, UsageError> {
+    let bad = |m: String| UsageError(format!("--objective {s}: {m}"));
+    let parts: Vec<&str> = s.split(':').collect();
+    let reduce = match parts.get(1) {
+        None => Reduce::Value,
+        Some(r) => serde_json::from_value::<Reduce>(json!(r)).map_err(|e| bad(e.to_string()))?,
+    };
+    let int = |i: usize| -> Result<Option<i64>, UsageError> {
+        parts
+            .get(i)
+            .map(|x| x.parse::<i64>().map_err(|e| bad(e.to_string())))
+            .transpose()
+    };
+    Ok(Term {
+        metric: parts[0].to_string(),
+        reduce,
+        from: int(2)?,
+        to: int(3)?,
+        threshold: None,
+        target: None,
+        tolerance: None,
+        times: None,
+        never: None,
+        weight: 1.0,
+    })
+}
+
+/// A preset from the command line as a TOML value (a number if it parses as one).
+fn preset_value(p: &str) -> toml::Value {
+    p.parse::<i64>()
+        .map_or_else(|_| toml::Value::String(p.into()), toml::Value::Integer)
+}
+
+/// Run `rehabtune eval`.
+pub fn run(a: EvalArgs) -> Result<i32> {
+    if let Some(path) = &a.study {
+        let mut study = Study::load(path)?;
+        let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
+        let mut base: Layers = study.base.clone();
+        if let Some(f) = &a.config.config {
+            base.file(f)?;
+        }
+        for s in &a.config.set {
+            let (k, v) = s
+                .split_once('=')
+                .ok_or_else(|| UsageError(format!("--set {s}: expected dotted.key=value")))?;
+            match study.space.params.iter().position(|p| p.key == k.trim()) {
+                Some(i) => {
+                    values[i] = v
+                        .trim()
+                        .parse::<f64>()
+                        .map_err(|_| UsageError(format!("--set {s}: not a number")))?;
+                }
+                None => {
+                    base.set(s)?;
+                }
+            }
+        }
+        base.build()?;
+        study.base = base;
+        let budget = BudgetSpec::default().start(1);
+        let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
+        let r = ev.evaluate(0, &values);
+        let out = json!({
+            "status": r.status,
+            "message": r.message,
+            "objective": r.objectives[0],
+            "objectives": study.objectives.iter().zip(&r.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            "parameters": study.space.params.iter().zip(&r.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            "metrics": r.metrics,
+            "wall_time": r.wall_time,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(if r.status == "failed" { 1 } else { 0 });
+    }
+    let name = a
+        .system
+        .as_deref()
+        .ok_or_else(|| UsageError("eval needs --system or --study".into()))?;
+    let system = system_by_name(name).ok_or_else(|| {
+        UsageError(format!(
+            "unknown system `{name}`; expected one of: {}",
+            crate::tune::system::system_names().join(", ")
+        ))
+    })?;
+    let terms = a
+        .objective
+        .iter()
+        .map(|s| parse_term(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let preset = a.preset.as_deref().map(preset_value);
+    let base = system.base(preset.as_ref()).map_err(UsageError)?;
+    let origin = Origin::Preset(a.preset.clone().unwrap_or_else(|| "defaults".into()));
+    let config = a.config.build(&base, origin)?;
+    let t0 = std::time::Instant::now();
+    let metrics = system.run(&config)?;
+    let mut out = json!({"system": system.name(), "metrics": metrics, "wall_time": t0.elapsed().as_secs_f64()});
+    if !terms.is_empty() {
+        let mut total = 0.0;
+        for t in &terms {
+            total += t
+                .eval(&metrics)
+                .map_err(|e| anyhow::anyhow!("objective: {e}"))?;
+        }
+        out["objective"] = json!(total);
+    }
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(0)
+}

@@ -1,0 +1,93 @@
+//! `rehabtune merge DIR… --out DIR`: join the shards of a study into one result.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::Args;
+use serde_json::json;
+
+use super::study::UsageError;
+use crate::tune::budget::StopReason;
+use crate::tune::log::{self, Record, LOG_FILE};
+use crate::tune::{report, Study};
+
+/// Arguments of `rehabtune merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Output folders of the shards (or of any runs of the same study).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write the merged result.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Run `rehabtune merge`.
+pub fn run(a: MergeArgs) -> Result<i32> {
+    let mut text: Option<(String, String, String)> = None;
+    let mut shards = Vec::new();
+    let mut by_id: BTreeMap<u64, Record> = BTreeMap::new();
+    for dir in &a.dirs {
+        let path = dir.join(LOG_FILE);
+        let (h, records, _) = log::read(&path).map_err(|e| UsageError(format!("{e:#}")))?;
+        match &text {
+            None => {
+                text = Some((
+                    h.study_file.clone(),
+                    h.study_text.clone(),
+                    h.study_hash.clone(),
+                ))
+            }
+            Some((_, t, hash)) => {
+                if *t != h.study_text || *hash != h.study_hash {
+                    return Err(UsageError(format!(
+                        "{}: a different study (hash {}) from the first folder's ({hash})",
+                        path.display(),
+                        h.study_hash
+                    ))
+                    .into());
+                }
+            }
+        }
+        shards.push(h.shard);
+        for r in records {
+            if let Some(prev) = by_id.get(&r.id) {
+                if !prev.same_result(&r) {
+                    return Err(UsageError(format!(
+                        "{}: evaluation {} differs from the same id in another folder",
+                        path.display(),
+                        r.id
+                    ))
+                    .into());
+                }
+                continue;
+            }
+            by_id.insert(r.id, r);
+        }
+    }
+    let (file, text, _) = text.expect("at least one folder");
+    if let Some(Some([_, n])) = shards.first() {
+        let mut seen: Vec<u32> = shards.iter().flatten().map(|s| s[0]).collect();
+        seen.sort();
+        seen.dedup();
+        if seen.len() != *n as usize || shards.iter().any(|s| s.is_none_or(|s| s[1] != *n)) {
+            eprintln!("warning: merging shards {seen:?} of {n}: the result is incomplete");
+        }
+    }
+    let study = Study::from_text(Path::new(&file), &text)?;
+    let records: Vec<Record> = by_id.into_values().collect();
+    report::write(
+        &study,
+        &records,
+        StopReason::Completed,
+        &a.out,
+        json!({"merged_from": a.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>()}),
+    )?;
+    println!(
+        "{} evaluations merged into {}",
+        records.len(),
+        a.out.display()
+    );
+    Ok(0)
+}

@@ -1,0 +1,113 @@
+//! The budget: the same stopping rules for every solver.
+//!
+//! - `max_evaluations`: at most this many evaluations in the study (cached evaluations replayed on
+//!   `--resume` count; a batch that would overrun is cut to the remainder);
+//! - `target`: stop once an evaluation's (first) objective is ≤ target — checked after each batch
+//!   (one evaluation for Nelder–Mead and annealing, a swarm generation, a sampling batch), in
+//!   evaluation-id order, so where a study stops does not depend on the thread count;
+//! - `wall_clock`: stop starting new batches after this many seconds (by nature not
+//!   reproducible; a resumed study continues where it stopped).
+//!
+//! The evaluator ([`super::eval::Evaluator`]) enforces the budget; solvers only see that the
+//! cost function refuses further evaluations ([`Stopped`]).
+
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+/// The `[budget]` table.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetSpec {
+    /// Maximum number of evaluations.
+    pub max_evaluations: Option<i64>,
+    /// Stop when the objective reaches this value.
+    pub target: Option<f64>,
+    /// Wall-clock limit, s.
+    pub wall_clock: Option<f64>,
+}
+
+impl BudgetSpec {
+    /// Problems, as (field, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        let mut e = Vec::new();
+        if let Some(m) = self.max_evaluations {
+            if m < 1 {
+                e.push((
+                    "max_evaluations",
+                    format!("max_evaluations = {m}; allowed: an integer >= 1"),
+                ));
+            }
+        }
+        if let Some(w) = self.wall_clock {
+            if !(w > 0.0 && w.is_finite()) {
+                e.push((
+                    "wall_clock",
+                    format!("wall_clock = {w}; allowed: seconds > 0"),
+                ));
+            }
+        }
+        if let Some(t) = self.target {
+            if !t.is_finite() {
+                e.push(("target", format!("target = {t}; allowed: a finite number")));
+            }
+        }
+        e
+    }
+
+    /// The running budget, started now.
+    pub fn start(&self, default_max: u64) -> Budget {
+        Budget {
+            max_evaluations: self
+                .max_evaluations
+                .map_or(default_max, |m| m.max(0) as u64),
+            target: self.target,
+            deadline: self
+                .wall_clock
+                .map(|s| Instant::now() + Duration::from_secs_f64(s)),
+        }
+    }
+}
+
+/// A running budget.
+#[derive(Debug, Clone, Copy)]
+pub struct Budget {
+    /// Maximum number of evaluations.
+    pub max_evaluations: u64,
+    /// Target objective.
+    pub target: Option<f64>,
+    /// Wall-clock deadline.
+    pub deadline: Option<Instant>,
+}
+
+impl Budget {
+    /// Has the wall-clock limit passed?
+    pub fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Does `best` reach the target?
+    pub fn reached(&self, best: f64) -> bool {
+        self.target.is_some_and(|t| best <= t)
+    }
+}
+
+/// Why a study ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// Every planned point was evaluated (sampling) or the solver converged (argmin).
+    Completed,
+    /// `max_evaluations` reached.
+    MaxEvaluations,
+    /// `target` reached.
+    Target,
+    /// `wall_clock` passed.
+    WallClock,
+}
+
+/// The error a cost function returns when the budget refuses further evaluations; the solver
+/// driver turns it into a normal end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("budget exhausted: {0:?}")]
+pub struct Stopped(pub StopReason);

@@ -1,0 +1,445 @@
+//! The evaluator: turns parameter points into logged [`Record`]s.
+//!
+//! It builds each configuration from the study's base layers, the patient's overrides and the
+//! parameter values (the same validation as `--set`), runs the system, scores objectives and
+//! constraints, aggregates over the population, and appends the record to the log. Batches run
+//! in parallel on the current rayon pool; results are collected in id order, and everything that
+//! decides the study (ids, the points, the budget, the best point) depends only on that order —
+//! never on scheduling.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde_json::Value;
+
+use super::budget::{Budget, StopReason, Stopped};
+use super::log::{LogWriter, Record};
+use super::population::Patient;
+use super::study::Study;
+use crate::config::Origin;
+
+/// Status of an evaluation, in increasing severity.
+pub const STATUSES: [&str; 4] = ["ok", "infeasible", "diverged", "failed"];
+
+fn severity(s: &str) -> usize {
+    STATUSES.iter().position(|x| *x == s).unwrap_or(3)
+}
+
+/// Progress reporting on stderr: a refreshed line on a terminal, plain periodic lines otherwise.
+#[derive(Debug)]
+pub struct Progress {
+    enabled: bool,
+    tty: bool,
+    every: Duration,
+    last: Mutex<Instant>,
+    start: Instant,
+    total: u64,
+}
+
+impl Progress {
+    /// Report progress towards `total` evaluations (0: unknown).
+    pub fn new(enabled: bool, total: u64) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let every = std::env::var("REHABTUNE_PROGRESS_SECS")
+            .ok()
+            .and_then(|s| s.parse::<f64>().ok())
+            .map(Duration::from_secs_f64)
+            .unwrap_or(if tty {
+                Duration::from_millis(200)
+            } else {
+                Duration::from_secs(10)
+            });
+        Progress {
+            enabled,
+            tty,
+            every,
+            last: Mutex::new(Instant::now()),
+            start: Instant::now(),
+            total,
+        }
+    }
+
+    fn tick(&self, done: u64, new: u64, best: Option<f64>, force: bool) {
+        if !self.enabled {
+            return;
+        }
+        let mut last = self.last.lock().unwrap();
+        if !force && last.elapsed() < self.every {
+            return;
+        }
+        *last = Instant::now();
+        let el = self.start.elapsed().as_secs_f64();
+        let rate = if el > 0.0 { new as f64 / el } else { 0.0 };
+        let eta = if self.total > done && rate > 0.0 {
+            format!("{:.0} s", (self.total - done) as f64 / rate)
+        } else {
+            "-".into()
+        };
+        let total = if self.total > 0 {
+            format!("/{}", self.total)
+        } else {
+            String::new()
+        };
+        let best = best.map_or("-".into(), |b| format!("{b:.6e}"));
+        let line = format!("evaluations {done}{total}  best {best}  {rate:.1}/s  ETA {eta}");
+        if self.tty {
+            eprint!("\r\x1b[2K{line}");
+            if force {
+                eprintln!();
+            }
+        } else {
+            eprintln!("{line}");
+        }
+    }
+}
+
+#[derive(Debug, Default)]
+struct State {
+    records: BTreeMap<u64, Record>,
+    next_id: u64,
+    best: Option<(f64, u64)>,
+    stop: Option<StopReason>,
+    new: u64,
+}
+
+/// Evaluates points of a study.
+pub struct Evaluator<'s> {
+    study: &'s Study,
+    log: Option<Mutex<LogWriter>>,
+    cache: HashMap<u64, Record>,
+    budget: Budget,
+    state: Mutex<State>,
+    progress: Progress,
+}
+
+impl<'s> Evaluator<'s> {
+    /// An evaluator appending to `log` (if any), with logged records `cache` from a resume.
+    pub fn new(
+        study: &'s Study,
+        log: Option<LogWriter>,
+        cache: Vec<Record>,
+        budget: Budget,
+        progress: Progress,
+    ) -> Self {
+        Evaluator {
+            study,
+            log: log.map(Mutex::new),
+            cache: cache.into_iter().map(|r| (r.id, r)).collect(),
+            budget,
+            state: Mutex::new(State::default()),
+            progress,
+        }
+    }
+
+    /// The study.
+    pub fn study(&self) -> &Study {
+        self.study
+    }
+
+    /// The budget.
+    pub fn budget(&self) -> &Budget {
+        &self.budget
+    }
+
+    /// Run one point (configuration values) and score it; no logging.
+    pub fn evaluate(&self, id: u64, values: &[f64]) -> Record {
+        let t0 = Instant::now();
+        let study = self.study;
+        let one: Vec<Patient> = vec![Vec::new()];
+        let patients = if study.patients.is_empty() {
+            &one
+        } else {
+            &study.patients
+        };
+        let mut status = "ok".to_string();
+        let mut message: Option<String> = None;
+        let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
+        let mut sums: BTreeMap<String, (f64, usize, bool)> = BTreeMap::new();
+        let worsen = |s: &str, m: String, status: &mut String, message: &mut Option<String>| {
+            if severity(s) > severity(status) {
+                *status = s.to_string();
+                *message = Some(m);
+            }
+        };
+        for (pi, patient) in patients.iter().enumerate() {
+            let who = if study.patients.is_empty() {
+                String::new()
+            } else {
+                format!("patient {pi}: ")
+            };
+            let mut layers = study.base.clone();
+            let mut built = Ok(());
+            for (k, v) in patient {
+                if let Err(e) =
+                    layers.set_value(k, v.clone(), Origin::Preset(format!("patient {pi}")))
+                {
+                    built = Err(e.to_string());
+                }
+            }
+            for (p, v) in study.space.params.iter().zip(values) {
+                if let Err(e) =
+                    layers.set_value(&p.key, p.toml(*v), Origin::Preset("study parameter".into()))
+                {
+                    built = Err(e.to_string());
+                }
+            }
+            let config = match built.and_then(|_| layers.build().map_err(|e| e.to_string())) {
+                Ok(c) => c,
+                Err(e) => {
+                    worsen("failed", format!("{who}{e}"), &mut status, &mut message);
+                    continue;
+                }
+            };
+            let metrics = match study.system.run(&config) {
+                Ok(m) => m,
+                Err(e) => {
+                    worsen("failed", format!("{who}{e:#}"), &mut status, &mut message);
+                    continue;
+                }
+            };
+            flatten(&metrics, "", &mut sums);
+            match metrics.get("status").and_then(Value::as_str) {
+                Some("ok") => {}
+                Some(s) => {
+                    let at = metrics.get("diverged_at").and_then(Value::as_f64);
+                    let s = if s == "diverged" {
+                        "diverged"
+                    } else {
+                        "failed"
+                    };
+                    let m = match at {
+                        Some(t) => format!("{who}diverged at t = {t} s"),
+                        None => format!("{who}status {s}"),
+                    };
+                    worsen(s, m, &mut status, &mut message);
+                    continue;
+                }
+                None => {
+                    worsen(
+                        "failed",
+                        format!("{who}metrics without status"),
+                        &mut status,
+                        &mut message,
+                    );
+                    continue;
+                }
+            }
+            for (o, acc) in study.objectives.iter().zip(per_obj.iter_mut()) {
+                match o.eval(&metrics) {
+                    Ok(v) if v.is_finite() => acc.push(v),
+                    Ok(v) => worsen(
+                        "failed",
+                        format!("{who}objective {} = {v}", o.name),
+                        &mut status,
+                        &mut message,
+                    ),
+                    Err(e) => worsen(
+                        "failed",
+                        format!("{who}objective {}: {e}", o.name),
+                        &mut status,
+                        &mut message,
+                    ),
+                }
+            }
+            for c in &study.constraints {
+                match c.violated(&metrics) {
+                    Ok(None) => {}
+                    Ok(Some(why)) => worsen(
+                        "infeasible",
+                        format!("{who}{why}"),
+                        &mut status,
+                        &mut message,
+                    ),
+                    Err(e) => worsen(
+                        "failed",
+                        format!("{who}constraint {}: {e}", c.label()),
+                        &mut status,
+                        &mut message,
+                    ),
+                }
+            }
+        }
+        let objectives = if status == "ok" {
+            per_obj
+                .iter()
+                .map(|v| match &study.population {
+                    Some(p) => p.aggregate(v),
+                    None => v[0],
+                })
+                .collect()
+        } else {
+            vec![study.penalty; study.objectives.len()]
+        };
+        let metrics = sums
+            .into_iter()
+            .map(|(k, (s, n, missing))| (k, (!missing && n > 0).then(|| s / n as f64)))
+            .collect();
+        Record {
+            id,
+            params: values.to_vec(),
+            status,
+            message,
+            objectives,
+            metrics,
+            wall_time: t0.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Evaluate `(id, values)` items in parallel (cached ones taken from the resumed log),
+    /// logging each new record as it completes. Returns the records in input order.
+    pub fn run_batch(&self, items: &[(u64, Vec<f64>)]) -> anyhow::Result<Vec<Record>> {
+        let out: Vec<anyhow::Result<Record>> = items
+            .par_iter()
+            .map(|(id, values)| {
+                if let Some(r) = self.cache.get(id) {
+                    let same = r.params.len() == values.len()
+                        && r.params
+                            .iter()
+                            .zip(values)
+                            .all(|(a, b)| a.to_bits() == b.to_bits());
+                    anyhow::ensure!(
+                        same,
+                        "the log's evaluation {id} was at {:?}, the study now asks for {:?}: \
+                         the log belongs to another study or version",
+                        r.params,
+                        values
+                    );
+                    return Ok(r.clone());
+                }
+                let r = self.evaluate(*id, values);
+                if let Some(log) = &self.log {
+                    log.lock().unwrap().write(&r)?;
+                }
+                let (done, new, best) = {
+                    let mut s = self.state.lock().unwrap();
+                    s.new += 1;
+                    (s.records.len() as u64 + s.new, s.new, s.best.map(|b| b.0))
+                };
+                let best = match best {
+                    Some(b) => Some(b.min(r.objectives[0])),
+                    None => Some(r.objectives[0]),
+                };
+                self.progress.tick(done, new, best, false);
+                Ok(r)
+            })
+            .collect();
+        let out = out.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+        let mut s = self.state.lock().unwrap();
+        for r in &out {
+            let better = match s.best {
+                None => true,
+                Some((b, bid)) => r.objectives[0] < b || (r.objectives[0] == b && r.id < bid),
+            };
+            if better {
+                s.best = Some((r.objectives[0], r.id));
+            }
+            s.records.insert(r.id, r.clone());
+        }
+        s.new = 0;
+        if s.stop.is_none() && s.best.is_some_and(|b| self.budget.reached(b.0)) {
+            s.stop = Some(StopReason::Target);
+        }
+        Ok(out)
+    }
+
+    /// Has the study been told to stop (target reached, budget or time exhausted)?
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        let s = self.state.lock().unwrap();
+        if let Some(r) = s.stop {
+            return Some(r);
+        }
+        if s.records.len() as u64 >= self.budget.max_evaluations {
+            return Some(StopReason::MaxEvaluations);
+        }
+        if self.budget.out_of_time() {
+            return Some(StopReason::WallClock);
+        }
+        None
+    }
+
+    /// Note why the study stopped (first reason wins).
+    pub fn set_stop(&self, r: StopReason) {
+        let mut s = self.state.lock().unwrap();
+        s.stop.get_or_insert(r);
+    }
+
+    /// For solver-driven studies: evaluate unit-cube points with fresh sequential ids, returning
+    /// their first objective. Refuses with [`Stopped`] once the budget is exhausted; a batch that
+    /// would overrun `max_evaluations` is cut and refused after its evaluated part is logged.
+    /// `force`: ignore a reached target or wall-clock limit (for solver phases that cannot
+    /// stop, such as Nelder–Mead's initial simplex).
+    pub fn solver_batch(&self, units: &[Vec<f64>], force: bool) -> anyhow::Result<Vec<f64>> {
+        match self.stop_reason() {
+            Some(StopReason::MaxEvaluations) => {
+                return Err(Stopped(StopReason::MaxEvaluations).into())
+            }
+            Some(r) if !force => return Err(Stopped(r).into()),
+            _ => {}
+        }
+        let (first, n) = {
+            let mut s = self.state.lock().unwrap();
+            let remaining = self
+                .budget
+                .max_evaluations
+                .saturating_sub(s.records.len() as u64);
+            let n = (units.len() as u64).min(remaining);
+            let first = s.next_id;
+            s.next_id += n;
+            (first, n as usize)
+        };
+        let items: Vec<(u64, Vec<f64>)> = units[..n]
+            .iter()
+            .enumerate()
+            .map(|(i, u)| (first + i as u64, self.study.space.to_values(u)))
+            .collect();
+        let records = self.run_batch(&items)?;
+        if n < units.len() {
+            self.set_stop(StopReason::MaxEvaluations);
+            return Err(Stopped(StopReason::MaxEvaluations).into());
+        }
+        Ok(records.iter().map(|r| r.objectives[0]).collect())
+    }
+
+    /// Every record so far, in id order, and the final progress line.
+    pub fn finish(self) -> Vec<Record> {
+        let s = self.state.into_inner().unwrap();
+        let best = s.best.map(|b| b.0);
+        let n = s.records.len() as u64;
+        self.progress.tick(n, n, best, true);
+        s.records.into_values().collect()
+    }
+}
+
+/// Flatten the numeric leaves of a metrics object (arrays excluded) into running sums:
+/// (sum, count, any missing).
+fn flatten(v: &Value, prefix: &str, out: &mut BTreeMap<String, (f64, usize, bool)>) {
+    if let Value::Object(o) = v {
+        for (k, x) in o {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match x {
+                Value::Number(n) => {
+                    let e = out.entry(key).or_insert((0.0, 0, false));
+                    match n.as_f64() {
+                        Some(f) if f.is_finite() => {
+                            e.0 += f;
+                            e.1 += 1;
+                        }
+                        _ => e.2 = true,
+                    }
+                }
+                Value::Null => {
+                    out.entry(key).or_insert((0.0, 0, false)).2 = true;
+                }
+                Value::Object(_) => flatten(x, &key, out),
+                _ => {}
+            }
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! The durable evaluation log: one JSON line per finished evaluation, appended and flushed as
+//! it completes, after a header line that fingerprints the study.
+//!
+//! A `kill -9` loses at most the evaluations in flight (and perhaps a half-written last line,
+//! which [`open_resume`] drops). `--resume` reads the log back: sampling studies skip the ids
+//! already done; solver-driven studies replay their solver from the seed, taking logged
+//! evaluations from the log (checked bit for bit) instead of running them again — so the
+//! resumed study ends exactly as an uninterrupted one, random state included. `merge` joins the
+//! logs of shards.
+
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+/// File name of the log inside a study's output folder.
+pub const LOG_FILE: &str = "evaluations.jsonl";
+
+/// The first line of a log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// `rehabtune-study-log/1`.
+    pub format: String,
+    /// Hash of the study file (hex FNV-1a).
+    pub study_hash: String,
+    /// The study file's path as given.
+    pub study_file: String,
+    /// The study file's text (so `merge` and `check` need nothing else).
+    pub study_text: String,
+    /// `[k, n]` for shard k of n (1-based), or null.
+    pub shard: Option<[u32; 2]>,
+}
+
+/// The format tag of the header.
+pub const FORMAT: &str = "rehabtune-study-log/1";
+
+/// One finished evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Evaluation id (plan index for sampling solvers, call order for the others).
+    pub id: u64,
+    /// Parameter values, in study order.
+    pub params: Vec<f64>,
+    /// `ok`, `infeasible`, `diverged` or `failed`.
+    pub status: String,
+    /// Why it is not `ok`.
+    pub message: Option<String>,
+    /// Objective values (the penalty unless `ok`).
+    pub objectives: Vec<f64>,
+    /// Scalar metrics (mean over the population), null where missing.
+    pub metrics: BTreeMap<String, Option<f64>>,
+    /// Wall time of the evaluation, s (the one non-reproducible field).
+    pub wall_time: f64,
+}
+
+impl Record {
+    /// Equal in everything but wall time, bit for bit.
+    pub fn same_result(&self, other: &Record) -> bool {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        self.id == other.id
+            && bits(&self.params) == bits(&other.params)
+            && self.status == other.status
+            && self.message == other.message
+            && bits(&self.objectives) == bits(&other.objectives)
+            && self.metrics.len() == other.metrics.len()
+            && self
+                .metrics
+                .iter()
+                .zip(&other.metrics)
+                .all(|((ka, a), (kb, b))| ka == kb && a.map(f64::to_bits) == b.map(f64::to_bits))
+    }
+}
+
+/// Appends records to a log.
+#[derive(Debug)]
+pub struct LogWriter {
+    file: File,
+}
+
+impl LogWriter {
+    /// Create a new log (refusing to overwrite one) and write its header.
+    pub fn create(path: &Path, header: &Header) -> Result<Self> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let mut file = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .with_context(|| {
+                format!(
+                    "creating {} (a study already ran here: use --resume or another --out)",
+                    path.display()
+                )
+            })?;
+        let mut line = serde_json::to_string(header)?;
+        line.push('\n');
+        file.write_all(line.as_bytes())?;
+        file.flush()?;
+        file.sync_data()?;
+        Ok(LogWriter { file })
+    }
+
+    /// Append one record and flush it to the operating system.
+    pub fn write(&mut self, record: &Record) -> Result<()> {
+        let mut line = serde_json::to_string(record)?;
+        line.push('\n');
+        self.file.write_all(line.as_bytes())?;
+        self.file.flush()?;
+        Ok(())
+    }
+}
+
+/// Read a log: its header and every complete record. A half-written last line is ignored.
+pub fn read(path: &Path) -> Result<(Header, Vec<Record>, usize)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.split_inclusive('\n');
+    let first = lines.next().unwrap_or("");
+    let header: Header = serde_json::from_str(first.trim_end())
+        .with_context(|| format!("{}: not a study log", path.display()))?;
+    if header.format != FORMAT {
+        bail!("{}: unknown log format {}", path.display(), header.format);
+    }
+    let mut good_len = first.len();
+    let mut records = Vec::new();
+    for line in lines {
+        if !line.ends_with('\n') {
+            break; // torn write at a kill: dropped
+        }
+        match serde_json::from_str::<Record>(line.trim_end()) {
+            Ok(r) => records.push(r),
+            Err(e) => bail!("{}: corrupt record: {e}", path.display()),
+        }
+        good_len += line.len();
+    }
+    Ok((header, records, good_len))
+}
+
+/// Open an existing log for `--resume`: read it, cut a torn last line, and append from there.
+pub fn open_resume(path: &Path) -> Result<(Header, Vec<Record>, LogWriter)> {
+    let (header, records, good_len) = read(path)?;
+    let file = OpenOptions::new()
+        .write(true)
+        .open(path)
+        .with_context(|| format!("opening {}", path.display()))?;
+    file.set_len(good_len as u64)?;
+    let mut file = OpenOptions::new().append(true).open(path)?;
+    file.flush()?;
+    Ok((header, records, LogWriter { file }))
+}

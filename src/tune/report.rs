@@ -1,0 +1,156 @@
+//! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id,
+//! parameters, every scalar metric, objective(s), status, message, wall time), `best.toml` (the
+//! best feasible parameters with their objective(s), the study file's hash and text, and the
+//! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
+//! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
+//! timing is a pure function of the records, which are in id order: reproducible bit for bit.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use anyhow::Result;
+use serde_json::json;
+
+use super::budget::StopReason;
+use super::log::Record;
+use super::objective::pareto_front;
+use super::Study;
+use crate::output::{write_json, Column, Table};
+
+/// The best `ok` record: lowest first objective, ties to the lowest id.
+pub fn best(records: &[Record]) -> Option<&Record> {
+    records.iter().filter(|r| r.status == "ok").min_by(|a, b| {
+        a.objectives[0]
+            .total_cmp(&b.objectives[0])
+            .then(a.id.cmp(&b.id))
+    })
+}
+
+/// The evaluations table.
+pub fn table(study: &Study, records: &[Record]) -> Table {
+    let mut t = Table::new().with(
+        "id",
+        Column::I64(records.iter().map(|r| r.id as i64).collect()),
+    );
+    for (i, p) in study.space.params.iter().enumerate() {
+        t = t.f64(&p.key, records.iter().map(|r| r.params[i]).collect());
+    }
+    let names: BTreeSet<&String> = records.iter().flat_map(|r| r.metrics.keys()).collect();
+    let reserved: BTreeSet<String> = study
+        .space
+        .params
+        .iter()
+        .map(|p| p.key.clone())
+        .chain(study.objectives.iter().map(|o| o.name.clone()))
+        .chain(["id", "status", "message", "wall_time"].map(String::from))
+        .collect();
+    for name in names {
+        let col = if reserved.contains(name) {
+            format!("metric.{name}")
+        } else {
+            name.clone()
+        };
+        t = t.with(
+            &col,
+            Column::OptF64(
+                records
+                    .iter()
+                    .map(|r| r.metrics.get(name).copied().flatten())
+                    .collect(),
+            ),
+        );
+    }
+    for (i, o) in study.objectives.iter().enumerate() {
+        t = t.f64(&o.name, records.iter().map(|r| r.objectives[i]).collect());
+    }
+    t.with(
+        "status",
+        Column::Str(records.iter().map(|r| r.status.clone()).collect()),
+    )
+    .with(
+        "message",
+        Column::Str(
+            records
+                .iter()
+                .map(|r| r.message.clone().unwrap_or_default())
+                .collect(),
+        ),
+    )
+    .f64("wall_time", records.iter().map(|r| r.wall_time).collect())
+}
+
+/// `best.toml` text.
+pub fn best_toml(study: &Study, best: &Record) -> String {
+    let mut doc = toml::Table::new();
+    doc.insert("study_file".into(), study.path.display().to_string().into());
+    doc.insert("study_hash".into(), study.hash.clone().into());
+    doc.insert("system".into(), study.system.name().into());
+    doc.insert("id".into(), (best.id as i64).into());
+    doc.insert("tolerance".into(), study.tolerance.into());
+    let mut params = toml::Table::new();
+    for (p, v) in study.space.params.iter().zip(&best.params) {
+        params.insert(p.key.clone(), p.toml(*v));
+    }
+    doc.insert("parameters".into(), params.into());
+    let mut obj = toml::Table::new();
+    for (o, v) in study.objectives.iter().zip(&best.objectives) {
+        obj.insert(o.name.clone(), (*v).into());
+    }
+    doc.insert("objectives".into(), obj.into());
+    doc.insert("study_text".into(), study.text.clone().into());
+    toml::to_string(&doc).expect("best.toml serialises")
+}
+
+/// Write every output of a finished (or merged) study.
+pub fn write(
+    study: &Study,
+    records: &[Record],
+    stop: StopReason,
+    out: &Path,
+    extra: serde_json::Value,
+) -> Result<()> {
+    std::fs::create_dir_all(out)?;
+    table(study, records).write_parquet(&out.join("evaluations.parquet"))?;
+    let best = best(records);
+    let best_path = out.join("best.toml");
+    match best {
+        Some(b) => std::fs::write(&best_path, best_toml(study, b))?,
+        None => {
+            let _ = std::fs::remove_file(&best_path);
+        }
+    }
+    if study.objectives.len() == 2 {
+        let ok: Vec<&Record> = records.iter().filter(|r| r.status == "ok").collect();
+        let pts: Vec<Vec<f64>> = ok.iter().map(|r| r.objectives.clone()).collect();
+        let front: Vec<Record> = pareto_front(&pts)
+            .into_iter()
+            .map(|i| ok[i].clone())
+            .collect();
+        table(study, &front).write_parquet(&out.join("pareto.parquet"))?;
+    }
+    let mut counts = serde_json::Map::new();
+    for s in super::eval::STATUSES {
+        counts.insert(
+            s.into(),
+            records.iter().filter(|r| r.status == s).count().into(),
+        );
+    }
+    let summary = json!({
+        "study_file": study.path.display().to_string(),
+        "study_hash": study.hash,
+        "system": study.system.name(),
+        "solver": study.solver.name,
+        "seed": study.seed,
+        "evaluations": records.len(),
+        "status_counts": counts,
+        "stop_reason": stop,
+        "best": best.map(|b| json!({
+            "id": b.id,
+            "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        })),
+        "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
+        "run": extra,
+    });
+    write_json(&out.join("summary.json"), &summary)
+}

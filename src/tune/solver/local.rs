@@ -1,0 +1,183 @@
+//! argmin's solvers over the evaluator: Nelder–Mead, particle swarm, simulated annealing and the
+//! CMA-ES of [`super::cmaes`], each run by argmin's own [`Executor`].
+//!
+//! [`TuneProblem`] is the argmin problem: its cost is the study's first objective at the point
+//! clamped into the unit cube (so no evaluation leaves the bounds) plus `bounds_weight` times the
+//! squared distance the solver stepped outside (so solvers are pushed back in). Its
+//! `bulk_cost` hands a whole swarm generation to the evaluator, which runs it in parallel with
+//! ids in particle order. All random state is seeded from the study's seed, so a resumed study
+//! replays its solver exactly, reading finished evaluations from the log.
+
+use std::sync::Mutex;
+
+use argmin::core::{CostFunction, Error, Executor, SyncAlias};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::ParticleSwarm;
+use argmin::solver::simulatedannealing::{Anneal, SimulatedAnnealing};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::cmaes::CmaEs;
+use crate::tune::budget::{StopReason, Stopped};
+use crate::tune::eval::Evaluator;
+
+/// The argmin problem of a study.
+pub struct TuneProblem<'a, 's> {
+    ev: &'a Evaluator<'s>,
+    bounds_weight: f64,
+    /// Cost calls that must not be refused for a reached target or time limit (Nelder–Mead
+    /// evaluates its initial simplex with `unwrap`).
+    grace: Mutex<usize>,
+    /// Annealing: step in the unit cube per unit temperature, and its random state.
+    step: f64,
+    rng: Mutex<Xoshiro256PlusPlus>,
+}
+
+impl<'a, 's> TuneProblem<'a, 's> {
+    fn new(ev: &'a Evaluator<'s>, grace: usize) -> Self {
+        let study = ev.study();
+        TuneProblem {
+            ev,
+            bounds_weight: study.solver.bounds_weight.unwrap_or(1e3),
+            grace: Mutex::new(grace),
+            step: study.solver.initial_step.unwrap_or(0.1),
+            rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
+        }
+    }
+
+    fn costs(&self, points: &[&Vec<f64>]) -> Result<Vec<f64>, Error> {
+        let force = {
+            let mut g = self.grace.lock().unwrap();
+            let f = *g > 0;
+            *g = g.saturating_sub(points.len());
+            f
+        };
+        let clamped: Vec<Vec<f64>> = points
+            .iter()
+            .map(|p| {
+                p.iter()
+                    .map(|x| if x.is_nan() { 0.5 } else { x.clamp(0.0, 1.0) })
+                    .collect()
+            })
+            .collect();
+        let obj = self.ev.solver_batch(&clamped, force)?;
+        Ok(points
+            .iter()
+            .zip(&clamped)
+            .zip(obj)
+            .map(|((p, c), o)| {
+                let d2: f64 = p.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
+                o + self.bounds_weight * d2
+            })
+            .collect())
+    }
+}
+
+impl CostFunction for TuneProblem<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
+        Ok(self.costs(&[p])?[0])
+    }
+
+    fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<f64>, Error>
+    where
+        P: std::borrow::Borrow<Vec<f64>> + SyncAlias,
+        f64: argmin::core::SendAlias,
+        Self: SyncAlias,
+    {
+        let refs: Vec<&Vec<f64>> = params.iter().map(|p| p.borrow()).collect();
+        self.costs(&refs)
+    }
+}
+
+impl Anneal for TuneProblem<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = Vec<f64>;
+    type Float = f64;
+
+    /// Move every coordinate uniformly by up to `step · temperature`, staying in the unit cube.
+    fn anneal(&self, p: &Vec<f64>, extent: f64) -> Result<Vec<f64>, Error> {
+        let mut rng = self.rng.lock().unwrap();
+        Ok(p.iter()
+            .map(|x| (x + self.step * extent * (2.0 * rng.random::<f64>() - 1.0)).clamp(0.0, 1.0))
+            .collect())
+    }
+}
+
+/// Turn the executor's result into a stop reason: a budget refusal is a normal end.
+fn ended<T>(ev: &Evaluator, r: Result<T, Error>) -> anyhow::Result<StopReason> {
+    match r {
+        Ok(_) => Ok(ev.stop_reason().unwrap_or(StopReason::Completed)),
+        Err(e) => match e.downcast_ref::<Stopped>() {
+            Some(Stopped(r)) => Ok(*r),
+            None => Err(e),
+        },
+    }
+}
+
+/// Run an argmin solver study.
+pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
+    let study = ev.study();
+    let d = study.space.dim();
+    let x0 = study.space.start_unit();
+    let max_iters = study.solver.max_iters.map_or(u64::MAX, |m| m as u64);
+    let seed = study.seed;
+    match study.solver.name.as_str() {
+        "nelder-mead" => {
+            let step = study.solver.initial_step.unwrap_or(0.1);
+            let mut simplex = vec![x0.clone()];
+            for i in 0..d {
+                let mut v = x0.clone();
+                v[i] = if v[i] + step <= 1.0 {
+                    v[i] + step
+                } else {
+                    v[i] - step
+                };
+                simplex.push(v);
+            }
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(study.solver.sd_tolerance.unwrap_or(1e-10))?;
+            let problem = TuneProblem::new(ev, d + 1);
+            let r = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(max_iters))
+                .run();
+            ended(ev, r)
+        }
+        "pso" => {
+            let n = study.solver.particles.map_or(10 + 2 * d, |p| p as usize);
+            let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
+                .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(seed));
+            let problem = TuneProblem::new(ev, 0);
+            let r = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(max_iters))
+                .run();
+            ended(ev, r)
+        }
+        "annealing" => {
+            let t0 = study.solver.temperature.unwrap_or(1.0);
+            let solver =
+                SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
+            let problem = TuneProblem::new(ev, 0);
+            let r = Executor::new(problem, solver)
+                .configure(|s| s.param(x0).max_iters(max_iters))
+                .run();
+            ended(ev, r)
+        }
+        "cmaes" => {
+            let solver = CmaEs::new(
+                x0,
+                study.solver.sigma.unwrap_or(0.2),
+                study.solver.lambda.map(|l| l as usize),
+                seed,
+            );
+            let problem = TuneProblem::new(ev, 0);
+            let r = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(max_iters))
+                .run();
+            ended(ev, r)
+        }
+        other => anyhow::bail!("`{other}` is not an argmin solver"),
+    }
+}

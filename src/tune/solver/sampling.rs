@@ -1,0 +1,101 @@
+//! Sampling solvers: full-factorial grid, seeded uniform random and Latin-hypercube sampling.
+//!
+//! The plan (every point, with its id = plan index) is a pure function of the study file and its
+//! seed. It is cut to `max_evaluations`, then sliced for `--shard k/n` (ids ≡ k−1 mod n), then
+//! evaluated in batches of `solver.batch` points in parallel; a resumed run skips the ids in the
+//! log. So shards merge into exactly the unsharded study, and the thread count never matters.
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::Shard;
+use crate::tune::budget::StopReason;
+use crate::tune::eval::Evaluator;
+use crate::tune::Study;
+
+/// Every point of the study's sampling plan, in value space.
+pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {
+    let space = &study.space;
+    let d = space.dim();
+    let n = study
+        .solver
+        .samples
+        .or(study.budget.max_evaluations)
+        .unwrap_or(0)
+        .max(0) as usize;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(study.seed);
+    Ok(match study.solver.name.as_str() {
+        "grid" => space.grid().map_err(|(_, m)| anyhow::anyhow!(m))?,
+        "random" => (0..n)
+            .map(|_| {
+                let u: Vec<f64> = (0..d).map(|_| rng.random::<f64>()).collect();
+                space.to_values(&u)
+            })
+            .collect(),
+        "lhs" => {
+            // One random permutation of the n strata per dimension, jittered within strata.
+            let mut cols: Vec<Vec<f64>> = Vec::with_capacity(d);
+            for _ in 0..d {
+                let mut perm: Vec<usize> = (0..n).collect();
+                for i in (1..n).rev() {
+                    let j = rng.random_range(0..=i);
+                    perm.swap(i, j);
+                }
+                cols.push(
+                    perm.iter()
+                        .map(|&s| (s as f64 + rng.random::<f64>()) / n as f64)
+                        .collect(),
+                );
+            }
+            (0..n)
+                .map(|i| {
+                    let u: Vec<f64> = cols.iter().map(|c| c[i]).collect();
+                    space.to_values(&u)
+                })
+                .collect()
+        }
+        other => anyhow::bail!("`{other}` is not a sampling solver"),
+    })
+}
+
+/// The (id, point) items of this run: the plan cut to the budget and sliced for the shard.
+pub fn items(study: &Study, plan: Vec<Vec<f64>>, shard: Option<Shard>) -> Vec<(u64, Vec<f64>)> {
+    let max = study
+        .budget
+        .max_evaluations
+        .map_or(u64::MAX, |m| m.max(0) as u64);
+    plan.into_iter()
+        .enumerate()
+        .map(|(i, p)| (i as u64, p))
+        .take_while(|(i, _)| *i < max)
+        .filter(|(i, _)| shard.is_none_or(|(k, n)| *i % n as u64 == (k - 1) as u64))
+        .collect()
+}
+
+/// Run a sampling study.
+pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
+    let study = ev.study();
+    let plan = plan(study)?;
+    let full = plan.len();
+    let items = items(study, plan, shard);
+    let batch = study.solver.batch.unwrap_or(64).max(1) as usize;
+    for chunk in items.chunks(batch) {
+        match ev.stop_reason() {
+            Some(StopReason::MaxEvaluations) | None => {}
+            Some(r) => return Ok(r),
+        }
+        ev.run_batch(chunk)?;
+    }
+    if let Some(r @ (StopReason::Target | StopReason::WallClock)) = ev.stop_reason() {
+        return Ok(r);
+    }
+    let max = study
+        .budget
+        .max_evaluations
+        .map_or(u64::MAX, |m| m.max(0) as u64);
+    Ok(if (full as u64) > max {
+        StopReason::MaxEvaluations
+    } else {
+        StopReason::Completed
+    })
+}

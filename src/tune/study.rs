@@ -1,0 +1,542 @@
+//! The study file: a TOML document naming the system, its base configuration and overrides, the
+//! parameters, objective(s) and constraints, the population, the solver and its settings, the
+//! budget and the seed. Everything is validated before the first evaluation; every error names
+//! the file and the line or key ([`StudyError`], exit status 2).
+//!
+//! ```toml
+//! system = "gait"          # gait | bws | synthetic
+//! preset = 1               # gait: condition 1..3; bws: scenario "step" | "squat" | "walk"
+//! seed = 42
+//! penalty = 1e3            # objective of a failed/diverged/infeasible evaluation
+//! [config]                 # overrides over the preset, as in `--config FILE`
+//! gait.duration = 20.0
+//! [[parameter]]
+//! key = "gait.waveform.gains.hip.k_s"
+//! lower = 0.1
+//! upper = 1.0
+//! points = 5               # grid; or values = [...]; scale = "log"; kind = "integer"; start = 0.65
+//! [[objective]]
+//! name = "rrmse"
+//! [[objective.term]]
+//! metric = "rrmse_hip"
+//! reduce = "mean"
+//! from = 8
+//! [[constraint]]
+//! metric = "estops"
+//! reduce = "count"
+//! max = 0
+//! [solver]
+//! name = "nelder-mead"     # grid | random | lhs | nelder-mead | pso | annealing | cmaes
+//! [budget]
+//! max_evaluations = 200
+//! [check]
+//! tolerance = 1e-9         # stored in best.toml for `rehabtune check`
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::budget::BudgetSpec;
+use super::objective::{Constraint, Objective};
+use super::population::{Patient, PopulationSpec};
+use super::space::{Parameter, Space};
+use super::system::{system_by_name, system_names, System};
+use crate::config::{Config, Layers, Origin};
+
+/// A refused study file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{}: {}{message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), key.as_ref().map(|k| format!("key `{k}`: ")).unwrap_or_default())]
+pub struct StudyError {
+    /// The study file.
+    pub file: PathBuf,
+    /// 1-based line, where known.
+    pub line: Option<usize>,
+    /// The key, where known.
+    pub key: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Solver names.
+pub const SOLVERS: &[&str] = &[
+    "grid",
+    "random",
+    "lhs",
+    "nelder-mead",
+    "pso",
+    "annealing",
+    "cmaes",
+];
+
+/// The `[solver]` table: the name and every solver's settings (each optional).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// One of [`SOLVERS`].
+    pub name: String,
+    /// random / lhs: number of samples.
+    pub samples: Option<i64>,
+    /// Points evaluated in parallel per batch (grid/random/lhs; default 64). Part of the
+    /// result's definition when a target is set; never the thread count.
+    pub batch: Option<i64>,
+    /// nelder-mead: edge of the initial simplex in the unit cube (default 0.1); annealing: step.
+    pub initial_step: Option<f64>,
+    /// nelder-mead: stop when the simplex's cost SD falls below (default 1e-10).
+    pub sd_tolerance: Option<f64>,
+    /// pso: particles (default 10 + 2·d).
+    pub particles: Option<i64>,
+    /// annealing: initial temperature (default 1).
+    pub temperature: Option<f64>,
+    /// cmaes: initial step size σ in the unit cube (default 0.2).
+    pub sigma: Option<f64>,
+    /// cmaes: offspring per generation λ (default 4 + ⌊3 ln d⌋).
+    pub lambda: Option<i64>,
+    /// Maximum solver iterations (default: unlimited; the budget decides).
+    pub max_iters: Option<i64>,
+    /// Weight of the penalty on leaving the unit cube (default 1e3; argmin solvers).
+    pub bounds_weight: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CheckSpec {
+    tolerance: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StudyFile {
+    system: String,
+    #[allow(dead_code)]
+    description: Option<String>,
+    preset: Option<toml::Value>,
+    seed: Option<u64>,
+    penalty: Option<f64>,
+    config: Option<toml::Table>,
+    #[serde(default)]
+    parameter: Vec<Parameter>,
+    #[serde(default)]
+    objective: Vec<Objective>,
+    #[serde(default)]
+    constraint: Vec<Constraint>,
+    population: Option<PopulationSpec>,
+    solver: SolverSpec,
+    #[serde(default)]
+    budget: BudgetSpec,
+    check: Option<CheckSpec>,
+}
+
+/// A validated study.
+pub struct Study {
+    /// The file as given.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// Hex FNV-1a of the text.
+    pub hash: String,
+    /// The system.
+    pub system: Box<dyn System>,
+    /// The base configuration as layers (preset + `[config]`).
+    pub base: Layers,
+    /// The base configuration, built.
+    pub base_config: Config,
+    /// The parameters.
+    pub space: Space,
+    /// Objectives (one, or two for a Pareto front).
+    pub objectives: Vec<Objective>,
+    /// Constraints.
+    pub constraints: Vec<Constraint>,
+    /// The population and its patients (empty: no population).
+    pub population: Option<PopulationSpec>,
+    /// The patients drawn from the population.
+    pub patients: Vec<Patient>,
+    /// The solver.
+    pub solver: SolverSpec,
+    /// The budget.
+    pub budget: BudgetSpec,
+    /// The seed.
+    pub seed: u64,
+    /// Objective of a failed evaluation.
+    pub penalty: f64,
+    /// Tolerance for `rehabtune check`.
+    pub tolerance: f64,
+}
+
+impl std::fmt::Debug for Study {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Study")
+            .field("path", &self.path)
+            .field("system", &self.system.name())
+            .field("solver", &self.solver.name)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The line (1-based) of `key = …` inside the `n`-th occurrence of table `table` (`budget`,
+/// `parameter`, … ; empty for the top level), if it can be found.
+pub fn find_line(text: &str, table: &str, n: usize, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    let mut seen: std::collections::HashMap<String, usize> = Default::default();
+    let mut occurrence = 0usize;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+            current = h.trim().to_string();
+            let c = seen.entry(current.clone()).or_default();
+            occurrence = *c;
+            *c += 1;
+            continue;
+        }
+        if let Some(h) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+            current = h.trim().to_string();
+            occurrence = 0;
+            continue;
+        }
+        if current == table && occurrence == n {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim() == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+impl Study {
+    /// Read and validate a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+            file: path.to_path_buf(),
+            line: None,
+            key: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        Study::from_text(path, &text)
+    }
+
+    /// Validate a study given its text (`path` for messages and relative files).
+    pub fn from_text(path: &Path, text: &str) -> Result<Study, StudyError> {
+        let err =
+            |table: &str, n: usize, key: &str, full_key: String, message: String| StudyError {
+                file: path.to_path_buf(),
+                line: find_line(text, table, n, key),
+                key: Some(full_key),
+                message,
+            };
+        let file: StudyFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+            StudyError {
+                file: path.to_path_buf(),
+                line,
+                key: None,
+                message: e.message().trim_end().to_string(),
+            }
+        })?;
+        let system = system_by_name(&file.system).ok_or_else(|| {
+            err(
+                "",
+                0,
+                "system",
+                "system".into(),
+                format!(
+                    "unknown system `{}`; expected one of: {}",
+                    file.system,
+                    system_names().join(", ")
+                ),
+            )
+        })?;
+        if !SOLVERS.contains(&file.solver.name.as_str()) {
+            return Err(err(
+                "solver",
+                0,
+                "name",
+                "solver.name".into(),
+                format!(
+                    "unknown solver `{}`; expected one of: {}",
+                    file.solver.name,
+                    SOLVERS.join(", ")
+                ),
+            ));
+        }
+        let base_config = system
+            .base(file.preset.as_ref())
+            .map_err(|m| err("", 0, "preset", "preset".into(), m))?;
+        let preset_name = file.preset.as_ref().map_or_else(
+            || "defaults".to_string(),
+            |p| format!("{} {p}", system.name()),
+        );
+        let mut base = Layers::new(&base_config, Origin::Preset(preset_name));
+        if let Some(cfg) = &file.config {
+            base.table(cfg, Origin::File(path.to_path_buf()));
+        }
+        let base_built = base.build().map_err(|e| StudyError {
+            file: path.to_path_buf(),
+            line: None,
+            key: Some("config".into()),
+            message: e.to_string(),
+        })?;
+
+        // Parameters.
+        if file.parameter.is_empty() {
+            return Err(err(
+                "",
+                0,
+                "",
+                "parameter".into(),
+                "no [[parameter]] given".into(),
+            ));
+        }
+        for (i, p) in file.parameter.iter().enumerate() {
+            if let Some((field, msg)) = p.check().into_iter().next() {
+                return Err(err(
+                    "parameter",
+                    i,
+                    field,
+                    format!("parameter[{i}].{field} ({})", p.key),
+                    msg,
+                ));
+            }
+            if file.parameter[..i].iter().any(|q| q.key == p.key) {
+                return Err(err(
+                    "parameter",
+                    i,
+                    "key",
+                    format!("parameter[{i}].key"),
+                    format!("`{}` is given twice", p.key),
+                ));
+            }
+            let mut values = vec![p.lower, p.upper, p.start_value()];
+            values.extend(p.grid().unwrap_or_default());
+            for v in values {
+                let v = p.value(p.unit(v));
+                let mut l = base.clone();
+                l.set_value(
+                    &p.key,
+                    p.toml(v),
+                    Origin::Preset(format!("study parameter {} = {v}", p.key)),
+                )
+                .and_then(|l| l.build().map(|_| ()))
+                .map_err(|e| {
+                    err(
+                        "parameter",
+                        i,
+                        "key",
+                        p.key.clone(),
+                        format!("value {v} is refused by the configuration: {e}"),
+                    )
+                })?;
+            }
+        }
+        let space = Space {
+            params: file.parameter.clone(),
+        };
+        if file.solver.name == "grid" {
+            space
+                .grid()
+                .map_err(|(i, m)| err("parameter", i, "key", format!("parameter[{i}]"), m))?;
+        }
+
+        // Objectives and constraints.
+        if file.objective.is_empty() || file.objective.len() > 2 {
+            return Err(err(
+                "",
+                0,
+                "",
+                "objective".into(),
+                format!(
+                    "need one or two [[objective]], got {}",
+                    file.objective.len()
+                ),
+            ));
+        }
+        for (i, o) in file.objective.iter().enumerate() {
+            if o.terms.is_empty() {
+                return Err(err(
+                    "objective",
+                    i,
+                    "name",
+                    format!("objective[{i}].term"),
+                    "an objective needs at least one [[objective.term]]".into(),
+                ));
+            }
+            if file.objective[..i].iter().any(|q| q.name == o.name)
+                || o.name == "status"
+                || o.name == "id"
+            {
+                return Err(err(
+                    "objective",
+                    i,
+                    "name",
+                    format!("objective[{i}].name"),
+                    format!("name `{}` is taken", o.name),
+                ));
+            }
+        }
+        let local = !matches!(file.solver.name.as_str(), "grid" | "random" | "lhs");
+        if local && file.objective.len() == 2 {
+            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", file.solver.name)));
+        }
+        for (i, c) in file.constraint.iter().enumerate() {
+            if c.max.is_none() && c.min.is_none() {
+                return Err(err(
+                    "constraint",
+                    i,
+                    "metric",
+                    format!("constraint[{i}]"),
+                    "give `max` or `min`".into(),
+                ));
+            }
+        }
+
+        // Solver settings.
+        let s = &file.solver;
+        let positive_int = [
+            ("samples", s.samples),
+            ("batch", s.batch),
+            ("particles", s.particles),
+            ("lambda", s.lambda),
+            ("max_iters", s.max_iters),
+        ];
+        for (k, v) in positive_int {
+            if let Some(v) = v {
+                if v < 1 {
+                    return Err(err(
+                        "solver",
+                        0,
+                        k,
+                        format!("solver.{k}"),
+                        format!("{k} = {v}; allowed: an integer >= 1"),
+                    ));
+                }
+            }
+        }
+        let positive_f = [
+            ("initial_step", s.initial_step),
+            ("sd_tolerance", s.sd_tolerance),
+            ("temperature", s.temperature),
+            ("sigma", s.sigma),
+            ("bounds_weight", s.bounds_weight),
+        ];
+        for (k, v) in positive_f {
+            if let Some(v) = v {
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(err(
+                        "solver",
+                        0,
+                        k,
+                        format!("solver.{k}"),
+                        format!("{k} = {v}; allowed: > 0"),
+                    ));
+                }
+            }
+        }
+        if matches!(s.name.as_str(), "random" | "lhs")
+            && s.samples.is_none()
+            && file.budget.max_evaluations.is_none()
+        {
+            return Err(err(
+                "solver",
+                0,
+                "name",
+                "solver.samples".into(),
+                "random and lhs need `samples` or budget.max_evaluations".into(),
+            ));
+        }
+        if let Some((k, m)) = file.budget.check().into_iter().next() {
+            return Err(err("budget", 0, k, format!("budget.{k}"), m));
+        }
+        let penalty = file.penalty.unwrap_or(1e6);
+        if !penalty.is_finite() {
+            return Err(err(
+                "",
+                0,
+                "penalty",
+                "penalty".into(),
+                "penalty must be finite".into(),
+            ));
+        }
+        let tolerance = file
+            .check
+            .as_ref()
+            .and_then(|c| c.tolerance)
+            .unwrap_or(1e-9);
+        if tolerance.is_nan() || tolerance < 0.0 {
+            return Err(err(
+                "check",
+                0,
+                "tolerance",
+                "check.tolerance".into(),
+                "tolerance must be >= 0".into(),
+            ));
+        }
+
+        // Population.
+        let seed = file.seed.unwrap_or(0);
+        let mut patients = Vec::new();
+        if let Some(pop) = &file.population {
+            if let Some((k, m)) = pop.check().into_iter().next() {
+                return Err(err("population", 0, &k, format!("population.{k}"), m));
+            }
+            patients = pop
+                .sample(&base_built, seed)
+                .map_err(|m| err("population", 0, "", "population".into(), m))?;
+            for (i, p) in patients.iter().enumerate() {
+                let mut l = base.clone();
+                for (k, v) in p {
+                    l.set_value(k, v.clone(), Origin::Preset(format!("patient {i}")))
+                        .map_err(|e| {
+                            err("population", 0, "", "population".into(), e.to_string())
+                        })?;
+                }
+                l.build().map_err(|e| {
+                    err(
+                        "population",
+                        0,
+                        "",
+                        "population".into(),
+                        format!("patient {i} is refused by the configuration: {e}"),
+                    )
+                })?;
+            }
+        }
+
+        Ok(Study {
+            path: path.to_path_buf(),
+            text: text.to_string(),
+            hash: format!("{:016x}", super::fnv1a(text.as_bytes())),
+            system,
+            base,
+            base_config: base_built,
+            space,
+            objectives: file.objective,
+            constraints: file.constraint,
+            population: file.population,
+            patients,
+            solver: file.solver,
+            budget: file.budget,
+            seed,
+            penalty,
+            tolerance,
+        })
+    }
+
+    /// Is the solver a sampling solver (grid, random, lhs)?
+    pub fn is_sampling(&self) -> bool {
+        matches!(self.solver.name.as_str(), "grid" | "random" | "lhs")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_of_keys() {
+        let t = "system = \"x\"\n[[parameter]]\nkey = \"a\"\n[[parameter]]\nkey = \"b\"\nlower = 3\n[budget]\nmax_evaluations = -1\n";
+        assert_eq!(find_line(t, "parameter", 1, "lower"), Some(6));
+        assert_eq!(find_line(t, "budget", 0, "max_evaluations"), Some(8));
+        assert_eq!(find_line(t, "", 0, "system"), Some(1));
+    }
+}

@@ -1,0 +1,120 @@
+//! The system trait: the whole of what the tuning engine knows about a model.
+//!
+//! A [`System`] builds its base configuration from an optional preset (a [G] condition, a [B]
+//! scenario) and runs one configuration to named metrics. Metrics are a JSON object with at least
+//! `status` (`"ok"` or `"diverged"`) and otherwise any numbers, arrays of numbers or nested
+//! objects of numbers; objectives address them by name (`saturation.winch` for nested keys).
+//!
+//! The [`Synthetic`] system is a test system with a known optimum, a diverging region and a tiny
+//! RK4 "simulation", so the engine is testable without the models.
+
+use anyhow::Result;
+use serde_json::{json, Value};
+
+use crate::config::Config;
+
+/// Named metrics of one run, as the system's `metrics.json` object.
+pub type Metrics = Value;
+
+/// A model the engine can tune.
+pub trait System: Send + Sync {
+    /// The system's name in study files (`gait`, `bws`, `synthetic`).
+    fn name(&self) -> &'static str;
+
+    /// The base configuration of `preset` (`None`: the defaults). An unknown preset is an error
+    /// message naming what is allowed.
+    fn base(&self, preset: Option<&toml::Value>) -> std::result::Result<Config, String>;
+
+    /// Run one validated configuration. `Err` is a failed run (recorded as `failed`); a run that
+    /// diverges returns metrics with `status = "diverged"`.
+    fn run(&self, config: &Config) -> Result<Metrics>;
+}
+
+/// The system registered under `name`, if any.
+pub fn system_by_name(name: &str) -> Option<Box<dyn System>> {
+    match name {
+        "synthetic" => Some(Box::new(Synthetic)),
+        _ => adapters::by_name(name),
+    }
+}
+
+/// Names of every registered system.
+pub fn system_names() -> Vec<&'static str> {
+    let mut v = vec!["synthetic"];
+    v.extend(adapters::NAMES);
+    v
+}
+
+/// Adapters of the real models (added when the models land).
+mod adapters {
+    use super::System;
+
+    pub const NAMES: &[&str] = &[];
+
+    pub fn by_name(_name: &str) -> Option<Box<dyn System>> {
+        None
+    }
+}
+
+/// A synthetic test system on top of three existing configuration keys, so that the real
+/// configuration validation applies:
+///
+/// - x = `gait.waveform.gains.hip.k_s`, y = `gait.waveform.gains.knee.k_s` (both in (0, 1]),
+///   n = `gait.period.n_win` (integer ≥ 1);
+/// - f(x, y, n) = (x − 0.3)² + 2 (y − 0.6)² + 0.01 (n − 4)², minimum 0 at (0.3, 0.6, 4);
+/// - where x > 0.9 and y > 0.9 the tiny "simulation" (RK4 of q̇ = λ q over 20 s) is unstable
+///   (λ = 40 /s) and the run diverges; elsewhere λ = −1 /s.
+///
+/// Metrics: `f`, `err` (five "cycles", err_k = f (1 + 1/k)), `q_final`, `status`, `diverged_at`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Synthetic;
+
+impl Synthetic {
+    /// The analytic objective.
+    pub fn f(x: f64, y: f64, n: f64) -> f64 {
+        (x - 0.3).powi(2) + 2.0 * (y - 0.6).powi(2) + 0.01 * (n - 4.0).powi(2)
+    }
+}
+
+impl System for Synthetic {
+    fn name(&self) -> &'static str {
+        "synthetic"
+    }
+
+    fn base(&self, preset: Option<&toml::Value>) -> std::result::Result<Config, String> {
+        match preset {
+            None => Ok(Config::default()),
+            Some(p) => Err(format!("the synthetic system has no presets (got {p})")),
+        }
+    }
+
+    fn run(&self, config: &Config) -> Result<Metrics> {
+        let x = config.gait.waveform.gains.hip.k_s;
+        let y = config.gait.waveform.gains.knee.k_s;
+        let n = config.gait.period.n_win as f64;
+        let lambda = if x > 0.9 && y > 0.9 { 40.0 } else { -1.0 };
+        let dt = 0.01;
+        let mut q = crate::core::State::<1>::new(1.0);
+        let mut diverged_at = None;
+        for i in 0..2000 {
+            let q1 = crate::core::rk4_step(|_, q| q * lambda, i as f64 * dt, &q, dt);
+            if !q1[0].is_finite() {
+                diverged_at = Some((i + 1) as f64 * dt);
+                break;
+            }
+            q = q1;
+        }
+        if let Some(t) = diverged_at {
+            return Ok(json!({"status": "diverged", "diverged_at": t}));
+        }
+        let f = Self::f(x, y, n);
+        let err: Vec<f64> = (1..=5).map(|k| f * (1.0 + 1.0 / k as f64)).collect();
+        Ok(json!({
+            "status": "ok",
+            "diverged_at": null,
+            "f": f,
+            "err": err,
+            "q_final": q[0],
+        }))
+    }
+}

@@ -1,0 +1,105 @@
+//! `rehabtune check` (regression checks of stored best gains) and `rehabtune eval` (one
+//! evaluation as JSON, for external optimisers).
+
+mod tune_common;
+
+use tune_common::*;
+
+#[test]
+fn check_passes_on_stored_gains_and_fails_on_a_changed_objective() {
+    let dir = tmp("check");
+    let file = write(&dir, "s.toml", &synthetic(XY, "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 60\n[check]\ntolerance = 1e-12\n"));
+    let out = dir.join("out");
+    run_expect(
+        &[
+            "study",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ],
+        0,
+    );
+    let best = out.join("best.toml");
+    let o = run_expect(&["check", best.to_str().unwrap()], 0);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ok f ="));
+    // Shift the stored objective beyond the tolerance: the check fails with status 1.
+    let text = std::fs::read_to_string(&best).unwrap();
+    let doc: toml::Table = text.parse().unwrap();
+    let f = doc["objectives"]["f"].as_float().unwrap();
+    let mut doc2 = doc.clone();
+    doc2["objectives"]
+        .as_table_mut()
+        .unwrap()
+        .insert("f".into(), (f + 1e-6).into());
+    let moved = write(&dir, "moved.toml", &toml::to_string(&doc2).unwrap());
+    let o = run_expect(
+        &["check", best.to_str().unwrap(), moved.to_str().unwrap()],
+        1,
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("FAIL f ="));
+    // Bad input: status 2.
+    let junk = write(&dir, "junk.toml", "this is = = not toml");
+    run_expect(&["check", junk.to_str().unwrap()], 2);
+    run_expect(&["check", dir.join("missing.toml").to_str().unwrap()], 2);
+}
+
+#[test]
+fn eval_prints_metrics_and_objective_as_json() {
+    let o = run_expect(
+        &[
+            "eval",
+            "--system",
+            "synthetic",
+            "--set",
+            "gait.waveform.gains.hip.k_s=0.5",
+            "--objective",
+            "err:mean:2:3",
+        ],
+        0,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Defaults: knee k_s = 0.5, n_win = 2.
+    let f = 0.2f64 * 0.2 + 2.0 * (0.5f64 - 0.6).powi(2) + 0.01 * 4.0;
+    assert_eq!(v["metrics"]["status"], "ok");
+    assert!((v["metrics"]["f"].as_f64().unwrap() - f).abs() < 1e-12);
+    let want = f * ((1.0 + 1.0 / 2.0) + (1.0 + 1.0 / 3.0)) / 2.0;
+    assert!((v["objective"].as_f64().unwrap() - want).abs() < 1e-12);
+    // A bad value is refused with exit 2, naming the key.
+    let o = run_expect(
+        &[
+            "eval",
+            "--system",
+            "synthetic",
+            "--set",
+            "gait.waveform.gains.hip.k_s=3",
+        ],
+        2,
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("gait.waveform.gains.hip.k_s"));
+    // With a study: its objective, the --set value as the parameter.
+    let dir = tmp("eval");
+    let file = write(
+        &dir,
+        "s.toml",
+        &synthetic(XY, "[solver]\nname = \"grid\"\n"),
+    );
+    let o = run_expect(
+        &[
+            "eval",
+            "--study",
+            file.to_str().unwrap(),
+            "--set",
+            "gait.waveform.gains.hip.k_s=0.3",
+            "--set",
+            "gait.waveform.gains.knee.k_s=0.6",
+        ],
+        0,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert!(
+        (v["objective"].as_f64().unwrap() - 0.04).abs() < 1e-12,
+        "{v}"
+    );
+}

@@ -1,0 +1,114 @@
+//! Shared helpers of the `tune_*` tests: study files of the synthetic system, running the binary,
+//! reading Parquet back.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use polars::prelude::*;
+
+/// The binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rehabtune"))
+}
+
+/// Run the binary; panics with its output unless it exits with `code`.
+pub fn run_expect(args: &[&str], code: i32) -> Output {
+    let out = bin()
+        .args(args)
+        .env("REHABTUNE_PROGRESS_SECS", "0")
+        .output()
+        .expect("binary runs");
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "rehabtune {args:?}\nstdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A fresh temporary folder for one test.
+pub fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rehabtune-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Write `text` to `dir/name` and return the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The synthetic system's x, y (and optionally n) parameters with grid points.
+pub const XY: &str = r#"
+[[parameter]]
+key = "gait.waveform.gains.hip.k_s"
+lower = 0.1
+upper = 1.0
+points = 10
+start = 0.8
+[[parameter]]
+key = "gait.waveform.gains.knee.k_s"
+lower = 0.1
+upper = 1.0
+points = 10
+start = 0.2
+"#;
+
+/// The integer n parameter.
+pub const N: &str = r#"
+[[parameter]]
+key = "gait.period.n_win"
+lower = 1
+upper = 8
+kind = "integer"
+points = 8
+"#;
+
+/// The objective f.
+pub const F: &str = r#"
+[[objective]]
+name = "f"
+[[objective.term]]
+metric = "f"
+"#;
+
+/// A synthetic study: parameters, objective, then `tail` (solver, budget).
+pub fn synthetic(params: &str, tail: &str) -> String {
+    format!("system = \"synthetic\"\nseed = 11\n{params}{F}{tail}")
+}
+
+/// Read a Parquet file.
+pub fn parquet(path: &Path) -> DataFrame {
+    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    ParquetReader::new(f).finish().unwrap()
+}
+
+/// Read a Parquet file without its wall-time column.
+pub fn parquet_no_wall(path: &Path) -> DataFrame {
+    parquet(path).drop("wall_time").unwrap()
+}
+
+/// Assert two frames are equal, value for value (floats bit for bit).
+pub fn assert_frames_equal(a: &DataFrame, b: &DataFrame) {
+    assert_eq!(a.get_column_names(), b.get_column_names());
+    assert_eq!(a.height(), b.height());
+    for (ca, cb) in a.columns().iter().zip(b.columns()) {
+        match ca.dtype() {
+            DataType::Float64 => {
+                let bits = |c: &Column| -> Vec<Option<u64>> {
+                    let f = c.f64().unwrap();
+                    (0..f.len()).map(|i| f.get(i).map(f64::to_bits)).collect()
+                };
+                let (va, vb) = (bits(ca), bits(cb));
+                assert_eq!(va, vb, "column {}", ca.name());
+            }
+            _ => assert!(ca.equals_missing(cb), "column {}", ca.name()),
+        }
+    }
+}

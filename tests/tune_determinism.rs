@@ -1,0 +1,58 @@
+//! Determinism: the same study at 1 and 2 threads gives bit-identical `evaluations.parquet`
+//! (all but wall time) and a byte-identical `best.toml`, for a sampling and for parallel and
+//! sequential argmin solvers.
+
+mod tune_common;
+
+use tune_common::*;
+
+#[test]
+fn one_and_two_threads_give_identical_results() {
+    let dir = tmp("determinism");
+    for (name, tail) in [
+        (
+            "lhs",
+            "[solver]\nname = \"lhs\"\nsamples = 300\nbatch = 16\n",
+        ),
+        (
+            "pso",
+            "[solver]\nname = \"pso\"\nparticles = 12\n[budget]\nmax_evaluations = 240\n",
+        ),
+        (
+            "nm",
+            "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 150\n",
+        ),
+        (
+            "cmaes",
+            "[solver]\nname = \"cmaes\"\n[budget]\nmax_evaluations = 200\n",
+        ),
+    ] {
+        let file = write(
+            &dir,
+            &format!("{name}.toml"),
+            &synthetic(&format!("{XY}{N}"), tail),
+        );
+        let f = file.to_str().unwrap();
+        let o1 = dir.join(format!("{name}-1"));
+        let o2 = dir.join(format!("{name}-2"));
+        run_expect(
+            &["study", f, "--out", o1.to_str().unwrap(), "--threads", "1"],
+            0,
+        );
+        run_expect(
+            &["study", f, "--out", o2.to_str().unwrap(), "--threads", "2"],
+            0,
+        );
+        let a = parquet_no_wall(&o1.join("evaluations.parquet"));
+        let b = parquet_no_wall(&o2.join("evaluations.parquet"));
+        assert!(a.height() > 100, "{name}: {}", a.height());
+        assert_frames_equal(&a, &b);
+        let ba = std::fs::read(o1.join("best.toml")).unwrap();
+        let bb = std::fs::read(o2.join("best.toml")).unwrap();
+        assert_eq!(ba, bb, "{name}: best.toml differs");
+        // The wall-time column exists and is positive.
+        let w = parquet(&o1.join("evaluations.parquet"));
+        let wall = w.column("wall_time").unwrap().f64().unwrap().clone();
+        assert!((0..wall.len()).all(|i| wall.get(i).unwrap() > 0.0));
+    }
+}

@@ -1,0 +1,139 @@
+//! The solvers on the synthetic system (known optimum f = 0 at x = 0.3, y = 0.6, n = 4; a
+//! diverging region x > 0.9 and y > 0.9), through the library.
+
+mod tune_common;
+
+use std::path::Path;
+
+use rehabtune::tune::budget::StopReason;
+use rehabtune::tune::eval::{Evaluator, Progress};
+use rehabtune::tune::log::Record;
+use rehabtune::tune::{report, solver, Study};
+use tune_common::*;
+
+fn run(text: &str, threads: usize) -> (Vec<Record>, StopReason) {
+    let study = Study::from_text(Path::new("test.toml"), text).expect("valid study");
+    let budget = study.budget.start(u64::MAX);
+    let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let stop = pool.install(|| solver::run(&ev, None)).expect("study runs");
+    (ev.finish(), stop)
+}
+
+fn best(records: &[Record]) -> &Record {
+    report::best(records).expect("a feasible evaluation")
+}
+
+#[test]
+fn grid_finds_the_known_optimum_and_records_the_diverging_region() {
+    let text = synthetic(
+        &format!("{XY}{N}"),
+        "[solver]\nname = \"grid\"\nbatch = 7\n",
+    );
+    let (records, stop) = run(&text, 2);
+    assert_eq!(stop, StopReason::Completed);
+    assert_eq!(records.len(), 10 * 10 * 8);
+    assert!(records.iter().enumerate().all(|(i, r)| r.id == i as u64));
+    let b = best(&records);
+    // The grid contains the optimum exactly (0.1 + 0.1·k up to rounding).
+    assert!((b.params[0] - 0.3).abs() < 1e-12, "{:?}", b.params);
+    assert!((b.params[1] - 0.6).abs() < 1e-12, "{:?}", b.params);
+    assert_eq!(b.params[2], 4.0);
+    assert!(b.objectives[0] < 1e-20);
+    // x = y = 1.0 lies in the diverging region: recorded as failed runs with the penalty.
+    let diverged: Vec<&Record> = records.iter().filter(|r| r.status == "diverged").collect();
+    assert_eq!(diverged.len(), 8, "one per n at x = y = 1");
+    for r in diverged {
+        assert!(r.params[0] > 0.9 && r.params[1] > 0.9);
+        assert_eq!(r.objectives[0], 1e6);
+        assert!(r.message.as_deref().unwrap().contains("diverged at t ="));
+    }
+}
+
+#[test]
+fn nelder_mead_finds_the_known_optimum() {
+    let text = synthetic(
+        XY,
+        "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 400\n",
+    );
+    let (records, _) = run(&text, 1);
+    let b = best(&records);
+    assert!((b.params[0] - 0.3).abs() < 1e-3, "{:?}", b.params);
+    assert!((b.params[1] - 0.6).abs() < 1e-3, "{:?}", b.params);
+    // n_win stays at its default 2: f = 0.01·(2 − 4)² = 0.04 at the optimum of x, y.
+    assert!(b.objectives[0] < 0.04 + 1e-5, "{}", b.objectives[0]);
+    // The start point is the parameters' `start`.
+    assert!((records[0].params[0] - 0.8).abs() < 1e-12);
+    assert!(records.len() <= 400);
+}
+
+#[test]
+fn swarm_and_cmaes_approach_the_optimum_within_budget() {
+    for name in ["pso", "cmaes"] {
+        let text = synthetic(
+            XY,
+            &format!("[solver]\nname = \"{name}\"\n[budget]\nmax_evaluations = 300\n"),
+        );
+        let (records, stop) = run(&text, 2);
+        assert_eq!(stop, StopReason::MaxEvaluations, "{name}");
+        assert_eq!(records.len(), 300, "{name}");
+        let b = best(&records);
+        assert!(b.objectives[0] < 0.04 + 1e-3, "{name}: {}", b.objectives[0]);
+        // Bounds respected: no evaluation outside them.
+        assert!(records
+            .iter()
+            .all(|r| r.params[..2].iter().all(|v| (0.1..=1.0).contains(v))));
+    }
+}
+
+#[test]
+fn target_stops_the_study_after_the_batch_that_reached_it() {
+    let text = synthetic(
+        &format!("{XY}{N}"),
+        "[solver]\nname = \"grid\"\nbatch = 50\n[budget]\ntarget = 1e-9\n",
+    );
+    let (records, stop) = run(&text, 2);
+    assert_eq!(stop, StopReason::Target);
+    // The optimum is id 203 (x index 2, y index 5, n index 3): batches 0..=4 ran.
+    assert_eq!(records.len(), 250);
+}
+
+#[test]
+fn random_and_lhs_are_seeded_and_in_bounds() {
+    for name in ["random", "lhs"] {
+        let text = synthetic(XY, &format!("[solver]\nname = \"{name}\"\nsamples = 40\n"));
+        let (a, _) = run(&text, 1);
+        let (b, _) = run(&text, 2);
+        assert_eq!(a.len(), 40);
+        assert!(a.iter().zip(&b).all(|(x, y)| x.same_result(y)), "{name}");
+        if name == "lhs" {
+            // One sample per stratum in every dimension.
+            let mut strata: Vec<usize> = a
+                .iter()
+                .map(|r| ((r.params[0] - 0.1) / 0.9 * 40.0) as usize)
+                .collect();
+            strata.sort();
+            strata.dedup();
+            assert_eq!(strata.len(), 40);
+        }
+    }
+}
+
+#[test]
+fn constraints_make_evaluations_infeasible() {
+    let text = format!(
+        "{}\n[[constraint]]\nmetric = \"f\"\nmax = 0.1\n",
+        synthetic(XY, "[solver]\nname = \"grid\"\n")
+    );
+    let (records, _) = run(&text, 2);
+    for r in &records {
+        if r.status == "ok" {
+            assert!(r.metrics["f"].unwrap() <= 0.1);
+        }
+    }
+    let inf = records.iter().filter(|r| r.status == "infeasible").count();
+    assert!(inf > 10, "{inf}");
+}

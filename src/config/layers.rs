@@ -33,12 +33,12 @@ impl fmt::Display for Origin {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{}: cannot read: {source}", path.display())]
+    #[error("{}: cannot read: {reason}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// The file is not valid TOML.
     #[error("{}: {message}", path.display())]
@@ -105,9 +105,9 @@ impl Layers {
 
     /// Merge a TOML file.
     pub fn file(&mut self, path: &Path) -> Result<&mut Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| ConfigError::Io {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         self.toml_text(&text, Origin::File(path.to_path_buf()))
     }
@@ -207,9 +207,12 @@ impl Layers {
         let value = toml::Value::Table(self.tree.clone());
         let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
-            let message = e.inner().to_string();
+            // The deserialiser's own message, without its "in `path`" trailer.
+            let inner = e.inner().to_string();
+            let message = inner.lines().next().unwrap_or("").trim().to_string();
             let key = match unknown_field(&message) {
                 Some(field) if path == "." || path.is_empty() => field.to_string(),
+                Some(field) if path == field || path.ends_with(&format!(".{field}")) => path,
                 Some(field) => format!("{path}.{field}"),
                 None => path,
             };

@@ -45,14 +45,46 @@ pub fn system_names() -> Vec<&'static str> {
     v
 }
 
-/// Adapters of the real models (added when the models land).
+/// Adapters of the real models.
 mod adapters {
-    use super::System;
+    use super::{Metrics, System};
+    use crate::config::Config;
 
-    pub const NAMES: &[&str] = &[];
+    pub const NAMES: &[&str] = &["gait"];
 
-    pub fn by_name(_name: &str) -> Option<Box<dyn System>> {
-        None
+    pub fn by_name(name: &str) -> Option<Box<dyn System>> {
+        match name {
+            "gait" => Some(Box::new(Gait)),
+            _ => None,
+        }
+    }
+
+    /// The gait-trajectory adaptation system [G]; preset = condition 1, 2 or 3. Metrics: its
+    /// `metrics.json` (`rrmse_hip`, `rrmse_knee`, `period`, `settle_cycle_*`, …).
+    #[derive(Debug, Clone, Copy)]
+    pub struct Gait;
+
+    impl System for Gait {
+        fn name(&self) -> &'static str {
+            "gait"
+        }
+
+        fn base(&self, preset: Option<&toml::Value>) -> Result<Config, String> {
+            let mut c = Config::default();
+            if let Some(p) = preset {
+                let cond = p
+                    .as_integer()
+                    .and_then(|n| u8::try_from(n).ok())
+                    .and_then(crate::gait::Condition::from_number)
+                    .ok_or_else(|| format!("gait preset {p}: expected a condition 1, 2 or 3"))?;
+                cond.apply(&mut c.gait);
+            }
+            Ok(c)
+        }
+
+        fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
+            Ok(crate::gait::simulate(&config.gait, false)?.metrics_json())
+        }
     }
 }
 

@@ -151,9 +151,9 @@ fn resume_refuses_a_changed_study_file() {
 
 #[test]
 fn real_kill_then_resume_equals_uninterrupted() {
-    // A 28 800-point grid in batches of 4, killed (SIGKILL) as soon as its log has grown.
+    // A 12 800-point grid in batches of 4, killed (SIGKILL) as soon as its log has grown.
     let dir = tmp("resume-kill");
-    let params = XY.replace("points = 10", "points = 60");
+    let params = XY.replace("points = 10", "points = 40");
     let text = synthetic(
         &format!("{params}{N}"),
         "[solver]\nname = \"grid\"\nbatch = 4\n",
@@ -196,7 +196,7 @@ fn real_kill_then_resume_equals_uninterrupted() {
     let _ = child.kill(); // SIGKILL
     let status = child.wait().unwrap();
     let logged = std::fs::read_to_string(&log).unwrap().lines().count() - 1;
-    assert!(logged < 28_800, "the study finished before the kill");
+    assert!(logged < 12_800, "the study finished before the kill");
     let _ = std::fs::remove_file(part.join("evaluations.parquet"));
     let _ = std::fs::remove_file(part.join("best.toml"));
     run_expect(

@@ -4,13 +4,15 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+pub mod bws;
+
 use crate::config::{Config, ConfigError, Layers, Origin};
 
 pub mod check;
 pub mod eval;
+pub mod gait;
 pub mod merge;
 pub mod study;
-pub mod gait;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
@@ -40,19 +42,31 @@ enum Command {
     Simulate(SimulateCommand),
     /// Time the simulations (release build, one core).
     Bench {
-        /// `gait`, or `all`.
-        #[arg(default_value = "all")]
-        target: String,
+        #[command(subcommand)]
+        target: BenchTarget,
+    },
+}
+
+/// The systems `simulate` can run.
+#[derive(Debug, Subcommand)]
+pub enum SimulateCommand {
+    /// Gait-trajectory adaptation [G].
+    Gait(gait::GaitArgs),
+    /// Active body-weight support [B].
+    Bws(bws::BwsArgs),
+}
+
+/// The systems `bench` can time.
+#[derive(Debug, Subcommand)]
+pub enum BenchTarget {
+    /// The gait conditions.
+    Gait {
         /// Repetitions per benchmark.
         #[arg(long, default_value_t = 20)]
         repeats: usize,
     },
-}
-
-#[derive(Debug, Subcommand)]
-enum SimulateCommand {
-    /// Gait-trajectory adaptation [G].
-    Gait(gait::GaitArgs),
+    /// The BWS walking scenario (25 s simulated).
+    Bws(bws::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -118,16 +132,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Eval(a) => eval::run(a),
         Command::Check(a) => check::run(a),
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
-        Command::Bench { target, repeats } => {
-            let all = target == "all";
-            if all || target == "gait" {
-                gait::bench(repeats)?;
-            }
-            if !all && target != "gait" {
-                anyhow::bail!("unknown benchmark `{target}` (gait, all)");
-            }
-            Ok(0)
-        }
+        Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
+        Command::Bench { target } => match target {
+            BenchTarget::Gait { repeats } => gait::bench(repeats).map(|()| 0),
+            BenchTarget::Bws(args) => bws::bench(&args),
+        },
     }
 }
 

@@ -12,6 +12,8 @@
 //!   value times a factor from `scale = [a, b]` (human stiffness/damping scale, desired period
 //!   range, body mass, patient walking speed, …).
 //!
+//! - `[[population.case]]`: fixed cases (e.g. BWS scenarios) crossed with the sampled patients.
+//!
 //! The objective of an evaluation aggregates its patients by `mean`, `worst` (maximum) or `cvar`
 //! (the mean of the worst ⌈α·n⌉ patients).
 
@@ -56,8 +58,14 @@ pub struct Vary {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PopulationSpec {
-    /// Number of patients.
+    /// Number of sampled patients (default 1).
+    #[serde(default = "one")]
     pub size: i64,
+    /// Fixed cases (`[[population.case]]`, tables of configuration overrides, e.g. the BWS
+    /// scenarios `bws.scenario.kind = "walk"` and `"squat"`): every sampled patient is run in
+    /// every case, and all of them are aggregated together.
+    #[serde(default)]
+    pub case: Vec<toml::Table>,
     /// Seed (default: the study's).
     pub seed: Option<u64>,
     /// Aggregation (default mean).
@@ -75,6 +83,25 @@ pub struct PopulationSpec {
     /// Varied keys.
     #[serde(default)]
     pub vary: Vec<Vary>,
+}
+
+fn one() -> i64 {
+    1
+}
+
+/// Dotted leaves of a table.
+fn leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => leaves(sub, &key, out),
+            other => out.push((key, other.clone())),
+        }
+    }
 }
 
 /// A patient: configuration overrides.
@@ -176,7 +203,19 @@ impl PopulationSpec {
             }
             out.push(p);
         }
-        Ok(out)
+        if self.case.is_empty() {
+            return Ok(out);
+        }
+        let mut with_cases = Vec::new();
+        for p in &out {
+            for c in &self.case {
+                let mut q = Vec::new();
+                leaves(c, "", &mut q);
+                q.extend(p.iter().cloned());
+                with_cases.push(q);
+            }
+        }
+        Ok(with_cases)
     }
 
     /// Aggregate per-patient values (all finite).
@@ -299,6 +338,7 @@ mod tests {
     fn patients_are_reproducible_and_within_sd() {
         let spec = PopulationSpec {
             size: 5,
+            case: Vec::new(),
             seed: Some(3),
             aggregate: Aggregate::Mean,
             alpha: None,

@@ -50,12 +50,49 @@ mod adapters {
     use super::{Metrics, System};
     use crate::config::Config;
 
-    pub const NAMES: &[&str] = &["gait"];
+    pub const NAMES: &[&str] = &["gait", "bws"];
 
     pub fn by_name(name: &str) -> Option<Box<dyn System>> {
         match name {
             "gait" => Some(Box::new(Gait)),
+            "bws" => Some(Box::new(Bws)),
             _ => None,
+        }
+    }
+
+    /// The active body-weight support [B]; preset = scenario `step`, `squat` or `walk`
+    /// (position control and every profile setting are `bws.*` keys). Metrics: its
+    /// `metrics.json` (`force_error_max`, `force_error_rms`, `rope_angle_max_deg`,
+    /// `plate2_min`, `plate2_max`, `rise_time`, `settle_time`, `estops`, `saturation`, …).
+    #[derive(Debug, Clone, Copy)]
+    pub struct Bws;
+
+    impl System for Bws {
+        fn name(&self) -> &'static str {
+            "bws"
+        }
+
+        fn base(&self, preset: Option<&toml::Value>) -> Result<Config, String> {
+            use crate::bws::ScenarioKind;
+            let mut c = Config::default();
+            if let Some(p) = preset {
+                let kind = match p.as_str() {
+                    Some("step") => ScenarioKind::Step,
+                    Some("squat") => ScenarioKind::Squat,
+                    Some("walk") => ScenarioKind::Walk,
+                    _ => {
+                        return Err(format!(
+                            "bws preset {p}: expected a scenario \"step\", \"squat\" or \"walk\""
+                        ))
+                    }
+                };
+                c.bws.apply_scenario(kind);
+            }
+            Ok(c)
+        }
+
+        fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
+            Ok(crate::bws::simulate(&config.bws, false)?.to_json())
         }
     }
 

@@ -12,7 +12,13 @@ use rehabtune::tune::{report, solver, Study};
 
 fn run(text: &str) -> Vec<Record> {
     let study = Study::from_text(Path::new("test.toml"), text).expect("valid study");
-    let ev = Evaluator::new(&study, None, Vec::new(), study.budget.start(u64::MAX), Progress::new(false, 0));
+    let ev = Evaluator::new(
+        &study,
+        None,
+        Vec::new(),
+        study.budget.start(u64::MAX),
+        Progress::new(false, 0),
+    );
     solver::run(&ev, None).expect("study runs");
     ev.finish()
 }
@@ -65,7 +71,11 @@ fn nelder_mead_from_the_paper_gains_beats_a_5x5_grid_on_condition_1() {
     let paper = nm[0].objectives[0];
     let n = report::best(&nm).unwrap();
     // …improved on them, and is at least as good as the grid's best point.
-    assert!(n.objectives[0] < paper, "{} vs paper {paper}", n.objectives[0]);
+    assert!(
+        n.objectives[0] < paper,
+        "{} vs paper {paper}",
+        n.objectives[0]
+    );
     assert!(
         n.objectives[0] <= g.objectives[0],
         "Nelder–Mead {} at {:?} vs grid {} at {:?}",
@@ -87,13 +97,28 @@ fn shipped_studies_validate_and_their_start_points_run() {
         }
     }
     names.sort();
-    let expected = ["bws_force", "bws_position", "gait_period", "gait_robust", "gait_waveform"];
+    let expected = [
+        "bws_force",
+        "bws_position",
+        "gait_period",
+        "gait_robust",
+        "gait_waveform",
+    ];
     for e in expected {
-        assert!(names.iter().any(|p| p.file_stem().unwrap() == e), "studies/{e}.toml missing");
+        assert!(
+            names.iter().any(|p| p.file_stem().unwrap() == e),
+            "studies/{e}.toml missing"
+        );
     }
     for path in names {
         let study = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let ev = Evaluator::new(&study, None, Vec::new(), study.budget.start(1), Progress::new(false, 0));
+        let ev = Evaluator::new(
+            &study,
+            None,
+            Vec::new(),
+            study.budget.start(1),
+            Progress::new(false, 0),
+        );
         let start: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
         let r = ev.evaluate(0, &start);
         assert_eq!(r.status, "ok", "{}: {:?}", path.display(), r.message);

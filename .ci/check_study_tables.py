@@ -1,0 +1,38 @@
+"""Open a study's Parquet tables with pyarrow and check their columns and row counts.
+
+Usage: python3 .ci/check_study_tables.py OUT_DIR ROWS PARAM... -- OBJECTIVE...
+A real client of the tables rehabtune writes (evaluations.parquet, pareto.parquet).
+"""
+import json
+import sys
+
+import pyarrow.parquet as pq
+
+
+def main(argv):
+    out, rows = argv[1], int(argv[2])
+    rest = argv[3:]
+    sep = rest.index("--")
+    params, objectives = rest[:sep], rest[sep + 1:]
+    t = pq.read_table(f"{out}/evaluations.parquet")
+    cols = t.column_names
+    required = ["id", *params, *objectives, "status", "message", "wall_time"]
+    missing = [c for c in required if c not in cols]
+    assert not missing, f"evaluations.parquet lacks {missing}; has {cols}"
+    assert t.num_rows == rows, f"evaluations.parquet has {t.num_rows} rows, expected {rows}"
+    ids = t.column("id").to_pylist()
+    assert ids == sorted(ids) and len(set(ids)) == len(ids), "ids not sorted and unique"
+    assert str(t.schema.field("wall_time").type) == "double"
+    statuses = set(t.column("status").to_pylist())
+    assert statuses <= {"ok", "infeasible", "diverged", "failed"}, statuses
+    summary = json.load(open(f"{out}/summary.json"))
+    assert summary["evaluations"] == rows, summary["evaluations"]
+    if len(objectives) == 2:
+        p = pq.read_table(f"{out}/pareto.parquet")
+        assert 1 <= p.num_rows <= rows, p.num_rows
+        assert all(c in p.column_names for c in objectives)
+    print(f"{out}: {t.num_rows} rows, columns {cols}: ok")
+
+
+if __name__ == "__main__":
+    main(sys.argv)

@@ -444,6 +444,18 @@ impl Study {
                 "random and lhs need `samples` or budget.max_evaluations".into(),
             ));
         }
+        if let (true, Some(m)) = (local, file.budget.max_evaluations) {
+            let need = file.parameter.len() as i64 + 1;
+            if m < need {
+                return Err(err(
+                    "budget",
+                    0,
+                    "max_evaluations",
+                    "budget.max_evaluations".into(),
+                    format!("max_evaluations = {m}; `{}` needs at least {need} (one simplex or generation)", file.solver.name),
+                ));
+            }
+        }
         if let Some((k, m)) = file.budget.check().into_iter().next() {
             return Err(err("budget", 0, k, format!("budget.{k}"), m));
         }

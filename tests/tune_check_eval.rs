@@ -103,3 +103,46 @@ fn eval_prints_metrics_and_objective_as_json() {
         "{v}"
     );
 }
+
+#[test]
+fn progress_lines_and_wall_clock_budget() {
+    let dir = tmp("progress");
+    // A grid far too large for a 0.3 s wall-clock budget: the study stops cleanly, with outputs.
+    let params = XY.replace("points = 10", "points = 100");
+    let file = write(
+        &dir,
+        "w.toml",
+        &synthetic(
+            &format!("{params}{N}"),
+            "[solver]\nname = \"grid\"\nbatch = 8\n[budget]\nwall_clock = 0.3\n",
+        ),
+    );
+    let out = dir.join("out");
+    let o = run_expect(
+        &[
+            "study",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "2",
+        ],
+        0,
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    // Plain periodic lines on a non-terminal stderr: evaluations done, best so far, ETA.
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("evaluations "))
+        .expect("a progress line");
+    assert!(
+        line.contains("/80000") && line.contains("best ") && line.contains("ETA"),
+        "{line}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stop_reason"], "wall_clock");
+    let n = summary["evaluations"].as_u64().unwrap();
+    assert!(n > 0 && n < 80_000, "{n}");
+    assert_eq!(parquet(&out.join("evaluations.parquet")).height() as u64, n);
+}

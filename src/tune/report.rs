@@ -79,26 +79,42 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
     .f64("wall_time", records.iter().map(|r| r.wall_time).collect())
 }
 
-/// `best.toml` text.
+/// `best.toml` text: identification, the tolerance, the study's text, then the parameters and
+/// objectives.
 pub fn best_toml(study: &Study, best: &Record) -> String {
-    let mut doc = toml::Table::new();
-    doc.insert("study_file".into(), study.path.display().to_string().into());
-    doc.insert("study_hash".into(), study.hash.clone().into());
-    doc.insert("system".into(), study.system.name().into());
-    doc.insert("id".into(), (best.id as i64).into());
-    doc.insert("tolerance".into(), study.tolerance.into());
-    let mut params = toml::Table::new();
+    #[derive(serde::Serialize)]
+    struct BestFile {
+        study_file: String,
+        study_hash: String,
+        system: String,
+        id: i64,
+        tolerance: f64,
+        study_text: String,
+        parameters: toml::Table,
+        objectives: toml::Table,
+    }
+    let mut parameters = toml::Table::new();
     for (p, v) in study.space.params.iter().zip(&best.params) {
-        params.insert(p.key.clone(), p.toml(*v));
+        parameters.insert(p.key.clone(), p.toml(*v));
     }
-    doc.insert("parameters".into(), params.into());
-    let mut obj = toml::Table::new();
+    let mut objectives = toml::Table::new();
     for (o, v) in study.objectives.iter().zip(&best.objectives) {
-        obj.insert(o.name.clone(), (*v).into());
+        objectives.insert(o.name.clone(), (*v).into());
     }
-    doc.insert("objectives".into(), obj.into());
-    doc.insert("study_text".into(), study.text.clone().into());
-    toml::to_string(&doc).expect("best.toml serialises")
+    let doc = BestFile {
+        study_file: study.path.display().to_string(),
+        study_hash: study.hash.clone(),
+        system: study.system.name().to_string(),
+        id: best.id as i64,
+        tolerance: study.tolerance,
+        study_text: study.text.clone(),
+        parameters,
+        objectives,
+    };
+    format!(
+        "# Best evaluation of a rehabtune study; `rehabtune check` re-evaluates it.\n{}",
+        toml::to_string(&doc).expect("best.toml serialises")
+    )
 }
 
 /// Write every output of a finished (or merged) study.

@@ -137,3 +137,17 @@ fn constraints_make_evaluations_infeasible() {
     let inf = records.iter().filter(|r| r.status == "infeasible").count();
     assert!(inf > 10, "{inf}");
 }
+
+#[test]
+fn a_panicking_model_fails_one_evaluation_not_the_study() {
+    let n = "[[parameter]]\nkey = \"gait.period.n_win\"\nlower = 1\nupper = 200\nkind = \"integer\"\nvalues = [4, 150]\n";
+    let text = synthetic(&format!("{XY}{n}"), "[solver]\nname = \"grid\"\n");
+    let (records, stop) = run(&text, 2);
+    assert_eq!(stop, StopReason::Completed);
+    assert_eq!(records.len(), 200);
+    let failed: Vec<&Record> = records.iter().filter(|r| r.status == "failed").collect();
+    assert_eq!(failed.len(), 100);
+    assert!(failed.iter().all(|r| r.params[2] == 150.0));
+    assert!(failed[0].message.as_deref().unwrap().contains("panicked"));
+    assert_eq!(best(&records).params[2], 4.0);
+}

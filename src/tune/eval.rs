@@ -193,10 +193,28 @@ impl<'s> Evaluator<'s> {
                     continue;
                 }
             };
-            let metrics = match study.system.run(&config) {
-                Ok(m) => m,
-                Err(e) => {
+            // A panicking model is a failed evaluation, not a failed study.
+            let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                study.system.run(&config)
+            }));
+            let metrics = match run {
+                Ok(Ok(m)) => m,
+                Ok(Err(e)) => {
                     worsen("failed", format!("{who}{e:#}"), &mut status, &mut message);
+                    continue;
+                }
+                Err(p) => {
+                    let what = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    worsen(
+                        "failed",
+                        format!("{who}the model panicked: {what}"),
+                        &mut status,
+                        &mut message,
+                    );
                     continue;
                 }
             };

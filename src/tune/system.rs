@@ -132,7 +132,8 @@ mod adapters {
 ///   n = `gait.period.n_win` (integer ≥ 1);
 /// - f(x, y, n) = (x − 0.3)² + 2 (y − 0.6)² + 0.01 (n − 4)², minimum 0 at (0.3, 0.6, 4);
 /// - where x > 0.9 and y > 0.9 the tiny "simulation" (RK4 of q̇ = λ q over 20 s) is unstable
-///   (λ = 40 /s) and the run diverges; elsewhere λ = −1 /s.
+///   (λ = 40 /s) and the run diverges; elsewhere λ = −1 /s;
+/// - n ≥ 100 makes it panic (a stand-in for a model bug: the evaluation fails, the study goes on).
 ///
 /// Metrics: `f`, `err` (five "cycles", err_k = f (1 + 1/k)), `q_final`, `status`, `diverged_at`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -161,6 +162,10 @@ impl System for Synthetic {
         let x = config.gait.waveform.gains.hip.k_s;
         let y = config.gait.waveform.gains.knee.k_s;
         let n = config.gait.period.n_win as f64;
+        assert!(
+            n < 100.0,
+            "synthetic system: n_win = {n} is in the panicking region"
+        );
         let lambda = if x > 0.9 && y > 0.9 { 40.0 } else { -1.0 };
         let dt = 0.01;
         let mut q = crate::core::State::<1>::new(1.0);

@@ -40,10 +40,10 @@ enum Command {
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]
     Simulate(SimulateCommand),
-    /// Time the simulations (release build, one core).
+    /// Time the simulations (release build, one core); without a target, every system.
     Bench {
         #[command(subcommand)]
-        target: BenchTarget,
+        target: Option<BenchTarget>,
     },
 }
 
@@ -134,8 +134,15 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Bench { target } => match target {
-            BenchTarget::Gait { repeats } => gait::bench(repeats).map(|()| 0),
-            BenchTarget::Bws(args) => bws::bench(&args),
+            Some(BenchTarget::Gait { repeats }) => gait::bench(repeats).map(|()| 0),
+            Some(BenchTarget::Bws(args)) => bws::bench(&args),
+            None => {
+                gait::bench(20)?;
+                bws::bench(&bws::BenchArgs {
+                    repeat: 10,
+                    config: ConfigArgs::default(),
+                })
+            }
         },
     }
 }

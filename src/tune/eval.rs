@@ -431,8 +431,9 @@ impl<'s> Evaluator<'s> {
     }
 }
 
-/// Flatten the numeric leaves of a metrics object (arrays excluded) into running sums:
-/// (sum, count, any missing).
+/// Flatten the numeric leaves of a metrics object into running sums (sum, count, any missing):
+/// nested objects as `a.b`, arrays of numbers as `name.1`, `name.2`, … (1-based, e.g. the RRMSE
+/// of each cycle).
 fn flatten(v: &Value, prefix: &str, out: &mut BTreeMap<String, (f64, usize, bool)>) {
     if let Value::Object(o) = v {
         for (k, x) in o {
@@ -456,6 +457,21 @@ fn flatten(v: &Value, prefix: &str, out: &mut BTreeMap<String, (f64, usize, bool
                     out.entry(key).or_insert((0.0, 0, false)).2 = true;
                 }
                 Value::Object(_) => flatten(x, &key, out),
+                Value::Array(a) if a.iter().all(|v| v.is_number() || v.is_null()) => {
+                    // Per-cycle (per-window) values: one column per index, 1-based.
+                    for (i, v) in a.iter().enumerate() {
+                        let e = out
+                            .entry(format!("{key}.{}", i + 1))
+                            .or_insert((0.0, 0, false));
+                        match v.as_f64() {
+                            Some(f) if f.is_finite() => {
+                                e.0 += f;
+                                e.1 += 1;
+                            }
+                            _ => e.2 = true,
+                        }
+                    }
+                }
                 _ => {}
             }
         }

@@ -50,7 +50,8 @@ pub struct Record {
     pub message: Option<String>,
     /// Objective values (the penalty unless `ok`).
     pub objectives: Vec<f64>,
-    /// Scalar metrics (mean over the population), null where missing.
+    /// Metrics (numbers, nested `a.b`, arrays as `name.i`; mean over the population), null where
+    /// missing.
     pub metrics: BTreeMap<String, Option<f64>>,
     /// Wall time of the evaluation, s (the one non-reproducible field).
     pub wall_time: f64,

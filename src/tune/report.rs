@@ -1,5 +1,5 @@
 //! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id,
-//! parameters, every scalar metric, objective(s), status, message, wall time), `best.toml` (the
+//! parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
 //! best feasible parameters with their objective(s), the study file's hash and text, and the
 //! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
 //! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
@@ -36,6 +36,17 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
         t = t.f64(&p.key, records.iter().map(|r| r.params[i]).collect());
     }
     let names: BTreeSet<&String> = records.iter().flat_map(|r| r.metrics.keys()).collect();
+    // Indexed metrics (`rrmse_hip.10`) in numeric order after their name.
+    let mut names: Vec<&String> = names.into_iter().collect();
+    let order = |k: &str| -> (String, u64) {
+        match k.rsplit_once('.') {
+            Some((base, i)) if !i.is_empty() && i.bytes().all(|b| b.is_ascii_digit()) => {
+                (base.to_string(), i.parse().unwrap_or(0))
+            }
+            _ => (k.to_string(), 0),
+        }
+    };
+    names.sort_by_key(|k| order(k));
     let reserved: BTreeSet<String> = study
         .space
         .params

@@ -144,6 +144,37 @@ impl<'s> Evaluator<'s> {
         &self.budget
     }
 
+    /// Build one patient's configuration with the parameter values and run the system. A
+    /// refused configuration, a failed run and a panicking model are all `Err`.
+    fn run_patient(&self, pi: usize, patient: &Patient, values: &[f64]) -> Result<Value, String> {
+        let study = self.study;
+        let mut layers = study.base.clone();
+        for (k, v) in patient {
+            layers
+                .set_value(k, v.clone(), Origin::Preset(format!("patient {pi}")))
+                .map_err(|e| e.to_string())?;
+        }
+        for (p, v) in study.space.params.iter().zip(values) {
+            layers
+                .set_value(&p.key, p.toml(*v), Origin::Preset("study parameter".into()))
+                .map_err(|e| e.to_string())?;
+        }
+        let config = layers.build().map_err(|e| e.to_string())?;
+        // A panicking model is a failed evaluation, not a failed study.
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| study.system.run(&config))) {
+            Ok(Ok(m)) => Ok(m),
+            Ok(Err(e)) => Err(format!("{e:#}")),
+            Err(p) => {
+                let what = p
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| p.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                Err(format!("the model panicked: {what}"))
+            }
+        }
+    }
+
     /// Run one point (configuration values) and score it; no logging.
     pub fn evaluate(&self, id: u64, values: &[f64]) -> Record {
         let t0 = Instant::now();
@@ -164,57 +195,22 @@ impl<'s> Evaluator<'s> {
                 *message = Some(m);
             }
         };
-        for (pi, patient) in patients.iter().enumerate() {
+        // Patients run in parallel; their results are folded in patient order.
+        let runs: Vec<Result<Value, String>> = patients
+            .par_iter()
+            .enumerate()
+            .map(|(pi, patient)| self.run_patient(pi, patient, values))
+            .collect();
+        for (pi, run) in runs.into_iter().enumerate() {
             let who = if study.patients.is_empty() {
                 String::new()
             } else {
                 format!("patient {pi}: ")
             };
-            let mut layers = study.base.clone();
-            let mut built = Ok(());
-            for (k, v) in patient {
-                if let Err(e) =
-                    layers.set_value(k, v.clone(), Origin::Preset(format!("patient {pi}")))
-                {
-                    built = Err(e.to_string());
-                }
-            }
-            for (p, v) in study.space.params.iter().zip(values) {
-                if let Err(e) =
-                    layers.set_value(&p.key, p.toml(*v), Origin::Preset("study parameter".into()))
-                {
-                    built = Err(e.to_string());
-                }
-            }
-            let config = match built.and_then(|_| layers.build().map_err(|e| e.to_string())) {
-                Ok(c) => c,
+            let metrics = match run {
+                Ok(m) => m,
                 Err(e) => {
                     worsen("failed", format!("{who}{e}"), &mut status, &mut message);
-                    continue;
-                }
-            };
-            // A panicking model is a failed evaluation, not a failed study.
-            let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                study.system.run(&config)
-            }));
-            let metrics = match run {
-                Ok(Ok(m)) => m,
-                Ok(Err(e)) => {
-                    worsen("failed", format!("{who}{e:#}"), &mut status, &mut message);
-                    continue;
-                }
-                Err(p) => {
-                    let what = p
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| p.downcast_ref::<String>().cloned())
-                        .unwrap_or_default();
-                    worsen(
-                        "failed",
-                        format!("{who}the model panicked: {what}"),
-                        &mut status,
-                        &mut message,
-                    );
                     continue;
                 }
             };

@@ -56,3 +56,56 @@ fn one_and_two_threads_give_identical_results() {
         assert!((0..wall.len()).all(|i| wall.get(i).unwrap() > 0.0));
     }
 }
+
+#[test]
+fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
+    // The shipped population study (8 patients, CMA-ES), cut to two generations of 12 s runs.
+    let dir = tmp("determinism-robust");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/gait_robust.toml"
+    ))
+    .unwrap()
+    .replace("max_evaluations = 400", "max_evaluations = 16")
+    .replacen(
+        "\n[[parameter]]",
+        "\n[config]\ngait.duration = 12.0\n\n[[parameter]]",
+        1,
+    )
+    .replace("from = 6", "from = 2");
+    let file = write(&dir, "robust.toml", &text);
+    let f = file.to_str().unwrap();
+    let o1 = dir.join("1");
+    let o2 = dir.join("2");
+    run_expect(
+        &[
+            "study",
+            f,
+            "--out",
+            o1.to_str().unwrap(),
+            "--threads",
+            "1",
+            "-q",
+        ],
+        0,
+    );
+    run_expect(
+        &[
+            "study",
+            f,
+            "--out",
+            o2.to_str().unwrap(),
+            "--threads",
+            "2",
+            "-q",
+        ],
+        0,
+    );
+    let a = parquet_no_wall(&o1.join("evaluations.parquet"));
+    assert_eq!(a.height(), 16);
+    assert_frames_equal(&a, &parquet_no_wall(&o2.join("evaluations.parquet")));
+    assert_eq!(
+        std::fs::read(o1.join("best.toml")).unwrap(),
+        std::fs::read(o2.join("best.toml")).unwrap()
+    );
+}

@@ -21,6 +21,16 @@ fn study(points: usize) -> String {
     s
 }
 
+/// CPU time (user + system) of this process so far, s (Linux; `None` elsewhere). Printed beside
+/// each wall time so that a run on a shared machine shows it did not get its cores.
+fn cpu_time() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let opt = |name: &str| {
@@ -51,13 +61,18 @@ fn main() {
             study.budget.start(u64::MAX),
             Progress::new(false, 0),
         );
+        let c0 = cpu_time();
         let t0 = Instant::now();
         pool.install(|| solver::run(&ev, None)).expect("study runs");
         let wall = t0.elapsed().as_secs_f64();
+        let cpu = match (c0, cpu_time()) {
+            (Some(a), Some(b)) => format!(", CPU {:.0}% of one core", 100.0 * (b - a) / wall),
+            _ => String::new(),
+        };
         let records = ev.finish();
         let rate = records.len() as f64 / wall;
         println!(
-            "tune grid: {} evaluations of condition 1 (20 s simulated each), {n} thread(s): {wall:.3} s, {rate:.1} evaluations/s, {:.0}x real time",
+            "tune grid: {} evaluations of condition 1 (20 s simulated each), {n} thread(s): {wall:.3} s, {rate:.1} evaluations/s, {:.0}x real time{cpu}",
             records.len(),
             rate * 20.0
         );

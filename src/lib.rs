@@ -18,3 +18,4 @@ pub mod core;
 pub mod gait;
 pub mod output;
 pub mod reproduce;
+pub mod tune;

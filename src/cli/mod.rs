@@ -7,8 +7,12 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::{Config, ConfigError, Layers, Origin};
 
 pub mod bws;
+pub mod check;
+pub mod eval;
 pub mod gait;
+pub mod merge;
 pub mod reproduce;
+pub mod study;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
@@ -25,17 +29,23 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
-    /// Simulate one system and write its time series and metrics.
-    Simulate {
-        #[command(subcommand)]
-        command: SimulateCommand,
-    },
+    /// Run a tuning study (a TOML file in `studies/`).
+    Study(study::StudyArgs),
+    /// Join the shards of a study into one result.
+    Merge(merge::MergeArgs),
+    /// Run one evaluation and print its metrics (and objective) as JSON.
+    Eval(eval::EvalArgs),
+    /// Re-evaluate stored best gains; exit 0 only if within their tolerance.
+    Check(check::CheckArgs),
     /// Run every experiment of both papers and check the claims of MODEL.md §4.
     Reproduce(reproduce::ReproduceArgs),
-    /// Time a system's main scenario (several repetitions, recording off).
+    /// Simulate one system and write its tables and metrics.
+    #[command(subcommand)]
+    Simulate(SimulateCommand),
+    /// Time the simulations (release build, one core); without a target, every system.
     Bench {
         #[command(subcommand)]
-        target: BenchTarget,
+        target: Option<BenchTarget>,
     },
 }
 
@@ -51,11 +61,11 @@ pub enum SimulateCommand {
 /// The systems `bench` can time.
 #[derive(Debug, Subcommand)]
 pub enum BenchTarget {
-    /// Gait condition 3 (40 s simulated) with each fit method, and one constrained fit.
+    /// The gait conditions.
     Gait {
-        /// Repetitions.
+        /// Repetitions per benchmark.
         #[arg(long, default_value_t = 20)]
-        repeat: usize,
+        repeats: usize,
     },
     /// The BWS walking scenario (25 s simulated).
     Bws(bws::BenchArgs),
@@ -99,7 +109,10 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            let code = if e.downcast_ref::<ConfigError>().is_some() {
+            let code = if e.downcast_ref::<ConfigError>().is_some()
+                || e.downcast_ref::<crate::tune::StudyError>().is_some()
+                || e.downcast_ref::<study::UsageError>().is_some()
+            {
                 2
             } else {
                 1
@@ -116,14 +129,23 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
-        Command::Simulate { command } => match command {
-            SimulateCommand::Gait(args) => gait::simulate(&args),
-            SimulateCommand::Bws(args) => bws::simulate(&args),
-        },
-        Command::Reproduce(args) => reproduce::run(&args),
+        Command::Study(a) => study::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Check(a) => check::run(a),
+        Command::Reproduce(a) => reproduce::run(&a),
+        Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
+        Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Bench { target } => match target {
-            BenchTarget::Gait { repeat } => gait::bench(repeat).map(|()| 0),
-            BenchTarget::Bws(args) => bws::bench(&args),
+            Some(BenchTarget::Gait { repeats }) => gait::bench(repeats).map(|()| 0),
+            Some(BenchTarget::Bws(args)) => bws::bench(&args),
+            None => {
+                gait::bench(20)?;
+                bws::bench(&bws::BenchArgs {
+                    repeat: 10,
+                    config: ConfigArgs::default(),
+                })
+            }
         },
     }
 }

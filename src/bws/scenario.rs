@@ -6,7 +6,10 @@
 //! - walk: τ = t − t_pre, s(u) = 3u² − 2u³ (u = τ/onset, clamped to [0, 1]; raw onset: s = 1),
 //!   x_p = s·(v τ + A sin 2πfτ), z_p = z_p0 + s·B sin 2πfτ, derivatives by the product rule;
 //! - csv: t (from the end of pretension), x_p, z_p, linearly interpolated; velocity and
-//!   acceleration by finite differences, held at the ends.
+//!   acceleration by finite differences, held at the ends;
+//! - sampled: a motion computed elsewhere (the coupled gait of [`crate::full`]) on a uniform
+//!   grid with its derivatives, cubic Hermite between samples (no configuration kind: built in
+//!   code and passed to [`crate::bws::simulation::simulate_scenario`]).
 
 use std::path::Path;
 
@@ -202,6 +205,111 @@ impl Tabulated {
     }
 }
 
+/// Motion sampled on a uniform grid τ_k = k·dt (τ from the end of pretension) with its
+/// derivatives: x_p and z_p by cubic Hermite from (value, first derivative) at the two
+/// neighbouring samples, ẍ_p linearly interpolated. Before the first sample the patient rests at
+/// it; after the last it rests at the last (derivatives zero outside).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sampled {
+    /// Sample spacing, s.
+    pub dt: f64,
+    /// x_p, m.
+    pub x: Vec<f64>,
+    /// ẋ_p, m/s.
+    pub xd: Vec<f64>,
+    /// ẍ_p, m/s².
+    pub xdd: Vec<f64>,
+    /// z_p, m.
+    pub z: Vec<f64>,
+    /// ż_p, m/s.
+    pub zd: Vec<f64>,
+}
+
+impl Sampled {
+    /// Duration from the first to the last sample, s.
+    pub fn end(&self) -> f64 {
+        self.dt * self.x.len().saturating_sub(1) as f64
+    }
+
+    /// Segment index and local coordinate u ∈ [0, 1]; None outside the samples.
+    #[inline(always)]
+    fn locate(&self, tau: f64) -> Option<(usize, f64)> {
+        let n = self.x.len();
+        if n < 2 || tau <= 0.0 {
+            return None;
+        }
+        let s = tau / self.dt;
+        let i = s.floor() as usize;
+        if i >= n - 1 {
+            return if s <= (n - 1) as f64 + 1e-9 {
+                Some((n - 2, 1.0))
+            } else {
+                None
+            };
+        }
+        Some((i, s - i as f64))
+    }
+
+    /// Cubic Hermite of (v, v̇) on segment i at u: value and time derivative.
+    #[inline(always)]
+    fn hermite(&self, v: &[f64], d: &[f64], i: usize, u: f64) -> (f64, f64) {
+        let h = self.dt;
+        let (p0, p1, m0, m1) = (v[i], v[i + 1], d[i] * h, d[i + 1] * h);
+        let u2 = u * u;
+        let u3 = u2 * u;
+        let val = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
+            + (u3 - 2.0 * u2 + u) * m0
+            + (-2.0 * u3 + 3.0 * u2) * p1
+            + (u3 - u2) * m1;
+        let der = ((6.0 * u2 - 6.0 * u) * p0
+            + (3.0 * u2 - 4.0 * u + 1.0) * m0
+            + (-6.0 * u2 + 6.0 * u) * p1
+            + (3.0 * u2 - 2.0 * u) * m1)
+            / h;
+        (val, der)
+    }
+
+    #[inline(always)]
+    fn position(&self, tau: f64) -> (f64, f64) {
+        match self.locate(tau) {
+            Some((i, u)) => (
+                self.hermite(&self.x, &self.xd, i, u).0,
+                self.hermite(&self.z, &self.zd, i, u).0,
+            ),
+            None => self.rest(tau),
+        }
+    }
+
+    fn rest(&self, tau: f64) -> (f64, f64) {
+        let k = if tau <= 0.0 { 0 } else { self.x.len() - 1 };
+        (self.x[k], self.z[k])
+    }
+
+    fn sample(&self, tau: f64) -> PatientSample {
+        match self.locate(tau) {
+            Some((i, u)) => {
+                let (x, xd) = self.hermite(&self.x, &self.xd, i, u);
+                let (z, zd) = self.hermite(&self.z, &self.zd, i, u);
+                PatientSample {
+                    x,
+                    xd,
+                    xdd: self.xdd[i] + u * (self.xdd[i + 1] - self.xdd[i]),
+                    z,
+                    zd,
+                }
+            }
+            None => {
+                let (x, z) = self.rest(tau);
+                PatientSample {
+                    x,
+                    z,
+                    ..Default::default()
+                }
+            }
+        }
+    }
+}
+
 /// A patient motion: plain data, evaluated as a pure function of time.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Motion {
@@ -213,6 +321,8 @@ pub enum Motion {
     Walk(WalkConfig),
     /// From a CSV.
     Tabulated(Tabulated),
+    /// Sampled with derivatives (the coupled gait), cubic Hermite.
+    Sampled(Sampled),
 }
 
 /// The scenario: pretension, then a motion.
@@ -256,6 +366,7 @@ impl Scenario {
         let tau = t - self.pretension;
         match &self.motion {
             Motion::Tabulated(tab) => tab.position(tau),
+            Motion::Sampled(m) => m.position(tau),
             _ if tau <= 0.0 => (0.0, self.z0),
             Motion::Rest => (0.0, self.z0),
             Motion::Squat(q) => (0.0, self.z0 + squat(q, tau).0),
@@ -268,6 +379,7 @@ impl Scenario {
         let tau = t - self.pretension;
         match &self.motion {
             Motion::Tabulated(tab) => tab.sample(tau),
+            Motion::Sampled(m) => m.sample(tau),
             _ if tau <= 0.0 => PatientSample {
                 z: self.z0,
                 ..Default::default()

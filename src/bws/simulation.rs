@@ -261,6 +261,18 @@ impl HybridSystem<N> for Loop<'_> {
 /// is an unreadable CSV patient motion.
 pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
     let scenario = Scenario::new(cfg)?;
+    Ok(simulate_scenario(
+        cfg,
+        &scenario,
+        cfg.scenario.kind.name(),
+        record,
+    ))
+}
+
+/// Simulate a scenario built elsewhere (e.g. the coupled gait of [`crate::full`]) with the
+/// plant, controllers and safety of `cfg`; `name` is the scenario's name in the metrics.
+/// `cfg.scenario` is not read.
+pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
     let dt = cfg.control.plant_step;
     let steps_per_tick = cfg.control.steps_per_tick().unwrap_or(1);
     let tc = dt * steps_per_tick as f64;
@@ -347,7 +359,7 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
     let n_steps = (scenario.duration / dt).round() as usize;
     let mut sys = Loop {
         plant,
-        scenario: &scenario,
+        scenario,
         tau: Torques::default(),
         rope_angle,
         rope_force,
@@ -414,14 +426,14 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
         end,
         diverged_at,
         stopped_at,
-        cfg.scenario.kind.name(),
+        name,
         cfg.position_control.enabled,
         sys.safety.events.clone(),
     );
-    Ok(BwsRun {
+    BwsRun {
         metrics,
         series: sys.series,
         final_state: x_end,
         final_torques: sys.tau,
-    })
+    }
 }

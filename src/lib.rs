@@ -8,6 +8,8 @@
 //! - [`bws`]: an active body-weight support with a series-elastic unit and three sliding-mode
 //!   controllers (Yu, Yang, Sun, Zou, Wang) — "[B]".
 //!
+//! - [`full`]: the two together, the adapted gait driving the body-weight support.
+//!
 //! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
 //! [`config`]. Results leave through [`output`]; models never depend on it.
 
@@ -15,5 +17,6 @@ pub mod bws;
 pub mod cli;
 pub mod config;
 pub mod core;
+pub mod full;
 pub mod gait;
 pub mod output;

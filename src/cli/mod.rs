@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::{Config, ConfigError, Layers, Origin};
 
 pub mod bws;
+pub mod full;
 pub mod gait;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
@@ -21,7 +22,7 @@ pub struct Cli {
 enum Command {
     /// Print the complete default configuration of a system as TOML.
     Config {
-        /// `gait`, `bws` or `all`.
+        /// `gait`, `bws`, `full` or `all`.
         system: ConfigSystem,
     },
     /// Simulate one system and write its time series and metrics.
@@ -43,6 +44,8 @@ pub enum SimulateCommand {
     Gait(gait::GaitArgs),
     /// Active body-weight support [B].
     Bws(bws::BwsArgs),
+    /// The full system: the adapted gait [G] driving the body-weight support [B].
+    Full(full::FullArgs),
 }
 
 /// The systems `bench` can time.
@@ -56,12 +59,16 @@ pub enum BenchTarget {
     },
     /// The BWS walking scenario (25 s simulated).
     Bws(bws::BenchArgs),
+    /// The coupled condition-3 run against the sum of the gait-only and BWS-only runs.
+    Full(full::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum ConfigSystem {
     Gait,
     Bws,
+    /// The gait → BWS coupling (`full.*`).
+    Full,
     All,
 }
 
@@ -116,10 +123,12 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Simulate { command } => match command {
             SimulateCommand::Gait(args) => gait::simulate(&args),
             SimulateCommand::Bws(args) => bws::simulate(&args),
+            SimulateCommand::Full(args) => full::simulate(&args),
         },
         Command::Bench { target } => match target {
             BenchTarget::Gait { repeat } => gait::bench(repeat).map(|()| 0),
             BenchTarget::Bws(args) => bws::bench(&args),
+            BenchTarget::Full(args) => full::bench(&args),
         },
     }
 }
@@ -131,20 +140,30 @@ fn config_toml(system: ConfigSystem) -> String {
         gait: Option<&'a T>,
         #[serde(skip_serializing_if = "Option::is_none")]
         bws: Option<&'a crate::bws::BwsConfig>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        full: Option<&'a crate::full::FullConfig>,
     }
     let c = Config::default();
     let only = match system {
         ConfigSystem::Gait => Only {
             gait: Some(&c.gait),
             bws: None,
+            full: None,
         },
         ConfigSystem::Bws => Only {
             gait: None,
             bws: Some(&c.bws),
+            full: None,
+        },
+        ConfigSystem::Full => Only {
+            gait: None,
+            bws: None,
+            full: Some(&c.full),
         },
         ConfigSystem::All => Only {
             gait: Some(&c.gait),
             bws: Some(&c.bws),
+            full: Some(&c.full),
         },
     };
     toml::to_string(&only).expect("configuration serialises")

@@ -17,9 +17,11 @@ pub use layers::{ConfigError, Layers, Origin};
 use serde::{Deserialize, Serialize};
 
 use crate::bws::BwsConfig;
+use crate::full::FullConfig;
 use crate::gait::GaitConfig;
 
-/// The whole configuration: the gait system under `gait.*`, the body-weight support under `bws.*`.
+/// The whole configuration: the gait system under `gait.*`, the body-weight support under
+/// `bws.*`, their coupling in the full system under `full.*`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -27,12 +29,16 @@ pub struct Config {
     pub gait: GaitConfig,
     /// Active body-weight support [B].
     pub bws: BwsConfig,
+    /// The gait → BWS coupling of the full system (issue 7).
+    #[serde(default)]
+    pub full: FullConfig,
 }
 
 impl Validate for Config {
     fn validate(&self, c: &mut Checker) {
         c.scope("gait", |c| self.gait.validate(c));
         c.scope("bws", |c| self.bws.validate(c));
+        c.scope("full", |c| self.full.validate(c));
     }
 }
 

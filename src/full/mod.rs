@@ -45,13 +45,13 @@ pub struct CouplingMetrics {
     pub stance_changes_per_cycle: Option<f64>,
     /// Distance walked / gait duration, m/s.
     pub speed_mean: f64,
-    /// Min and max forward speed after the onset, m/s.
+    /// Min forward speed after the onset, m/s.
     pub speed_min: f64,
     /// Max forward speed after the onset, m/s.
     pub speed_max: f64,
     /// Oscillator cycles completed.
     pub cycles: usize,
-    /// Gait time at which the BWS starts walking (end of pretension on the BWS clock), s.
+    /// BWS time at which the gait starts (the end of pretension; t = gait_start + t_g), s.
     pub gait_start: f64,
 }
 
@@ -62,11 +62,11 @@ pub struct FullSeries {
     pub t: Vec<f64>,
     /// Gait time t_g, s.
     pub t_gait: Vec<f64>,
-    /// φ, rad; Ω, rad/s.
+    /// Oscillator phase φ, rad.
     pub phi: Vec<f64>,
     /// Ω, rad/s.
     pub omega: Vec<f64>,
-    /// Leg A hip, knee angle, rad.
+    /// Leg A (the simulated leg) hip angle, rad.
     pub q_hip: Vec<f64>,
     /// Leg A knee, rad.
     pub q_knee: Vec<f64>,

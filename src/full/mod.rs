@@ -147,11 +147,19 @@ pub fn scenario(cfg: &Config, coupling: &Coupling) -> Scenario {
 
 /// The coupling of a finished gait run (its time series must have been recorded).
 pub fn couple_run(cfg: &Config, gait: &GaitRun) -> anyhow::Result<Coupling> {
+    couple_with_model(cfg, &gait::GaitModel::new(&cfg.gait)?, gait)
+}
+
+/// [`couple_run`] with the gait's model already built.
+fn couple_with_model(
+    cfg: &Config,
+    model: &gait::GaitModel,
+    gait: &GaitRun,
+) -> anyhow::Result<Coupling> {
     let ts = gait
         .timeseries
         .as_ref()
         .ok_or_else(|| anyhow::anyhow!("the coupling needs the gait's recorded time series"))?;
-    let model = gait::GaitModel::new(&cfg.gait)?;
     let leg = model.leg;
     let stride = match cfg.full.stride_length {
         Some(l) => l,
@@ -171,8 +179,9 @@ pub fn couple_run(cfg: &Config, gait: &GaitRun) -> anyhow::Result<Coupling> {
 /// [`gait::Condition::apply`]), the coupling of `cfg.full`, the BWS of `cfg.bws` on that motion.
 /// With `record` the three time series are kept.
 pub fn simulate(cfg: &Config, record: bool) -> anyhow::Result<FullRun> {
-    let mut gait_run = gait::simulate(&cfg.gait, true)?;
-    let coupling = couple_run(cfg, &gait_run)?;
+    let model = gait::GaitModel::new(&cfg.gait)?;
+    let mut gait_run = gait::simulate_model(&model, true)?;
+    let coupling = couple_with_model(cfg, &model, &gait_run)?;
     let sc = scenario(cfg, &coupling);
     let bws = simulate_scenario(&cfg.bws, &sc, "full", record);
     let ts = gait_run.timeseries.as_ref().expect("recorded above");

@@ -13,7 +13,9 @@
 //! the larger desired gait. A faster force integrator with more derivative action (K_iF 40 → 160
 //! /s, K_dF 0.008 → 0.015 s) holds it; the same gains give 1.27 N on the BWS's own walking
 //! scenario (1.95 N with the defaults). With the literal max (ε = 0) no gains can: the kink is a
-//! velocity step of 0.6 m/s into the 5 kN/m rope spring (≈ 30 N at the defaults).
+//! velocity step of 0.6 m/s into the 5 kN/m rope spring: 29.8 N at the default gains, 30.4 N at
+//! the walking gains, 30.3 N with λ1 = 120, k_r1 = 50 as well; stronger integrators (K_iF = 240)
+//! limit-cycle.
 
 use rehabtune::config::Config;
 use rehabtune::full::{self, FullRun};
@@ -210,4 +212,20 @@ fn joint_metrics_json() {
         .unwrap();
     assert!((0.03..=0.08).contains(&pp));
     assert_eq!(m["coupling"]["pelvis_bumps_last_cycle"], 2);
+}
+
+/// Why the coupling blends the transfer of support: with the literal max (C4, ε = 0) the force
+/// error exceeds 10 N at the default and at the walking gains (measured ≈ 30 N, see the module
+/// doc), without reaching the 50 N force band (no e-stop).
+#[test]
+fn literal_stance_kink_defeats_the_force_loop() {
+    for tuned in [false, true] {
+        let mut cfg = config(1, tuned);
+        cfg.full.stance_blend = 0.0;
+        let r = full::simulate(&cfg, false).unwrap();
+        let e = r.bws.metrics.force_error_max.unwrap();
+        println!("ε = 0, walking gains {tuned}: max force error {e:.2} N");
+        assert!(e > 10.0, "{e} N");
+        assert!(r.bws.metrics.estops.is_empty());
+    }
 }

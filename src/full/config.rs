@@ -20,7 +20,8 @@ pub struct FullConfig {
     /// Double-support blend ε of the pelvis height, m (0.02): h_p = (h_A + h_B)/2 +
     /// √(((h_A − h_B)/2)² + ε²), a smooth maximum of the two legs' hip heights. ε = 0 is the
     /// literal max, whose kink at every change of stance leg is a jump of ż_p by ≈ 0.6 m/s: no
-    /// series-elastic force loop can follow that (≈ 30 N force error at any gains). 0.02 m
+    /// series-elastic force loop can follow that (≈ 30 N force error at every stable gain set
+    /// tried). 0.02 m
     /// spreads the transfer over ≈ 0.25 s, about the double support of a 2 s gait cycle.
     pub stance_blend: f64,
     /// Sway amplitude A, m (0 = off): x_p gains s·A sin φ, once per stride. The BWS plant is

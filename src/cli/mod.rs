@@ -9,6 +9,7 @@ use crate::config::{Config, ConfigError, Layers, Origin};
 pub mod bws;
 pub mod check;
 pub mod eval;
+pub mod full;
 pub mod gait;
 pub mod merge;
 pub mod reproduce;
@@ -26,7 +27,7 @@ pub struct Cli {
 enum Command {
     /// Print the complete default configuration of a system as TOML.
     Config {
-        /// `gait`, `bws` or `all`.
+        /// `gait`, `bws`, `full` or `all`.
         system: ConfigSystem,
     },
     /// Run a tuning study (a TOML file in `studies/`).
@@ -56,6 +57,8 @@ pub enum SimulateCommand {
     Gait(gait::GaitArgs),
     /// Active body-weight support [B].
     Bws(bws::BwsArgs),
+    /// The full system: the adapted gait [G] driving the body-weight support [B].
+    Full(full::FullArgs),
 }
 
 /// The systems `bench` can time.
@@ -69,12 +72,16 @@ pub enum BenchTarget {
     },
     /// The BWS walking scenario (25 s simulated).
     Bws(bws::BenchArgs),
+    /// The coupled condition-3 run against the sum of the gait-only and BWS-only runs.
+    Full(full::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum ConfigSystem {
     Gait,
     Bws,
+    /// The gait → BWS coupling (`full.*`).
+    Full,
     All,
 }
 
@@ -136,9 +143,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
+        Command::Simulate(SimulateCommand::Full(a)) => full::simulate(&a),
         Command::Bench { target } => match target {
             Some(BenchTarget::Gait { repeats }) => gait::bench(repeats).map(|()| 0),
             Some(BenchTarget::Bws(args)) => bws::bench(&args),
+            Some(BenchTarget::Full(args)) => full::bench(&args),
             None => {
                 gait::bench(20)?;
                 bws::bench(&bws::BenchArgs {
@@ -157,20 +166,30 @@ fn config_toml(system: ConfigSystem) -> String {
         gait: Option<&'a T>,
         #[serde(skip_serializing_if = "Option::is_none")]
         bws: Option<&'a crate::bws::BwsConfig>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        full: Option<&'a crate::full::FullConfig>,
     }
     let c = Config::default();
     let only = match system {
         ConfigSystem::Gait => Only {
             gait: Some(&c.gait),
             bws: None,
+            full: None,
         },
         ConfigSystem::Bws => Only {
             gait: None,
             bws: Some(&c.bws),
+            full: None,
+        },
+        ConfigSystem::Full => Only {
+            gait: None,
+            bws: None,
+            full: Some(&c.full),
         },
         ConfigSystem::All => Only {
             gait: Some(&c.gait),
             bws: Some(&c.bws),
+            full: Some(&c.full),
         },
     };
     toml::to_string(&only).expect("configuration serialises")

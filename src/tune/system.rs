@@ -50,13 +50,35 @@ mod adapters {
     use super::{Metrics, System};
     use crate::config::Config;
 
-    pub const NAMES: &[&str] = &["gait", "bws"];
+    pub const NAMES: &[&str] = &["gait", "bws", "full"];
 
     pub fn by_name(name: &str) -> Option<Box<dyn System>> {
         match name {
             "gait" => Some(Box::new(Gait)),
             "bws" => Some(Box::new(Bws)),
+            "full" => Some(Box::new(Full)),
             _ => None,
+        }
+    }
+
+    /// The full system: the adapted gait drives the body-weight support; preset = the gait's
+    /// condition 1, 2 or 3 (the BWS follows the gait, every other setting is a `bws.*` or
+    /// `full.*` key). Metrics: `{status, gait: {…}, bws: {…}, coupling: {…}}`, addressed as
+    /// `gait.rrmse_hip`, `bws.force_error_max`, ….
+    #[derive(Debug, Clone, Copy)]
+    pub struct Full;
+
+    impl System for Full {
+        fn name(&self) -> &'static str {
+            "full"
+        }
+
+        fn base(&self, preset: Option<&toml::Value>) -> Result<Config, String> {
+            Gait.base(preset)
+        }
+
+        fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
+            Ok(crate::full::simulate(config, false)?.metrics_json())
         }
     }
 

@@ -9,7 +9,7 @@
 //!   controllers (Yu, Yang, Sun, Zou, Wang) — "[B]".
 //!
 //! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
-//! [`config`]. Results leave through [`output`]; models never depend on it.
+//! [`config`]. Results leave through [`output`] and are drawn by [`plot`]; models never depend on either.
 
 pub mod bws;
 pub mod cli;
@@ -17,3 +17,4 @@ pub mod config;
 pub mod core;
 pub mod gait;
 pub mod output;
+pub mod plot;

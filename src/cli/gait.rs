@@ -20,6 +20,9 @@ pub struct GaitArgs {
     /// Output folder (default `results/runs/gait-c<condition>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// The configuration of a condition with the file and `--set` layers applied.
@@ -39,6 +42,9 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("results/runs/gait-c{}", args.condition)));
     write_outputs(&out, &run)?;
+    if !args.no_plots {
+        crate::plot::draw_folder(&out)?;
+    }
     print_summary(&run);
     println!("wrote {}", out.display());
     Ok(if run.metrics.ok() { 0 } else { 1 })

@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::config::{Config, ConfigError, Layers, Origin};
 
 pub mod gait;
+pub mod plot;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
@@ -26,6 +27,8 @@ enum Command {
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]
     Simulate(SimulateCommand),
+    /// Redraw every figure of a run or study folder (or a folder of them) from its tables.
+    Plot(plot::PlotArgs),
     /// Time the simulations (release build, one core).
     Bench {
         /// `gait`, or `all`.
@@ -99,6 +102,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             Ok(0)
         }
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
+        Command::Plot(a) => plot::plot(&a),
         Command::Bench { target, repeats } => {
             let all = target == "all";
             if all || target == "gait" {

@@ -1,0 +1,69 @@
+//! Figures: paper-style plots of runs and studies, drawn with plotters into PNG and SVG from the
+//! tables on disk, so that `rehabtune plot DIR` redraws them without simulating again.
+//!
+//! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
+//! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
+//! [`heatmap`], [`scatter`] (scatter and Pareto charts) and [`figure`] (titled panel grids and
+//! file output). The figures of each system live in [`gait`]. Like [`crate::output`], this module
+//! only reads what the models wrote; the models never depend on it.
+
+pub mod dash;
+pub mod data;
+pub mod figure;
+pub mod gait;
+pub mod heatmap;
+pub mod scatter;
+pub mod style;
+pub mod xy;
+
+use std::path::{Path, PathBuf};
+
+pub use figure::{Figure, Panel};
+pub use heatmap::Heatmap;
+pub use scatter::Scatter;
+pub use xy::{Marker, Series, XyChart};
+
+/// The folder figures of the run or study in `dir` are written to.
+pub fn figures_dir(dir: &Path) -> PathBuf {
+    dir.join("figures")
+}
+
+/// Draw the figures of the run or study in `dir` itself (not its subfolders) into
+/// `dir/figures`; returns the files written (empty if `dir` holds no known tables).
+pub fn draw_folder(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let out = figures_dir(dir);
+    let mut files = Vec::new();
+    if gait::is_gait_run(dir) {
+        files.extend(gait::draw(dir, &out)?);
+    }
+    Ok(files)
+}
+
+/// Draw every figure under `dir`: its own and those of every subfolder holding a run or a study.
+/// Fails if nothing under `dir` could be drawn.
+pub fn plot_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    anyhow::ensure!(dir.is_dir(), "{} is not a folder", dir.display());
+    let mut files = Vec::new();
+    walk(dir, &mut files)?;
+    anyhow::ensure!(
+        !files.is_empty(),
+        "no run or study tables found under {} (expected timeseries.parquet and cycles.parquet, \
+         or evaluations.parquet)",
+        dir.display()
+    );
+    Ok(files)
+}
+
+fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
+    files.extend(draw_folder(dir)?);
+    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "figures"))
+        .collect();
+    subs.sort();
+    for s in subs {
+        walk(&s, files)?;
+    }
+    Ok(())
+}

@@ -4,10 +4,16 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
+pub mod bws;
+
 use crate::config::{Config, ConfigError, Layers, Origin};
 
+pub mod check;
+pub mod eval;
 pub mod gait;
+pub mod merge;
 pub mod plot;
+pub mod study;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]
@@ -24,6 +30,14 @@ enum Command {
         /// `gait`, `bws` or `all`.
         system: ConfigSystem,
     },
+    /// Run a tuning study (a TOML file in `studies/`).
+    Study(study::StudyArgs),
+    /// Join the shards of a study into one result.
+    Merge(merge::MergeArgs),
+    /// Run one evaluation and print its metrics (and objective) as JSON.
+    Eval(eval::EvalArgs),
+    /// Re-evaluate stored best gains; exit 0 only if within their tolerance.
+    Check(check::CheckArgs),
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]
     Simulate(SimulateCommand),
@@ -31,19 +45,31 @@ enum Command {
     Plot(plot::PlotArgs),
     /// Time the simulations (release build, one core).
     Bench {
-        /// `gait`, or `all`.
-        #[arg(default_value = "all")]
-        target: String,
+        #[command(subcommand)]
+        target: BenchTarget,
+    },
+}
+
+/// The systems `simulate` can run.
+#[derive(Debug, Subcommand)]
+pub enum SimulateCommand {
+    /// Gait-trajectory adaptation [G].
+    Gait(gait::GaitArgs),
+    /// Active body-weight support [B].
+    Bws(bws::BwsArgs),
+}
+
+/// The systems `bench` can time.
+#[derive(Debug, Subcommand)]
+pub enum BenchTarget {
+    /// The gait conditions.
+    Gait {
         /// Repetitions per benchmark.
         #[arg(long, default_value_t = 20)]
         repeats: usize,
     },
-}
-
-#[derive(Debug, Subcommand)]
-enum SimulateCommand {
-    /// Gait-trajectory adaptation [G].
-    Gait(gait::GaitArgs),
+    /// The BWS walking scenario (25 s simulated).
+    Bws(bws::BenchArgs),
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -84,7 +110,10 @@ pub fn main() -> i32 {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            let code = if e.downcast_ref::<ConfigError>().is_some() {
+            let code = if e.downcast_ref::<ConfigError>().is_some()
+                || e.downcast_ref::<crate::tune::StudyError>().is_some()
+                || e.downcast_ref::<study::UsageError>().is_some()
+            {
                 2
             } else {
                 1
@@ -101,18 +130,17 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             print!("{}", config_toml(system));
             Ok(0)
         }
+        Command::Study(a) => study::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Check(a) => check::run(a),
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
         Command::Plot(a) => plot::plot(&a),
-        Command::Bench { target, repeats } => {
-            let all = target == "all";
-            if all || target == "gait" {
-                gait::bench(repeats)?;
-            }
-            if !all && target != "gait" {
-                anyhow::bail!("unknown benchmark `{target}` (gait, all)");
-            }
-            Ok(0)
-        }
+        Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
+        Command::Bench { target } => match target {
+            BenchTarget::Gait { repeats } => gait::bench(repeats).map(|()| 0),
+            BenchTarget::Bws(args) => bws::bench(&args),
+        },
     }
 }
 

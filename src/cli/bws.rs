@@ -47,6 +47,9 @@ pub struct BwsArgs {
     /// Output folder (default `results/runs/bws-<scenario>[-nopc]`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Arguments of `rehabtune bench bws`.
@@ -115,6 +118,9 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
     });
     series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
     write_json(&dir.join("metrics.json"), &run.to_json())?;
+    if !args.no_plots {
+        crate::plot::draw_folder(&dir)?;
+    }
     print!("{}", summary(&run));
     println!("wrote {}", dir.display());
     Ok(match run.metrics.status {

@@ -182,11 +182,12 @@ impl Heatmap {
             .right_y_label_area_size(100);
         let mut cbar = cb.build_cartesian_2d(0.0..1.0, z0..z1).map_err(err)?;
         let log = self.log_z;
+        let zs = (z1 - z0).abs();
         let zf = move |v: &f64| {
             if log {
                 style::tick(10f64.powf(*v))
             } else {
-                style::tick(*v)
+                style::tick(style::snap(*v, zs))
             }
         };
         cbar.configure_mesh()

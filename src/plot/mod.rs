@@ -4,9 +4,10 @@
 //! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
 //! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
 //! [`heatmap`], [`scatter`] (scatter and Pareto charts) and [`figure`] (titled panel grids and
-//! file output). The figures of each system live in [`gait`]. Like [`crate::output`], this module
+//! file output). The figures of each system live in [`gait`] and [`bws`]. Like [`crate::output`], this module
 //! only reads what the models wrote; the models never depend on it.
 
+pub mod bws;
 pub mod dash;
 pub mod data;
 pub mod figure;
@@ -35,6 +36,8 @@ pub fn draw_folder(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     if gait::is_gait_run(dir) {
         files.extend(gait::draw(dir, &out)?);
+    } else if bws::is_bws_run(dir) {
+        files.extend(bws::draw(dir, &out)?);
     }
     Ok(files)
 }
@@ -62,8 +65,10 @@ fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
         .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "figures"))
         .collect();
     subs.sort();
-    for s in subs {
-        walk(&s, files)?;
+    for s in &subs {
+        walk(s, files)?;
     }
+    // Figures that compare sibling runs (e.g. with and without position control).
+    files.extend(bws::draw_comparisons(&subs, &figures_dir(dir))?);
     Ok(())
 }

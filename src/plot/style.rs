@@ -100,6 +100,15 @@ pub fn register_fonts() {
     });
 }
 
+/// Round a tick value that is zero up to floating-point noise (relative to the axis `span`) to 0.
+pub fn snap(v: f64, span: f64) -> f64 {
+    if v.abs() <= 1e-9 * span {
+        0.0
+    } else {
+        v
+    }
+}
+
 /// Format a tick value compactly: no trailing zeros, at most 4 significant decimals.
 pub fn tick(v: f64) -> String {
     if v == 0.0 {
@@ -131,5 +140,6 @@ mod tests {
         assert_eq!(tick(-1.25), "-1.25");
         assert_eq!(tick(600.0), "600");
         assert_eq!(tick(1e-5), "1.0e-5");
+        assert_eq!(tick(super::snap(-1.4e-17, 0.2)), "0");
     }
 }

@@ -352,11 +352,13 @@ impl XyChart {
         }
         let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
         let log = self.y_log;
+        let (xs, ys) = ((x1 - x0).abs(), (y1 - y0).abs());
+        let xfmt = move |v: &f64| style::tick(style::snap(*v, xs));
         let yfmt = move |v: &f64| {
             if log {
                 style::tick(10f64.powf(*v))
             } else {
-                style::tick(*v)
+                style::tick(style::snap(*v, ys))
             }
         };
         chart
@@ -365,7 +367,7 @@ impl XyChart {
             .y_desc(&self.y_label)
             .axis_desc_style((FONT, style::LABEL_SIZE).into_font())
             .label_style((FONT, style::TICK_SIZE).into_font())
-            .x_label_formatter(&|v| style::tick(*v))
+            .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
             .x_labels(10)
             .y_labels(8)

@@ -35,6 +35,9 @@ pub struct StudyArgs {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Parse `K/N` with 1 ≤ K ≤ N.
@@ -134,6 +137,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &out,
         json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
     )?;
+    if !a.no_plots {
+        crate::plot::draw_folder(&out)?;
+    }
     match report::best(&records) {
         Some(b) => {
             let params: Vec<String> = study

@@ -4,7 +4,7 @@
 //! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
 //! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
 //! [`heatmap`], [`scatter`] (scatter and Pareto charts) and [`figure`] (titled panel grids and
-//! file output). The figures of each system live in [`gait`] and [`bws`]. Like [`crate::output`], this module
+//! file output). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`]. Like [`crate::output`], this module
 //! only reads what the models wrote; the models never depend on it.
 
 pub mod bws;
@@ -14,6 +14,7 @@ pub mod figure;
 pub mod gait;
 pub mod heatmap;
 pub mod scatter;
+pub mod study;
 pub mod style;
 pub mod xy;
 
@@ -38,6 +39,9 @@ pub fn draw_folder(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         files.extend(gait::draw(dir, &out)?);
     } else if bws::is_bws_run(dir) {
         files.extend(bws::draw(dir, &out)?);
+    }
+    if study::is_study(dir) {
+        files.extend(study::draw(dir, &out)?);
     }
     Ok(files)
 }

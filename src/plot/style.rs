@@ -116,7 +116,9 @@ pub fn tick(v: f64) -> String {
     }
     let a = v.abs();
     if !(1e-3..1e5).contains(&a) {
-        return format!("{v:.1e}");
+        // 1e-4, 3.2e-5: one decimal of mantissa at most.
+        let s = format!("{v:.1e}");
+        return s.replace(".0e", "e");
     }
     let decimals = (3.0 - a.log10().floor()).clamp(0.0, 6.0) as usize;
     let s = format!("{v:.decimals$}");
@@ -139,7 +141,8 @@ mod tests {
         assert_eq!(tick(0.075), "0.075");
         assert_eq!(tick(-1.25), "-1.25");
         assert_eq!(tick(600.0), "600");
-        assert_eq!(tick(1e-5), "1.0e-5");
+        assert_eq!(tick(1e-5), "1e-5");
+        assert_eq!(tick(3.162e-7), "3.2e-7");
         assert_eq!(tick(super::snap(-1.4e-17, 0.2)), "0");
     }
 }

@@ -43,10 +43,10 @@ enum Command {
     Simulate(SimulateCommand),
     /// Redraw every figure of a run or study folder (or a folder of them) from its tables.
     Plot(plot::PlotArgs),
-    /// Time the simulations (release build, one core).
+    /// Time the simulations (release build, one core); without a target, every system.
     Bench {
         #[command(subcommand)]
-        target: BenchTarget,
+        target: Option<BenchTarget>,
     },
 }
 
@@ -138,8 +138,15 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Plot(a) => plot::plot(&a),
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Bench { target } => match target {
-            BenchTarget::Gait { repeats } => gait::bench(repeats).map(|()| 0),
-            BenchTarget::Bws(args) => bws::bench(&args),
+            Some(BenchTarget::Gait { repeats }) => gait::bench(repeats).map(|()| 0),
+            Some(BenchTarget::Bws(args)) => bws::bench(&args),
+            None => {
+                gait::bench(20)?;
+                bws::bench(&bws::BenchArgs {
+                    repeat: 10,
+                    config: ConfigArgs::default(),
+                })
+            }
         },
     }
 }

@@ -123,7 +123,7 @@ fn grid_study_with_two_objectives_draws_every_study_figure() {
             "period.n_win (others at the best)",
         ],
     );
-    check_png(&f.join("study_slices.png"), (1500, 44 + 2 * 340), 0.02);
+    check_png(&f.join("study_slices.png"), (1500, 44 + 2 * 400), 0.02);
     check_svg(
         &f.join("study_sensitivity.svg"),
         &[
@@ -135,7 +135,7 @@ fn grid_study_with_two_objectives_draws_every_study_figure() {
     check_png(&f.join("study_sensitivity.png"), one(380), 0.02);
     check_svg(
         &f.join("study_pareto.svg"),
-        &["Pareto front", "objective g", "best f"],
+        &["Pareto front", "g (study units)", "best f"],
     );
     check_png(&f.join("study_pareto.png"), one(560), 0.02);
 }

@@ -6,6 +6,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::heatmap::Heatmap;
+use super::raster::TextRaster;
 use super::style::{self, FONT};
 use super::xy::{err, XyChart};
 
@@ -135,7 +136,7 @@ impl Figure {
         let size = self.size();
         let png = dir.join(format!("{stem}.png"));
         {
-            let root = BitMapBackend::new(&png, size).into_drawing_area();
+            let root = TextRaster(BitMapBackend::new(&png, size)).into_drawing_area();
             self.draw(&root)?;
             root.present().map_err(err)?;
         }
@@ -153,7 +154,7 @@ impl Figure {
         let (w, h) = self.size();
         let mut buf = vec![0u8; (w * h * 3) as usize];
         {
-            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            let root = TextRaster(BitMapBackend::with_buffer(&mut buf, (w, h))).into_drawing_area();
             self.draw(&root)?;
             root.present().map_err(err)?;
         }

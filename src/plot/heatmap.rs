@@ -95,7 +95,7 @@ impl Heatmap {
     /// Draw into `area`.
     pub fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> anyhow::Result<()> {
         let (w, _) = area.dim_in_pixel();
-        let (main, bar) = area.split_horizontally(w.saturating_sub(150));
+        let (main, bar) = area.split_horizontally(w.saturating_sub(140));
         let (nx, ny) = (self.xs.len().max(1) as i32, self.ys.len().max(1) as i32);
         let (z0, z1) = self.z_range();
 
@@ -179,13 +179,13 @@ impl Heatmap {
         cb.margin_top(if self.caption.is_some() { 44 } else { 16 })
             .margin_bottom(58)
             .margin_right(4)
-            .right_y_label_area_size(100);
+            .right_y_label_area_size(80);
         let mut cbar = cb.build_cartesian_2d(0.0..1.0, z0..z1).map_err(err)?;
         let log = self.log_z;
         let zs = (z1 - z0).abs();
         let zf = move |v: &f64| {
             if log {
-                style::tick(10f64.powf(*v))
+                style::log_tick(*v)
             } else {
                 style::tick(style::snap(*v, zs))
             }

@@ -3,8 +3,8 @@
 //!
 //! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
 //! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
-//! [`heatmap`], [`scatter`] (scatter and Pareto charts) and [`figure`] (titled panel grids and
-//! file output). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`]. Like [`crate::output`], this module
+//! [`heatmap`], [`scatter`] (scatter and Pareto charts), [`figure`] (titled panel grids and
+//! file output) and [`raster`] (text rasterisation for PNG). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`]. Like [`crate::output`], this module
 //! only reads what the models wrote; the models never depend on it.
 
 pub mod bws;
@@ -13,6 +13,7 @@ pub mod data;
 pub mod figure;
 pub mod gait;
 pub mod heatmap;
+pub mod raster;
 pub mod scatter;
 pub mod study;
 pub mod style;

@@ -205,9 +205,9 @@ impl StudyData {
         } else if n.contains("force") {
             "N"
         } else {
-            "as defined in the study"
+            "study units"
         };
-        format!("objective {n} ({u})")
+        format!("{n} ({u})")
     }
 
     /// Is a log scale better for objective `k` (all feasible values positive, > 2 decades)?
@@ -423,11 +423,14 @@ fn slices(s: &StudyData) -> Figure {
         s.name, s.objectives[0]
     ))
     .columns(cols)
-    .panel_height(340);
+    .panel_height(400);
     let log = s.log_obj(0);
     for (p, param) in s.params.iter().enumerate() {
         let sl = slice(s, p);
         let mut c = XyChart::new(&param.label(), &s.obj_label(0));
+        if param.log {
+            c = c.x_log();
+        }
         if s.grid && sl.len() >= 2 {
             c = c
                 .caption(&format!("{} (others at the best)", param.short()))
@@ -472,7 +475,7 @@ fn sensitivity(s: &StudyData) -> Option<Figure> {
         &s.obj_label(0),
     )
     .caption(&format!(
-        "{} when one parameter moves from the best point, the others held",
+        "{} when one parameter moves from the best point, the others held (log-scaled parameters in log)",
         s.objectives[0]
     ));
     let mut any = false;

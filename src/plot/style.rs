@@ -109,6 +109,13 @@ pub fn snap(v: f64, span: f64) -> f64 {
     }
 }
 
+/// Format a tick of a logarithmic axis (at 10^`e`) to two significant digits: 0.25, 0.4, 1.6, 10.
+pub fn log_tick(e: f64) -> String {
+    let v = 10f64.powf(e);
+    let mag = 10f64.powf(v.abs().log10().floor() - 1.0);
+    tick((v / mag).round() * mag)
+}
+
 /// Format a tick value compactly: no trailing zeros, at most 4 significant decimals.
 pub fn tick(v: f64) -> String {
     if v == 0.0 {
@@ -143,6 +150,10 @@ mod tests {
         assert_eq!(tick(600.0), "600");
         assert_eq!(tick(1e-5), "1e-5");
         assert_eq!(tick(3.162e-7), "3.2e-7");
+        assert_eq!(super::log_tick(-0.6), "0.25");
+        assert_eq!(super::log_tick(0.2), "1.6");
+        assert_eq!(super::log_tick(1.0), "10");
+        assert_eq!(super::log_tick(-4.0), "1e-4");
         assert_eq!(tick(super::snap(-1.4e-17, 0.2)), "0");
     }
 }

@@ -146,6 +146,8 @@ pub struct XyChart {
     pub y_range: Option<(f64, f64)>,
     /// Logarithmic y axis (positive values only).
     pub y_log: bool,
+    /// Logarithmic x axis (positive values only).
+    pub x_log: bool,
 }
 
 impl XyChart {
@@ -212,6 +214,12 @@ impl XyChart {
         self
     }
 
+    /// Use a logarithmic x axis.
+    pub fn x_log(mut self) -> Self {
+        self.x_log = true;
+        self
+    }
+
     /// Are there any data points to draw?
     pub fn has_data(&self) -> bool {
         self.series
@@ -220,15 +228,11 @@ impl XyChart {
     }
 
     fn ty(&self, y: f64) -> f64 {
-        if self.y_log {
-            if y > 0.0 {
-                y.log10()
-            } else {
-                f64::NAN
-            }
-        } else {
-            y
-        }
+        log_or(self.y_log, y)
+    }
+
+    fn tx(&self, x: f64) -> f64 {
+        log_or(self.x_log, x)
     }
 
     /// Data series in plot coordinates (log applied, non-finite dropped, dense lines decimated).
@@ -236,7 +240,7 @@ impl XyChart {
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
-            .map(|&(x, y)| (x, self.ty(y)))
+            .map(|&(x, y)| (self.tx(x), self.ty(y)))
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         match s.mark {
@@ -263,16 +267,20 @@ impl XyChart {
                 (lo - d, hi + d)
             }
         };
-        let x = self.x_range.unwrap_or_else(|| {
-            let mut it = data
-                .iter()
-                .flatten()
-                .map(|p| p.0)
-                .chain(self.refs.iter().filter(|r| r.vertical).map(|r| r.value));
-            let (lo, hi) = span(&mut it);
-            let markers = self.series.iter().any(|s| !matches!(s.mark, Mark::Line(_)));
-            pad((lo, hi), if markers { 0.03 } else { 0.0 })
-        });
+        let x = self
+            .x_range
+            .map(|(a, b)| (self.tx(a), self.tx(b)))
+            .unwrap_or_else(|| {
+                let mut it = data.iter().flatten().map(|p| p.0).chain(
+                    self.refs
+                        .iter()
+                        .filter(|r| r.vertical)
+                        .map(|r| self.tx(r.value)),
+                );
+                let (lo, hi) = span(&mut it);
+                let markers = self.series.iter().any(|s| !matches!(s.mark, Mark::Line(_)));
+                pad((lo, hi), if markers { 0.03 } else { 0.0 })
+            });
         let y = match self.y_range {
             Some((lo, hi)) => (self.ty(lo), self.ty(hi)),
             None => {
@@ -353,10 +361,17 @@ impl XyChart {
         let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
         let log = self.y_log;
         let (xs, ys) = ((x1 - x0).abs(), (y1 - y0).abs());
-        let xfmt = move |v: &f64| style::tick(style::snap(*v, xs));
+        let xlog = self.x_log;
+        let xfmt = move |v: &f64| {
+            if xlog {
+                style::log_tick(*v)
+            } else {
+                style::tick(style::snap(*v, xs))
+            }
+        };
         let yfmt = move |v: &f64| {
             if log {
-                style::tick(10f64.powf(*v))
+                style::log_tick(*v)
             } else {
                 style::tick(style::snap(*v, ys))
             }
@@ -378,7 +393,8 @@ impl XyChart {
 
         for r in &self.refs {
             let pts = if r.vertical {
-                vec![(r.value, y0), (r.value, y1)]
+                let v = self.tx(r.value);
+                vec![(v, y0), (v, y1)]
             } else {
                 let v = self.ty(r.value);
                 vec![(x0, v), (x1, v)]
@@ -445,6 +461,17 @@ impl XyChart {
             }
         }
         Ok(())
+    }
+}
+
+/// log10 of `v` if `log` (NaN for v ≤ 0), else `v`.
+fn log_or(log: bool, v: f64) -> f64 {
+    if !log {
+        v
+    } else if v > 0.0 {
+        v.log10()
+    } else {
+        f64::NAN
     }
 }
 

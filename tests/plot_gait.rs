@@ -121,3 +121,32 @@ fn plot_refuses_a_folder_without_tables() {
     let out = bin().arg("plot").arg(dir.join("missing")).output().unwrap();
     assert!(!out.status.success());
 }
+
+#[test]
+fn a_broken_folder_is_named_and_the_others_are_still_drawn() {
+    let root = fresh("plot-broken");
+    let st = bin()
+        .args([
+            "simulate",
+            "gait",
+            "--condition",
+            "1",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(root.join("good"))
+        .output()
+        .unwrap();
+    assert!(st.status.success());
+    // A study folder whose table is not Parquet.
+    std::fs::create_dir_all(root.join("bad")).unwrap();
+    std::fs::write(root.join("bad/evaluations.parquet"), "not parquet").unwrap();
+    let out = bin().arg("plot").arg(&root).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("could not draw") && err.contains("bad"),
+        "{err}"
+    );
+    assert!(root.join("good/figures/gait_joints.png").is_file());
+}

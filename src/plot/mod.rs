@@ -48,22 +48,34 @@ pub fn draw_folder(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 }
 
 /// Draw every figure under `dir`: its own and those of every subfolder holding a run or a study.
-/// Fails if nothing under `dir` could be drawn.
+/// A folder that cannot be drawn does not stop the others; the call fails afterwards, naming
+/// every such folder, or if nothing under `dir` could be drawn.
 pub fn plot_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     anyhow::ensure!(dir.is_dir(), "{} is not a folder", dir.display());
     let mut files = Vec::new();
-    walk(dir, &mut files)?;
+    let mut errors = Vec::new();
+    walk(dir, &mut files, &mut errors)?;
+    if !errors.is_empty() {
+        anyhow::bail!(
+            "drew {} files, but could not draw:\n{}",
+            files.len(),
+            errors.join("\n")
+        );
+    }
     anyhow::ensure!(
         !files.is_empty(),
         "no run or study tables found under {} (expected timeseries.parquet and cycles.parquet, \
-         or evaluations.parquet)",
+         timeseries.parquet and metrics.json, or evaluations.parquet)",
         dir.display()
     );
     Ok(files)
 }
 
-fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
-    files.extend(draw_folder(dir)?);
+fn walk(dir: &Path, files: &mut Vec<PathBuf>, errors: &mut Vec<String>) -> anyhow::Result<()> {
+    match draw_folder(dir) {
+        Ok(f) => files.extend(f),
+        Err(e) => errors.push(format!("  {}: {e:#}", dir.display())),
+    }
     let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok())
         .map(|e| e.path())
@@ -71,9 +83,12 @@ fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> anyhow::Result<()> {
         .collect();
     subs.sort();
     for s in &subs {
-        walk(s, files)?;
+        walk(s, files, errors)?;
     }
     // Figures that compare sibling runs (e.g. with and without position control).
-    files.extend(bws::draw_comparisons(&subs, &figures_dir(dir))?);
+    match bws::draw_comparisons(&subs, &figures_dir(dir)) {
+        Ok(f) => files.extend(f),
+        Err(e) => errors.push(format!("  {} (comparisons): {e:#}", dir.display())),
+    }
     Ok(())
 }

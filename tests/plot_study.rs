@@ -128,7 +128,7 @@ fn grid_study_with_two_objectives_draws_every_study_figure() {
         &f.join("study_sensitivity.svg"),
         &[
             "sensitivity around the best point",
-            "fraction of its range",
+            "fraction of the range",
             "knee.k_s",
         ],
     );

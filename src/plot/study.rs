@@ -8,7 +8,8 @@
 //! - `study_slices`: the objective along each parameter, the others at their best (grid
 //!   studies), or every evaluation projected onto that parameter (other solvers);
 //! - `study_sensitivity`: every one-parameter slice around the best point on one plot, each
-//!   parameter's offset from the best as a fraction of its range;
+//!   parameter's offset from the best as a fraction of its range (for non-grid studies: the
+//!   evaluations whose other parameters lie within ±10 % of their range of the best);
 //! - `study_pareto` (two objectives): every feasible evaluation, the non-dominated front, the best
 //!   point of the first objective.
 
@@ -467,39 +468,69 @@ fn slices(s: &StudyData) -> Figure {
     fig
 }
 
+/// Half-width of the neighbourhood of the best point used for the sensitivity of non-grid studies,
+/// as a fraction of each parameter's range.
+const NEIGHBOURHOOD: f64 = 0.1;
+
 fn sensitivity(s: &StudyData) -> Option<Figure> {
     let bi = s.best?;
     let dashes = [Dash::Solid, Dash::Dashed, Dash::DashDot, Dash::Dotted];
+    let markers = [Marker::Circle, Marker::Square, Marker::Triangle];
     let mut c = XyChart::new(
-        "parameter offset from the best (fraction of its range)",
+        "offset from the best (fraction of the range; log-scaled parameters in log)",
         &s.obj_label(0),
-    )
-    .caption(&format!(
-        "{} when one parameter moves from the best point, the others held (log-scaled parameters in log)",
-        s.objectives[0]
-    ));
+    );
     let mut any = false;
+    let mut exact_only = true;
     for (p, param) in s.params.iter().enumerate() {
         let u0 = param.unit(s.values[p][bi]);
-        let pts: Vec<(f64, f64)> = slice(s, p)
+        let exact: Vec<(f64, f64)> = slice(s, p)
             .into_iter()
             .map(|(v, y)| (param.unit(v) - u0, y))
             .collect();
-        if pts.len() < 2 {
-            continue;
-        }
-        any = true;
-        c = c.series(
-            Series::line(&param.short(), pts)
-                .color(style::color(p))
+        let series = if exact.len() >= 2 {
+            Series::line(&param.short(), exact)
                 .dash(dashes[(p / 7) % dashes.len()])
-                .marker([Marker::Circle, Marker::Square, Marker::Triangle][p % 3]),
-        );
+                .marker(markers[p % 3])
+        } else {
+            // No exact slice (not a grid): evaluations near the best in every other parameter.
+            let near: Vec<(f64, f64)> = (0..s.id.len())
+                .filter(|&i| s.ok(i))
+                .filter(|&i| {
+                    s.params.iter().enumerate().all(|(q, pq)| {
+                        q == p
+                            || (pq.unit(s.values[q][i]) - pq.unit(s.values[q][bi])).abs()
+                                <= NEIGHBOURHOOD
+                    })
+                })
+                .map(|i| (param.unit(s.values[p][i]) - u0, s.obj[0][i]))
+                .collect();
+            if near.len() < 2 {
+                continue;
+            }
+            exact_only = false;
+            Series::points(&param.short(), near, markers[p % 3]).size(4)
+        };
+        any = true;
+        c = c.series(series.color(style::color(p)));
     }
     if !any {
         return None;
     }
-    c = c.vline(0.0, "best point");
+    let how = if exact_only {
+        "others held".to_string()
+    } else {
+        format!(
+            "others within ±{} % of their range",
+            (NEIGHBOURHOOD * 100.0).round()
+        )
+    };
+    c = c
+        .caption(&format!(
+            "{}: one parameter moved from the best point, {how}",
+            s.objectives[0]
+        ))
+        .vline(0.0, "best point");
     if s.log_obj(0) {
         c = c.y_log();
     }

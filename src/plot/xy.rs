@@ -356,7 +356,18 @@ impl XyChart {
             .x_label_area_size(48)
             .y_label_area_size(84);
         if let Some(c) = &self.caption {
-            builder.caption(c, (FONT, style::CAPTION_SIZE).into_font());
+            // A caption wider than its panel is set smaller rather than clipped.
+            let (pw, _) = plot_area.dim_in_pixel();
+            let fits = |size: u32| {
+                plot_area
+                    .estimate_text_size(c, &TextStyle::from((FONT, size).into_font()))
+                    .map_or(true, |s| s.0 + 16 <= pw)
+            };
+            let size = (12..=style::CAPTION_SIZE)
+                .rev()
+                .find(|&s| fits(s))
+                .unwrap_or(12);
+            builder.caption(c, (FONT, size).into_font());
         }
         let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1).map_err(err)?;
         let log = self.y_log;

@@ -20,8 +20,13 @@ fn fresh(name: &str) -> PathBuf {
 }
 
 /// (stem, expected title fragment, expected size)
-const FIGURES: [(&str, &str, (u32, u32)); 3] = [
+const FIGURES: [(&str, &str, (u32, u32)); 4] = [
     ("gait_joints", "Joint trajectories", (1200, 44 + 2 * 380)),
+    (
+        "gait_joints_zoom",
+        "at the start and at the end",
+        (1500, 44 + 2 * 380),
+    ),
     ("gait_rrmse", "RRMSE per cycle", (1200, 44 + 380)),
     (
         "gait_period",
@@ -87,7 +92,7 @@ fn simulate_draws_and_plot_redraws_the_gait_figures() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         stdout.lines().filter(|l| l.starts_with("wrote ")).count(),
-        6
+        2 * FIGURES.len()
     );
 }
 

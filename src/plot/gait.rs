@@ -3,6 +3,7 @@
 //!
 //! - `gait_joints`: hip and knee over time — reference y_r solid, actual q dash-dot, desired y_d
 //!   dashed (the paper's conventions), in degrees;
+//! - `gait_joints_zoom`: the same over the first and the last two desired periods, side by side;
 //! - `gait_rrmse`: RRMSE (G20) per desired-period window for hip and knee, with the settle
 //!   thresholds;
 //! - `gait_period`: the phase deviation Δs (G12) over time, and the reference period — 2π/Ω and the
@@ -30,6 +31,11 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let metrics = read_json(&dir.join("metrics.json")).unwrap_or(serde_json::Value::Null);
     let mut files = Vec::new();
     files.extend(joints(&ts, &name)?.save(out, "gait_joints")?);
+    let t_d = metrics
+        .get("desired_period")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(2.0);
+    files.extend(joints_zoom(&ts, &name, t_d)?.save(out, "gait_joints_zoom")?);
     files.extend(rrmse(&cycles, &metrics, &name)?.save(out, "gait_rrmse")?);
     files.extend(period(&ts, &cycles, &metrics, &name)?.save(out, "gait_period")?);
     Ok(files)
@@ -74,6 +80,55 @@ pub fn joints(ts: &Frame, name: &str) -> anyhow::Result<Figure> {
                     .dash(role::DESIRED),
             );
         fig = fig.panel(chart);
+    }
+    Ok(fig)
+}
+
+/// Hip and knee over the first and the last two desired periods (`period` s each).
+pub fn joints_zoom(ts: &Frame, name: &str, period: f64) -> anyhow::Result<Figure> {
+    let t = ts.f64("t")?;
+    let t_end = t.iter().copied().fold(0.0, f64::max);
+    let span = (2.0 * period).min(t_end);
+    let windows = [
+        ("first", 0.0, span),
+        ("last", (t_end - span).max(0.0), t_end),
+    ];
+    let mut fig = Figure::new(&format!(
+        "Joint trajectories at the start and at the end ({name})"
+    ))
+    .columns(2);
+    for (j, label) in JOINTS {
+        let y_r = deg(ts.f64(&format!("y_r_{j}"))?);
+        let q = deg(ts.f64(&format!("q_{j}"))?);
+        let y_d = deg(ts.f64(&format!("y_d_{j}"))?);
+        for (which, a, b) in windows {
+            let cut = |y: &[f64]| -> Vec<(f64, f64)> {
+                points(&t, y)
+                    .into_iter()
+                    .filter(|p| p.0 >= a && p.0 <= b)
+                    .collect()
+            };
+            fig = fig.panel(
+                XyChart::new("time (s)", &format!("{label} flexion angle (deg)"))
+                    .caption(&format!("{label}, {which} {} s", style::tick(b - a)))
+                    .x_range(a, b)
+                    .series(
+                        Series::line("reference y_r", cut(&y_r))
+                            .color(style::color(0))
+                            .dash(role::REFERENCE),
+                    )
+                    .series(
+                        Series::line("actual q", cut(&q))
+                            .color(style::color(1))
+                            .dash(role::ACTUAL),
+                    )
+                    .series(
+                        Series::line("desired y_d", cut(&y_d))
+                            .color(style::color(2))
+                            .dash(role::DESIRED),
+                    ),
+            );
+        }
     }
     Ok(fig)
 }

@@ -161,13 +161,20 @@ impl Heatmap {
         }
         if let Some((bx, by)) = self.best {
             let (bx, by) = (bx as i32, by as i32);
+            // A closed path, not a rectangle: the SVG backend ignores a rectangle's stroke width.
+            let (x0, x1) = (SegmentValue::Exact(bx), edge(bx, nx));
+            let (y0, y1) = (SegmentValue::Exact(by), edge(by, ny));
+            let ring = vec![
+                (x0.clone(), y0.clone()),
+                (x1.clone(), y0.clone()),
+                (x1, y1.clone()),
+                (x0.clone(), y1),
+                (x0, y0),
+            ];
             for (color, width) in [(WHITE, 5), (RED, 3)] {
                 chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [
-                            (SegmentValue::Exact(bx), SegmentValue::Exact(by)),
-                            (edge(bx, nx), edge(by, ny)),
-                        ],
+                    .draw_series(std::iter::once(PathElement::new(
+                        ring.clone(),
                         color.stroke_width(width),
                     )))
                     .map_err(err)?;

@@ -119,7 +119,10 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
     series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
     write_json(&dir.join("metrics.json"), &run.to_json())?;
     if !args.no_plots {
-        crate::plot::draw_folder(&dir)?;
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&dir) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
     }
     print!("{}", summary(&run));
     println!("wrote {}", dir.display());

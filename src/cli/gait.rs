@@ -43,7 +43,10 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         .unwrap_or_else(|| PathBuf::from(format!("results/runs/gait-c{}", args.condition)));
     write_outputs(&out, &run)?;
     if !args.no_plots {
-        crate::plot::draw_folder(&out)?;
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&out) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
     }
     print_summary(&run);
     println!("wrote {}", out.display());

@@ -138,7 +138,10 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
     )?;
     if !a.no_plots {
-        crate::plot::draw_folder(&out)?;
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&out) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
     }
     match report::best(&records) {
         Some(b) => {

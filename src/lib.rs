@@ -11,7 +11,7 @@
 //! - [`full`]: the two together, the adapted gait driving the body-weight support.
 //!
 //! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
-//! [`config`]. Results leave through [`output`]; models never depend on it.
+//! [`config`]. Results leave through [`output`] and are drawn by [`plot`]; models never depend on either.
 
 pub mod bws;
 pub mod cli;
@@ -20,5 +20,6 @@ pub mod core;
 pub mod full;
 pub mod gait;
 pub mod output;
+pub mod plot;
 pub mod reproduce;
 pub mod tune;

@@ -47,6 +47,9 @@ pub struct BwsArgs {
     /// Output folder (default `results/runs/bws-<scenario>[-nopc]`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Arguments of `rehabtune bench bws`.
@@ -115,6 +118,12 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
     });
     series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
     write_json(&dir.join("metrics.json"), &run.to_json())?;
+    if !args.no_plots {
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&dir) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
+    }
     print!("{}", summary(&run));
     println!("wrote {}", dir.display());
     Ok(match run.metrics.status {

@@ -27,6 +27,9 @@ pub struct FullArgs {
     /// Output folder (default `results/runs/full-c<condition>[-nopc]`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Arguments of `rehabtune bench full`.
@@ -136,6 +139,12 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
         PathBuf::from(format!("results/runs/full-c{}{pc}", args.condition))
     });
     write_outputs(&dir, &run)?;
+    if !args.no_plots {
+        // the stacked figure here, each system's own in its subfolder
+        if let Err(e) = crate::plot::plot_tree(&dir) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
+    }
     print!("{}", summary(&run));
     println!("wrote {}", dir.display());
     Ok(if run.status() == "diverged" { 1 } else { 0 })

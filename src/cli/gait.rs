@@ -23,6 +23,9 @@ pub struct GaitArgs {
     /// Output folder (default `results/runs/gait-c<condition>`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// The configuration of a condition with the file and `--set` layers applied.
@@ -51,6 +54,12 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         PathBuf::from(format!("results/runs/gait-c{}{spasm}", args.condition))
     });
     write_outputs(&out, &run)?;
+    if !args.no_plots {
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&out) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
+    }
     print_summary(&run);
     println!("wrote {}", out.display());
     Ok(if run.metrics.ok() { 0 } else { 1 })

@@ -12,6 +12,7 @@ pub mod eval;
 pub mod full;
 pub mod gait;
 pub mod merge;
+pub mod plot;
 pub mod reproduce;
 pub mod study;
 
@@ -43,6 +44,8 @@ enum Command {
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]
     Simulate(SimulateCommand),
+    /// Redraw every figure of a run or study folder (or a folder of them) from its tables.
+    Plot(plot::PlotArgs),
     /// Time the simulations (release build, one core); without a target, every system.
     Bench {
         #[command(subcommand)]
@@ -142,6 +145,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Check(a) => check::run(a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
+        Command::Plot(a) => plot::plot(&a),
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Simulate(SimulateCommand::Full(a)) => full::simulate(&a),
         Command::Bench { target } => match target {

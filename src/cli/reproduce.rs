@@ -15,6 +15,9 @@ pub struct ReproduceArgs {
     /// Output folder.
     #[arg(long, default_value = "results/paper")]
     pub out: PathBuf,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Run `reproduce`; exit 0 only if every claim passes.
@@ -27,6 +30,10 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     }
     let claims = reproduce::evaluate(&Results::new(&experiments, &outcomes));
     write_summary(&args.out, &experiments, &outcomes, &claims)?;
+    if !args.no_plots {
+        let drawn = crate::plot::plot_tree(&args.out)?;
+        println!("drew {} figures", drawn.len());
+    }
     print!("{}", summary_markdown(&claims));
     let passed = claims.iter().filter(|c| c.pass).count();
     println!(

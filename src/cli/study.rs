@@ -35,6 +35,9 @@ pub struct StudyArgs {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// Parse `K/N` with 1 ≤ K ≤ N.
@@ -134,6 +137,12 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &out,
         json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
     )?;
+    if !a.no_plots {
+        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
+        if let Err(e) = crate::plot::draw_folder(&out) {
+            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
+    }
     match report::best(&records) {
         Some(b) => {
             let params: Vec<String> = study

@@ -157,6 +157,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
                 bws::bench(&bws::BenchArgs {
                     repeat: 10,
                     config: ConfigArgs::default(),
+                })?;
+                full::bench(&full::BenchArgs {
+                    repeat: 5,
+                    config: ConfigArgs::default(),
                 })
             }
         },

@@ -8,7 +8,7 @@ use serde_json::json;
 
 use crate::tune::eval::{Evaluator, Progress};
 use crate::tune::log::{self, Header, LogWriter, LOG_FILE};
-use crate::tune::{report, solver, Study};
+use crate::tune::{report, sensitivity, solver, Study};
 
 /// Bad command-line input (exit status 2).
 #[derive(Debug, thiserror::Error)]
@@ -38,6 +38,9 @@ pub struct StudyArgs {
     /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
     #[arg(long)]
     pub no_plots: bool,
+    /// Skip the closing sensitivity analysis of the best point (`DIR/sensitivity.parquet`).
+    #[arg(long)]
+    pub no_sensitivity: bool,
 }
 
 /// Parse `K/N` with 1 ≤ K ≤ N.
@@ -137,6 +140,29 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &out,
         json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
     )?;
+    if shard.is_none() && !a.no_sensitivity {
+        if let Some(b) = report::best(&records) {
+            // Its own evaluator: the sensitivity points are not study evaluations (not logged,
+            // outside the budget), and depend only on the best point and the seed.
+            let sev = Evaluator::new(
+                &study,
+                None,
+                Vec::new(),
+                study.budget.start(u64::MAX),
+                Progress::new(false, 0),
+            );
+            let pts = pool.install(|| {
+                sensitivity::analyse(
+                    &sev,
+                    &b.params,
+                    sensitivity::DELTA,
+                    sensitivity::SAMPLES,
+                    study.seed,
+                )
+            });
+            sensitivity::table(&sev, &pts).write_parquet(&out.join("sensitivity.parquet"))?;
+        }
+    }
     if !a.no_plots {
         // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
         if let Err(e) = crate::plot::draw_folder(&out) {

@@ -274,7 +274,13 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
             }
         }
         files.extend(slices(&s).save(out, "study_slices")?);
-        if let Some(f) = sensitivity(&s) {
+        let local = dir.join("sensitivity.parquet");
+        let fig = if local.is_file() {
+            Some(local_sensitivity(&s, &Frame::read(&local)?)?)
+        } else {
+            sensitivity(&s)
+        };
+        if let Some(f) = fig {
             files.extend(f.save(out, "study_sensitivity")?);
         }
     }
@@ -541,6 +547,72 @@ fn sensitivity(s: &StudyData) -> Option<Figure> {
         ))
         .panel(c),
     )
+}
+
+/// The study's closing sensitivity analysis (`sensitivity.parquet`): each parameter moved ±δ of
+/// its range from the best point, and the Monte-Carlo cloud against its distance from the best.
+fn local_sensitivity(s: &StudyData, t: &Frame) -> anyhow::Result<Figure> {
+    let kind = t.str("kind")?;
+    let moved = t.str("parameter")?;
+    let offset = t.f64("offset")?;
+    let obj = t.f64(&s.objectives[0])?;
+    let best = kind
+        .iter()
+        .position(|k| k == "best")
+        .map_or(f64::NAN, |i| obj[i]);
+    let markers = [Marker::Circle, Marker::Square, Marker::Triangle];
+    let mut one = XyChart::new(
+        "offset from the best (fraction of the range; log-scaled parameters in log)",
+        &s.obj_label(0),
+    )
+    .caption(&format!("{}: one parameter at a time, ±δ", s.objectives[0]))
+    .vline(0.0, "best point");
+    for (p, param) in s.params.iter().enumerate() {
+        let mut pts: Vec<(f64, f64)> = (0..kind.len())
+            .filter(|&i| moved[i] == param.key)
+            .map(|i| (offset[i], obj[i]))
+            .collect();
+        pts.push((0.0, best));
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        one = one.series(
+            Series::line(&param.short(), pts)
+                .marker(markers[p % 3])
+                .color(style::color(p)),
+        );
+    }
+    let values: Vec<Vec<f64>> = s
+        .params
+        .iter()
+        .map(|p| t.f64(&p.key))
+        .collect::<anyhow::Result<_>>()?;
+    let bi = kind.iter().position(|k| k == "best");
+    let cloud: Vec<(f64, f64)> = (0..kind.len())
+        .filter(|&i| kind[i] == "cloud")
+        .filter_map(|i| {
+            let b = bi?;
+            let d = s
+                .params
+                .iter()
+                .enumerate()
+                .map(|(q, pq)| (pq.unit(values[q][i]) - pq.unit(values[q][b])).abs())
+                .fold(0.0, f64::max);
+            Some((d, obj[i]))
+        })
+        .collect();
+    let mc = XyChart::new(
+        "largest parameter offset from the best (fraction of the range)",
+        &s.obj_label(0),
+    )
+    .caption("Monte-Carlo cloud: every parameter perturbed within ±δ")
+    .series(Series::points("perturbed points", cloud, Marker::Circle).color(style::color(0)))
+    .series(Series::points("best point", vec![(0.0, best)], Marker::Square).color(style::color(1)))
+    .hline(best, "");
+    Ok(Figure::new(&format!(
+        "Study {}: sensitivity around the best point",
+        s.name
+    ))
+    .panel(one)
+    .panel(mc))
 }
 
 fn pareto(s: &StudyData, dir: &Path) -> anyhow::Result<Figure> {

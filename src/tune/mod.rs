@@ -17,6 +17,7 @@
 //!   simulated annealing and a CMA-ES written as an argmin [`argmin::core::Solver`].
 //! - [`study`]: the study TOML file and its validation.
 //! - [`report`]: the tables and files a study leaves (`evaluations.parquet`, `best.toml`, …).
+//! - [`sensitivity`]: the local sensitivity analysis of a study's best point.
 
 pub mod budget;
 pub mod eval;
@@ -24,6 +25,7 @@ pub mod log;
 pub mod objective;
 pub mod population;
 pub mod report;
+pub mod sensitivity;
 pub mod solver;
 pub mod space;
 pub mod study;

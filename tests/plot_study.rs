@@ -130,9 +130,11 @@ fn grid_study_with_two_objectives_draws_every_study_figure() {
             "sensitivity around the best point",
             "fraction of the range",
             "knee.k_s",
+            "Monte-Carlo cloud",
         ],
     );
-    check_png(&f.join("study_sensitivity.png"), one(380), 0.02);
+    // the closing sensitivity analysis: ±δ one at a time, and the Monte-Carlo cloud
+    check_png(&f.join("study_sensitivity.png"), (1200, 44 + 2 * 380), 0.02);
     check_svg(
         &f.join("study_pareto.svg"),
         &["Pareto front", "g (study units)", "best f"],

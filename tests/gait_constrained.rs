@@ -3,7 +3,7 @@
 use std::f64::consts::TAU;
 
 use rehabtune::gait::config::{FitMethod, GaitConfig};
-use rehabtune::gait::constrained::{fit_constrained, fit_constrained_full, Limits, SteadyStateMap};
+use rehabtune::gait::constrained::{ConstrainedFit, Limits, SteadyStateMap};
 use rehabtune::gait::fitting::fit_least_squares;
 use rehabtune::gait::oscillator::{free_run, target_forcing, Kernels};
 use rehabtune::gait::{simulate, Condition, GaitModel};
@@ -70,8 +70,18 @@ fn with_no_active_constraint_the_fit_is_least_squares() {
         delta: 1e3,
     };
     // the full QP (every row, solved by clarabel) and constraint generation, smoothness off
-    let full = fit_constrained_full(&k, &map, &phi, &f, &loose, TAU / 2.0, Some(&ls), 0.0).unwrap();
-    let gen = fit_constrained(&k, &map, &phi, &f, &loose, TAU / 2.0, Some(&ls), 0.0).unwrap();
+    let fit = ConstrainedFit {
+        kernels: &k,
+        map: &map,
+        limits: &loose,
+        omega: TAU / 2.0,
+        w_prev: Some(&ls),
+        smoothness: 0.0,
+    };
+    let (full, gen) = (
+        fit.solve_full(&phi, &f).unwrap(),
+        fit.solve(&phi, &f).unwrap(),
+    );
     assert!(
         max_diff(&full, &ls) < 1e-6,
         "full QP vs LS: {}",
@@ -95,8 +105,18 @@ fn constraint_generation_finds_the_full_qp_optimum() {
         v_max: 4.0,
         delta: f64::INFINITY,
     };
-    let full = fit_constrained_full(&k, &map, &phi, &f, &lim, TAU / 2.0, None, 1e-6).unwrap();
-    let gen = fit_constrained(&k, &map, &phi, &f, &lim, TAU / 2.0, None, 1e-6).unwrap();
+    let fit = ConstrainedFit {
+        kernels: &k,
+        map: &map,
+        limits: &lim,
+        omega: TAU / 2.0,
+        w_prev: None,
+        smoothness: 1e-6,
+    };
+    let (full, gen) = (
+        fit.solve_full(&phi, &f).unwrap(),
+        fit.solve(&phi, &f).unwrap(),
+    );
     assert!(max_diff(&full, &gen) < 1e-5, "{}", max_diff(&full, &gen));
     let (y, yp) = map.steady_state(&gen);
     assert!(y.iter().all(|&v| (0.1 - 1e-6..=0.9 + 1e-6).contains(&v)));

@@ -66,7 +66,16 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
         "/studies/gait_robust.toml"
     ))
     .unwrap()
-    .replace("max_evaluations = 400", "max_evaluations = 16")
+    .lines()
+    .map(|l| {
+        if l.starts_with("max_evaluations") {
+            "max_evaluations = 16"
+        } else {
+            l
+        }
+    })
+    .collect::<Vec<_>>()
+    .join("\n")
     .replacen(
         "\n[[parameter]]",
         "\n[config]\ngait.duration = 12.0\n\n[[parameter]]",

@@ -555,32 +555,22 @@ impl Condition {
         }
     }
 
-    /// Apply the preset to a configuration.
+    /// Apply the preset to a configuration ([G] §3.2, `MODEL.md` §1.8): the initial waveform,
+    /// the initial reference period, whether the period adapts (the waveform always does) and
+    /// the duration; T_d = 2 s in all three.
     pub fn apply(self, c: &mut GaitConfig) {
+        use InitialWaveform::{Desired, Different};
+        let (waveform, initial_period, period, duration) = match self {
+            Condition::One => (Different, 2.0, false, 30.0),
+            Condition::Two => (Desired, 1.5, true, 30.0),
+            Condition::Three => (Different, 1.5, true, 40.0),
+        };
         c.desired_period = 2.0;
-        match self {
-            Condition::One => {
-                c.initial.waveform = InitialWaveform::Different;
-                c.initial_period = 2.0;
-                c.waveform.enabled = true;
-                c.period.enabled = false;
-                c.duration = 30.0;
-            }
-            Condition::Two => {
-                c.initial.waveform = InitialWaveform::Desired;
-                c.initial_period = 1.5;
-                c.waveform.enabled = true;
-                c.period.enabled = true;
-                c.duration = 30.0;
-            }
-            Condition::Three => {
-                c.initial.waveform = InitialWaveform::Different;
-                c.initial_period = 1.5;
-                c.waveform.enabled = true;
-                c.period.enabled = true;
-                c.duration = 40.0;
-            }
-        }
+        c.initial.waveform = waveform;
+        c.initial_period = initial_period;
+        c.waveform.enabled = true;
+        c.period.enabled = period;
+        c.duration = duration;
     }
 
     /// The default configuration with this condition applied.

@@ -185,79 +185,131 @@ enum Row {
     WMin(usize),
 }
 
-/// Solve the constrained fit. `w_prev` enables the trust region; `omega` scales the speed limit.
-///
-/// Each working-set QP is solved in its dual, min ½λᵀ(G P⁻¹ Gᵀ)λ + (b − G w₀)ᵀλ over λ ≥ 0,
-/// which has one variable per working row instead of one per weight; then w = w₀ − P⁻¹Gᵀλ.
-#[allow(clippy::too_many_arguments)]
-pub fn fit_constrained(
-    kernels: &Kernels,
-    map: &SteadyStateMap,
-    phi: &[f64],
-    f: &[f64],
-    limits: &Limits,
-    omega: f64,
-    w_prev: Option<&[f64]>,
-    smoothness: f64,
-) -> Result<Vec<f64>, FitError> {
-    if phi.len() < 2 {
-        return Err(FitError::TooFewSamples);
+/// One constrained fit: the limits of a joint, the Ω at which its speed limit applies, the
+/// previous weights (for the trust region) and the smoothness weight λ.
+#[derive(Debug, Clone, Copy)]
+pub struct ConstrainedFit<'a> {
+    /// The kernel set.
+    pub kernels: &'a Kernels,
+    /// Weights → periodic steady state on the constraint grid.
+    pub map: &'a SteadyStateMap,
+    /// The joint's limits.
+    pub limits: &'a Limits,
+    /// Ω, rad/s: |Ω y′| ≤ v_max.
+    pub omega: f64,
+    /// The weights of the previous cycle; enables the trust region.
+    pub w_prev: Option<&'a [f64]>,
+    /// λ.
+    pub smoothness: f64,
+}
+
+impl ConstrainedFit<'_> {
+    /// The QP's quadratic form: H = AᵀA + λDᵀD and g = Aᵀf from the phase samples.
+    fn normal(&self, phi: &[f64], f: &[f64]) -> Result<(DMatrix<f64>, DVector<f64>), FitError> {
+        if phi.len() < 2 {
+            return Err(FitError::TooFewSamples);
+        }
+        let (mut h, g) = normal_equations(self.kernels, phi, f);
+        add_smoothness(&mut h, self.smoothness);
+        Ok((h, g))
     }
-    let n = kernels.n;
-    let (mut h, g) = normal_equations(kernels, phi, f);
-    add_smoothness(&mut h, smoothness);
-    let trust = w_prev
-        .filter(|_| limits.delta.is_finite())
-        .map(|w| (w, limits.delta));
-    // The unconstrained optimum.
-    let scale = (0..n).map(|i| h[(i, i)]).fold(0.0, f64::max);
-    for i in 0..n {
-        h[(i, i)] += 1e-12 * scale;
+
+    fn trust(&self) -> Option<(&[f64], f64)> {
+        self.w_prev
+            .filter(|_| self.limits.delta.is_finite())
+            .map(|w| (w, self.limits.delta))
     }
-    let chol = h.cholesky().ok_or(FitError::Singular)?;
-    let w0: Vec<f64> = chol.solve(&g).iter().copied().collect();
-    let rows = RowSet {
-        map,
-        limits,
-        omega,
-        trust,
-    };
-    let mut working = rows.violated(&w0, 1e-9);
-    if working.is_empty() {
-        return Ok(w0);
-    }
-    // neighbours of violated grid rows join the working set
-    let k = map.phi.len();
-    let mut extra = Vec::new();
-    for r in &working {
-        for d in [-2i64, -1, 1, 2] {
-            let shift = |j: usize| ((j as i64 + d).rem_euclid(k as i64)) as usize;
-            extra.push(match *r {
-                Row::YMax(j) => Row::YMax(shift(j)),
-                Row::YMin(j) => Row::YMin(shift(j)),
-                Row::VMax(j) => Row::VMax(shift(j)),
-                Row::VMin(j) => Row::VMin(shift(j)),
-                other => other,
-            });
+
+    fn rows(&self) -> RowSet<'_> {
+        RowSet {
+            map: self.map,
+            limits: self.limits,
+            omega: self.omega,
+            trust: self.trust(),
         }
     }
-    working.extend(extra);
-    working.sort();
-    working.dedup();
-    for _round in 0..30 {
-        let w = solve_dual(&chol, &w0, &rows, &working)?;
-        let mut more = rows.violated(&w, 1e-7);
-        more.retain(|r| !working.contains(r));
-        if more.is_empty() {
-            return Ok(w);
+
+    /// Solve the fit of target-forcing samples f(φ).
+    ///
+    /// Each working-set QP is solved in its dual, min ½λᵀ(G P⁻¹ Gᵀ)λ + (b − G w₀)ᵀλ over
+    /// λ ≥ 0, which has one variable per working row instead of one per weight; then
+    /// w = w₀ − P⁻¹Gᵀλ.
+    pub fn solve(&self, phi: &[f64], f: &[f64]) -> Result<Vec<f64>, FitError> {
+        let (mut h, g) = self.normal(phi, f)?;
+        let n = self.kernels.n;
+        let map = self.map;
+        // The unconstrained optimum.
+        let scale = (0..n).map(|i| h[(i, i)]).fold(0.0, f64::max);
+        for i in 0..n {
+            h[(i, i)] += 1e-12 * scale;
         }
-        working.extend(more);
+        let chol = h.cholesky().ok_or(FitError::Singular)?;
+        let w0: Vec<f64> = chol.solve(&g).iter().copied().collect();
+        let rows = self.rows();
+        let mut working = rows.violated(&w0, 1e-9);
+        if working.is_empty() {
+            return Ok(w0);
+        }
+        // neighbours of violated grid rows join the working set
+        let k = map.phi.len();
+        let mut extra = Vec::new();
+        for r in &working {
+            for d in [-2i64, -1, 1, 2] {
+                let shift = |j: usize| ((j as i64 + d).rem_euclid(k as i64)) as usize;
+                extra.push(match *r {
+                    Row::YMax(j) => Row::YMax(shift(j)),
+                    Row::YMin(j) => Row::YMin(shift(j)),
+                    Row::VMax(j) => Row::VMax(shift(j)),
+                    Row::VMin(j) => Row::VMin(shift(j)),
+                    other => other,
+                });
+            }
+        }
+        working.extend(extra);
         working.sort();
         working.dedup();
+        for _round in 0..30 {
+            let w = solve_dual(&chol, &w0, &rows, &working)?;
+            let mut more = rows.violated(&w, 1e-7);
+            more.retain(|r| !working.contains(r));
+            if more.is_empty() {
+                return Ok(w);
+            }
+            working.extend(more);
+            working.sort();
+            working.dedup();
+        }
+        Err(FitError::Solver(
+            "constraint generation did not settle in 30 rounds".into(),
+        ))
     }
-    Err(FitError::Solver(
-        "constraint generation did not settle in 30 rounds".into(),
-    ))
+
+    /// The same QP with every row of every limit, solved at once in the primal without
+    /// constraint generation: the reference against which [`Self::solve`] is checked.
+    pub fn solve_full(&self, phi: &[f64], f: &[f64]) -> Result<Vec<f64>, FitError> {
+        let (h, g) = self.normal(phi, f)?;
+        let limits = self.limits;
+        let mut rows = Vec::new();
+        for j in 0..self.map.phi.len() {
+            if limits.y_max.is_finite() {
+                rows.push(Row::YMax(j));
+            }
+            if limits.y_min.is_finite() {
+                rows.push(Row::YMin(j));
+            }
+            if limits.v_max.is_finite() {
+                rows.push(Row::VMax(j));
+                rows.push(Row::VMin(j));
+            }
+        }
+        if self.trust().is_some() {
+            for i in 0..self.kernels.n {
+                rows.push(Row::WMax(i));
+                rows.push(Row::WMin(i));
+            }
+        }
+        solve_qp(&h, &g, &self.rows(), &rows)
+    }
 }
 
 /// Every limit of one fit as rows a·w ≤ b.
@@ -330,20 +382,7 @@ fn solve_dual(
     // P = 2H, so G P⁻¹ Gᵀ = ½ G H⁻¹ Gᵀ
     let z = chol.solve(&gt); // H⁻¹ Gᵀ, n × m
     let q_dual = (gt.transpose() * &z) * 0.5;
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..m {
-        for i in 0..=j {
-            let v = 0.5 * (q_dual[(i, j)] + q_dual[(j, i)]);
-            if v != 0.0 {
-                rowval.push(i);
-                nzval.push(v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let p = CscMatrix::new(m, m, colptr, rowval, nzval);
+    let p = csc(&((&q_dual + q_dual.transpose()) * 0.5), true);
     // λ ≥ 0 as −λ + s = 0, s ≥ 0
     let a = CscMatrix::new(m, m, (0..=m).collect(), (0..m).collect(), vec![-1.0; m]);
     let b = vec![0.0; m];
@@ -381,53 +420,6 @@ fn clarabel_solve(
         }
         s => Err(FitError::Solver(format!("clarabel: {s:?}"))),
     }
-}
-
-/// The same QP with every row of every limit, solved at once without constraint generation:
-/// the reference against which [`fit_constrained`] is checked.
-#[allow(clippy::too_many_arguments)]
-pub fn fit_constrained_full(
-    kernels: &Kernels,
-    map: &SteadyStateMap,
-    phi: &[f64],
-    f: &[f64],
-    limits: &Limits,
-    omega: f64,
-    w_prev: Option<&[f64]>,
-    smoothness: f64,
-) -> Result<Vec<f64>, FitError> {
-    let (mut h, g) = normal_equations(kernels, phi, f);
-    add_smoothness(&mut h, smoothness);
-    let k = map.phi.len();
-    let mut rows = Vec::new();
-    for j in 0..k {
-        if limits.y_max.is_finite() {
-            rows.push(Row::YMax(j));
-        }
-        if limits.y_min.is_finite() {
-            rows.push(Row::YMin(j));
-        }
-        if limits.v_max.is_finite() {
-            rows.push(Row::VMax(j));
-            rows.push(Row::VMin(j));
-        }
-    }
-    let trust = w_prev
-        .filter(|_| limits.delta.is_finite())
-        .map(|w| (w, limits.delta));
-    if trust.is_some() {
-        for i in 0..kernels.n {
-            rows.push(Row::WMax(i));
-            rows.push(Row::WMin(i));
-        }
-    }
-    let set = RowSet {
-        map,
-        limits,
-        omega,
-        trust,
-    };
-    solve_qp(&h, &g, &set, &rows)
 }
 
 fn add_smoothness(h: &mut DMatrix<f64>, lambda: f64) {
@@ -477,21 +469,8 @@ fn solve_qp(
     working: &[Row],
 ) -> Result<Vec<f64>, FitError> {
     let n = h.nrows();
-    // ½ wᵀ P w + qᵀ w with P = 2H, q = −2g; P upper triangle in CSC.
-    let mut colptr = vec![0usize];
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    for j in 0..n {
-        for i in 0..=j {
-            let v = h[(i, j)];
-            if v != 0.0 {
-                rowval.push(i);
-                nzval.push(2.0 * v);
-            }
-        }
-        colptr.push(rowval.len());
-    }
-    let p = CscMatrix::new(n, n, colptr, rowval, nzval);
+    // ½ wᵀ P w + qᵀ w with P = 2H, q = −2g
+    let p = csc(&(h * 2.0), true);
     let q: Vec<f64> = g.iter().map(|v| -2.0 * v).collect();
     let m_rows = working.len();
     let mut dense = DMatrix::<f64>::zeros(m_rows, n);
@@ -501,12 +480,19 @@ fn solve_qp(
         dense.set_row(r, &a.transpose());
         b.push(bound);
     }
+    clarabel_solve(&p, &q, &csc(&dense, false), &b, m_rows)
+}
+
+/// A dense matrix in clarabel's compressed-column form, zeros dropped; with `upper`, only its
+/// upper triangle (clarabel's form of a symmetric P).
+fn csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     let mut colptr = vec![0usize];
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
-    for j in 0..n {
-        for i in 0..m_rows {
-            let v = dense[(i, j)];
+    for j in 0..m.ncols() {
+        let rows = if upper { j + 1 } else { m.nrows() };
+        for i in 0..rows {
+            let v = m[(i, j)];
             if v != 0.0 {
                 rowval.push(i);
                 nzval.push(v);
@@ -514,6 +500,5 @@ fn solve_qp(
         }
         colptr.push(rowval.len());
     }
-    let a = CscMatrix::new(m_rows, n, colptr, rowval, nzval);
-    clarabel_solve(&p, &q, &a, &b, m_rows)
+    CscMatrix::new(m.nrows(), m.ncols(), colptr, rowval, nzval)
 }

@@ -12,7 +12,7 @@ use crate::core::{self, HybridSystem, Outcome, State, StepControl};
 
 use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
 use super::config::{FitMethod, GaitConfig, PhaseSource, SpasmConfig};
-use super::constrained::{fit_constrained, Limits, SteadyStateMap};
+use super::constrained::{ConstrainedFit, Limits, SteadyStateMap};
 use super::fitting::{fit_eq8, fit_least_squares, FitError};
 use super::leg::{Leg, Trig};
 use super::metrics::{GaitMetrics, WindowAccumulator};
@@ -170,16 +170,15 @@ impl GaitModel {
         match self.cfg.fit.method {
             FitMethod::Eq8 => fit_eq8(&self.kernels, phi, &f),
             FitMethod::LeastSquares => fit_least_squares(&self.kernels, phi, &f),
-            FitMethod::Constrained => fit_constrained(
-                &self.kernels,
-                self.steady_state_map(),
-                phi,
-                &f,
-                &self.limits[j],
+            FitMethod::Constrained => ConstrainedFit {
+                kernels: &self.kernels,
+                map: self.steady_state_map(),
+                limits: &self.limits[j],
                 omega,
                 w_prev,
-                self.cfg.constraints.smoothness,
-            ),
+                smoothness: self.cfg.constraints.smoothness,
+            }
+            .solve(phi, &f),
         }
     }
 

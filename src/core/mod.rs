@@ -6,8 +6,11 @@
 //! [`HybridSystem::after_step`] hook that updates that discrete state between steps. The driver
 //! [`run`] detects a non-finite state and reports divergence instead of propagating NaN.
 
+mod interp;
 mod rk4;
 mod run;
+
+pub use interp::hermite;
 
 pub use rk4::{rk4_step, State};
 pub use run::{run, HybridSystem, Outcome, StepControl};

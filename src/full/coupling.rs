@@ -32,6 +32,7 @@ use std::f64::consts::{PI, TAU};
 
 use super::config::FullConfig;
 use crate::bws::scenario::Sampled;
+use crate::core::hermite;
 use crate::gait::leg::Leg;
 use crate::gait::trajectory::Fourier;
 use crate::gait::TimeSeries;
@@ -120,24 +121,6 @@ pub struct Coupling {
     pub pelvis_mean: f64,
     /// Stride length used, m.
     pub stride_length: f64,
-}
-
-/// Cubic Hermite of (v, v̇) between samples i and i + 1 (spacing h) at u ∈ [0, 1]: value and
-/// derivative with respect to time.
-#[inline]
-fn hermite(v: &[f64], d: &[f64], i: usize, u: f64, h: f64) -> (f64, f64) {
-    let (p0, p1, m0, m1) = (v[i], v[i + 1], d[i] * h, d[i + 1] * h);
-    let (u2, u3) = (u * u, u * u * u);
-    let val = (2.0 * u3 - 3.0 * u2 + 1.0) * p0
-        + (u3 - 2.0 * u2 + u) * m0
-        + (-2.0 * u3 + 3.0 * u2) * p1
-        + (u3 - u2) * m1;
-    let der = ((6.0 * u2 - 6.0 * u) * p0
-        + (3.0 * u2 - 4.0 * u + 1.0) * m0
-        + (-6.0 * u2 + 6.0 * u) * p1
-        + (3.0 * u2 - 2.0 * u) * m1)
-        / h;
-    (val, der)
 }
 
 /// The smooth onset s(u) = 3u² − 2u³, u = τ/T_on, with ṡ and s̈ (T_on = 0: s = 1).

@@ -1,7 +1,8 @@
 """Open a study's Parquet tables with pyarrow and check their columns and row counts.
 
 Usage: python3 .ci/check_study_tables.py OUT_DIR ROWS PARAM... -- OBJECTIVE...
-A real client of the tables rehabtune writes (evaluations.parquet, pareto.parquet).
+A real client of the tables rehabtune writes (evaluations.parquet, pareto.parquet,
+sensitivity.parquet).
 """
 import json
 import sys
@@ -31,7 +32,19 @@ def main(argv):
         p = pq.read_table(f"{out}/pareto.parquet")
         assert 1 <= p.num_rows <= rows, p.num_rows
         assert all(c in p.column_names for c in objectives)
-    print(f"{out}: {t.num_rows} rows, columns {cols}: ok")
+    sens = f"{out}/sensitivity.parquet"
+    try:
+        st = pq.read_table(sens)
+    except FileNotFoundError:
+        st = None
+    if st is not None:
+        # the best point, ±δ for each parameter, and the Monte-Carlo cloud (32 points)
+        assert st.num_rows == 1 + 2 * len(params) + 32, st.num_rows
+        need = ["kind", "parameter", "offset", *params, *objectives, "status"]
+        assert all(c in st.column_names for c in need), st.column_names
+        print(f"{sens}: {st.num_rows} rows: ok")
+    shown = cols if len(cols) <= 12 else cols[:6] + ["…"] + cols[-4:]
+    print(f"{out}: {t.num_rows} rows, {len(cols)} columns {shown}: ok")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use rehabtune::tune::eval::{Evaluator, Progress};
+use rehabtune::tune::eval::Evaluator;
 use rehabtune::tune::{solver, Study};
 
 fn study(points: usize) -> String {
@@ -54,13 +54,7 @@ fn main() {
             .num_threads(n)
             .build()
             .unwrap();
-        let ev = Evaluator::new(
-            &study,
-            None,
-            Vec::new(),
-            study.budget.start(u64::MAX),
-            Progress::new(false, 0),
-        );
+        let ev = Evaluator::unlogged(&study);
         let c0 = cpu_time();
         let t0 = Instant::now();
         pool.install(|| solver::run(&ev, None)).expect("study runs");

@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use rehabtune::tune::eval::{Evaluator, Progress};
+use rehabtune::tune::eval::Evaluator;
 use rehabtune::tune::{report, solver, Study};
 
 const STUDY: &str = r#"
@@ -53,13 +53,7 @@ max_evaluations = 80
 
 fn main() -> anyhow::Result<()> {
     let study = Study::from_text(Path::new("example.toml"), STUDY)?;
-    let ev = Evaluator::new(
-        &study,
-        None,
-        Vec::new(),
-        study.budget.start(u64::MAX),
-        Progress::new(false, 0),
-    );
+    let ev = Evaluator::unlogged(&study);
     let stop = solver::run(&ev, None)?;
     let records = ev.finish();
     let best = report::best(&records).expect("a feasible evaluation");

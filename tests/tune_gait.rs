@@ -12,13 +12,7 @@ use rehabtune::tune::{report, solver, Study};
 
 fn run(text: &str) -> Vec<Record> {
     let study = Study::from_text(Path::new("test.toml"), text).expect("valid study");
-    let ev = Evaluator::new(
-        &study,
-        None,
-        Vec::new(),
-        study.budget.start(u64::MAX),
-        Progress::new(false, 0),
-    );
+    let ev = Evaluator::unlogged(&study);
     solver::run(&ev, None).expect("study runs");
     ev.finish()
 }

@@ -5,7 +5,7 @@ mod tune_common;
 
 use std::path::Path;
 
-use rehabtune::tune::eval::{Evaluator, Progress};
+use rehabtune::tune::eval::Evaluator;
 use rehabtune::tune::{report, sensitivity, solver, Study};
 use tune_common::*;
 
@@ -16,23 +16,11 @@ fn points(threads: usize) -> Vec<sensitivity::Point> {
         .num_threads(threads)
         .build()
         .unwrap();
-    let ev = Evaluator::new(
-        &study,
-        None,
-        Vec::new(),
-        study.budget.start(u64::MAX),
-        Progress::new(false, 0),
-    );
+    let ev = Evaluator::unlogged(&study);
     pool.install(|| solver::run(&ev, None)).unwrap();
     let records = ev.finish();
     let best = report::best(&records).unwrap().params.clone();
-    let sev = Evaluator::new(
-        &study,
-        None,
-        Vec::new(),
-        study.budget.start(u64::MAX),
-        Progress::new(false, 0),
-    );
+    let sev = Evaluator::unlogged(&study);
     pool.install(|| sensitivity::analyse(&sev, &best, 0.05, 16, study.seed))
 }
 

@@ -144,13 +144,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         if let Some(b) = report::best(&records) {
             // Its own evaluator: the sensitivity points are not study evaluations (not logged,
             // outside the budget), and depend only on the best point and the seed.
-            let sev = Evaluator::new(
-                &study,
-                None,
-                Vec::new(),
-                study.budget.start(u64::MAX),
-                Progress::new(false, 0),
-            );
+            let sev = Evaluator::unlogged(&study);
             let pts = pool.install(|| {
                 sensitivity::analyse(
                     &sev,

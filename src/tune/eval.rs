@@ -134,6 +134,18 @@ impl<'s> Evaluator<'s> {
         }
     }
 
+    /// An evaluator of `study` with its own budget, no log and no progress output: for
+    /// evaluations that are not part of a study's record (checks, sensitivity, library use).
+    pub fn unlogged(study: &'s Study) -> Self {
+        Self::new(
+            study,
+            None,
+            Vec::new(),
+            study.budget.start(u64::MAX),
+            Progress::new(false, 0),
+        )
+    }
+
     /// The study.
     pub fn study(&self) -> &Study {
         self.study

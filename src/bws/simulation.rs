@@ -12,7 +12,6 @@ use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
 };
-use super::filter::ReferenceFilter;
 use super::metrics::{Accumulator, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyMonitor};
@@ -299,55 +298,28 @@ pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, recor
         feedforward: ra.feedforward,
         switching: sw,
     };
-    let rf = &cfg.rope_force;
-    let rope_force = RopeForceController {
-        k_p: rf.k_p,
-        k_i: rf.k_i,
-        k_d: rf.k_d,
-        integral_limit: rf.integral_limit,
-        derivative_cutoff: rf.derivative_cutoff,
-        lambda: rf.lambda,
-        k_r: rf.k_r,
-        phi: rf.phi,
-        f_smax: rf.f_smax,
-        f_rmax: rf.f_rmax,
-        f_lmax: rf.f_lmax,
-        spring_uncertainty: rf.spring_uncertainty,
-        k_s1: plant.k_s1,
-        sigma: plant.sigma,
-        alpha: plant.alpha,
-        beta: plant.beta,
-        m_r: plant.m_r,
-        c_m1: plant.c_m1,
+    let rope_force = RopeForceController::new(
+        cfg.rope_force,
+        plant.k_s1,
+        plant.sigma,
+        plant.alpha,
+        plant.beta,
+        plant.m_r,
+        plant.c_m1,
         bounds,
-        switching: sw,
-        filter: ReferenceFilter::new(rf.filter_omega),
-        integral: 0.0,
-        derivative: 0.0,
-        last_error: None,
-    };
-    let pc = &cfg.position_control;
-    let plate_position = PlatePositionController {
-        setpoint: plant.x_r0,
-        k_p: pc.k_p,
-        k_i: pc.k_i,
-        k_d: pc.k_d,
-        deadband: pc.deadband,
-        lambda: pc.lambda,
-        k_r: pc.k_r,
-        phi: pc.phi,
-        delta_f_rmax: cfg.control.delta_f_rmax,
-        f_rmax: pc.f_rmax,
-        f_vmax: pc.f_vmax,
-        rope_ratio: plant.k_r,
-        winch_gain: plant.winch_gain,
-        j_m2: plant.j_m2,
-        c_m2: plant.c_m2,
+        sw,
+    );
+    let plate_position = PlatePositionController::new(
+        plant.x_r0,
+        cfg.position_control,
+        cfg.control.delta_f_rmax,
+        plant.k_r,
+        plant.winch_gain,
+        plant.j_m2,
+        plant.c_m2,
         bounds,
-        switching: sw,
-        filter: ReferenceFilter::new(pc.filter_omega),
-        integral: 0.0,
-    };
+        sw,
+    );
     let mut metrics = Accumulator::new(
         scenario.pretension,
         scenario.duration,

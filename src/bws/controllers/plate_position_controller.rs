@@ -12,7 +12,7 @@
 //! ρ2 = (r/(j2η2))(F_rmax + f_vmax).
 
 use super::switching;
-use crate::bws::config::{Bounds, Switching};
+use crate::bws::config::{Bounds, PositionControlConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
 
 /// Gains, model constants and the state of the plate-2 position loop.
@@ -20,26 +20,11 @@ use crate::bws::filter::ReferenceFilter;
 pub struct PlatePositionController {
     /// Plate-2 set point x_r,d = s0, m.
     pub setpoint: f64,
-    /// K_pX.
-    pub k_p: f64,
-    /// K_iX, 1/s.
-    pub k_i: f64,
-    /// K_dX, s.
-    pub k_d: f64,
-    /// Deadband d on e_r, m.
-    pub deadband: f64,
-    /// λ2, 1/s.
-    pub lambda: f64,
-    /// k_r2, N·m·s/rad.
-    pub k_r: f64,
-    /// Φ2, rad/s.
-    pub phi: f64,
+    /// K_pX, K_iX, K_dX, the deadband, λ2, k_r2, Φ2, the bounds of ρ2, the filter cut-off
+    /// (the configuration section `bws.position_control`).
+    pub gains: PositionControlConfig,
     /// ΔF_rmax, N.
     pub delta_f_rmax: f64,
-    /// F_rmax, N.
-    pub f_rmax: f64,
-    /// f_vmax, N.
-    pub f_vmax: f64,
     /// k_r = r/j2, m/rad.
     pub rope_ratio: f64,
     /// r/(j2 η2), m/rad.
@@ -58,30 +43,50 @@ pub struct PlatePositionController {
     pub integral: f64,
 }
 
+impl PlatePositionController {
+    /// The controller of `gains` for a winch with these constants, at rest.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        setpoint: f64,
+        gains: PositionControlConfig,
+        delta_f_rmax: f64,
+        rope_ratio: f64,
+        winch_gain: f64,
+        j_m2: f64,
+        c_m2: f64,
+        bounds: Bounds,
+        switching: Switching,
+    ) -> Self {
+        PlatePositionController {
+            setpoint,
+            gains,
+            delta_f_rmax,
+            rope_ratio,
+            winch_gain,
+            j_m2,
+            c_m2,
+            bounds,
+            switching,
+            filter: ReferenceFilter::new(gains.filter_omega),
+            integral: 0.0,
+        }
+    }
+}
+
 impl Default for PlatePositionController {
     /// The `MODEL.md` defaults with the default winch.
     fn default() -> Self {
-        PlatePositionController {
-            setpoint: 0.20,
-            k_p: 0.0,
-            k_i: 15.0,
-            k_d: 0.0,
-            deadband: 0.0,
-            lambda: 30.0,
-            k_r: 0.03,
-            phi: 2.0,
-            delta_f_rmax: 20.0,
-            f_rmax: 800.0,
-            f_vmax: 10.0,
-            rope_ratio: 0.03 / 10.0,
-            winch_gain: 0.03 / (10.0 * 0.9),
-            j_m2: 1.2e-4,
-            c_m2: 1e-3,
-            bounds: Bounds::Compensated,
-            switching: Switching::BoundaryLayer,
-            filter: ReferenceFilter::new(80.0),
-            integral: 0.0,
-        }
+        PlatePositionController::new(
+            0.20,
+            PositionControlConfig::default(),
+            20.0,
+            0.03 / 10.0,
+            0.03 / (10.0 * 0.9),
+            1.2e-4,
+            1e-3,
+            Bounds::Compensated,
+            Switching::BoundaryLayer,
+        )
     }
 }
 
@@ -111,8 +116,8 @@ impl PlatePositionController {
     #[inline]
     pub fn rho(&self) -> f64 {
         match self.bounds {
-            Bounds::Compensated => self.winch_gain * (self.delta_f_rmax + self.f_vmax),
-            Bounds::Literal => self.winch_gain * (self.f_rmax + self.f_vmax), // (A28)
+            Bounds::Compensated => self.winch_gain * (self.delta_f_rmax + self.gains.f_vmax),
+            Bounds::Literal => self.winch_gain * (self.gains.f_rmax + self.gains.f_vmax), // (A28)
         }
     }
 
@@ -120,27 +125,28 @@ impl PlatePositionController {
     #[inline]
     pub fn update(&mut self, dt: f64, m: &PlatePositionMeasurement) -> f64 {
         let mut e_r = self.setpoint - m.x_r; // (A22) e_r = x_r,d − x_r
-        if self.deadband > 0.0 {
-            e_r = if e_r.abs() < self.deadband {
+        if self.gains.deadband > 0.0 {
+            e_r = if e_r.abs() < self.gains.deadband {
                 0.0
             } else {
-                e_r - self.deadband * e_r.signum()
+                e_r - self.gains.deadband * e_r.signum()
             };
         }
         self.integral += e_r * dt;
         // θ_d2 = −(2/k_r)(K_pX e_r + K_iX ∫e_r − K_dX ẋ_r): positive e_r pays rope out.
         let theta_d = -(2.0 / self.rope_ratio)
-            * (self.k_p * e_r + self.k_i * self.integral - self.k_d * m.xd_r);
+            * (self.gains.k_p * e_r + self.gains.k_i * self.integral - self.gains.k_d * m.xd_r);
         let (th_d, thd_d, thdd_d) = self.filter.update(dt, theta_d);
         let e = th_d - m.theta2; // e_θ
         let ed = thd_d - m.theta2_d;
-        let r2 = ed + self.lambda * e; // r2 = ė_θ + λ2 e_θ
-                                       // (A25) with J_m2 restored on λ2 ė_θ (typo in [B]).
-        let mut tau = self.j_m2 * thdd_d + self.j_m2 * self.lambda * ed + self.c_m2 * m.theta2_d;
+        let r2 = ed + self.gains.lambda * e; // r2 = ė_θ + λ2 e_θ
+                                             // (A25) with J_m2 restored on λ2 ė_θ (typo in [B]).
+        let mut tau =
+            self.j_m2 * thdd_d + self.j_m2 * self.gains.lambda * ed + self.c_m2 * m.theta2_d;
         if self.bounds == Bounds::Compensated {
             tau += self.winch_gain * m.f_r; // [(r/(j2η2)) F_r]
         }
-        tau + self.rho() * switching(self.switching, r2, self.phi) + self.k_r * r2
+        tau + self.rho() * switching(self.switching, r2, self.gains.phi) + self.gains.k_r * r2
     }
 }
 
@@ -166,10 +172,8 @@ mod tests {
             "θ_d2 {} must be > 0 (reel in)",
             c.filter.y
         );
-        let mut d = PlatePositionController {
-            deadband: 0.002,
-            ..Default::default()
-        };
+        let mut d = PlatePositionController::default();
+        d.gains.deadband = 0.002;
         d.update(
             1e-3,
             &PlatePositionMeasurement {
@@ -196,10 +200,8 @@ mod tests {
     /// winch torque of (10): τ_m2 = (r/(j2η2)) F_r = 2.0 N·m (to 1e-9).
     #[test]
     fn static_torque_with_feed_forward() {
-        let mut c = PlatePositionController {
-            k_i: 0.0,
-            ..Default::default()
-        };
+        let mut c = PlatePositionController::default();
+        c.gains.k_i = 0.0;
         let tau = c.update(
             2e-4,
             &PlatePositionMeasurement {

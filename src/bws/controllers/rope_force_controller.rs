@@ -13,36 +13,15 @@
 //! uses ρ1 = (2σ/m_r + 2α) F_smax + σ f_rmax/m_r + α f_lmax.
 
 use super::switching;
-use crate::bws::config::{Bounds, Switching};
+use crate::bws::config::{Bounds, RopeForceConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
 
-/// Gains, model constants and the state of the force loop.
+/// Gains (the configuration section `bws.rope_force`), model constants and the state of the
+/// force loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RopeForceController {
-    /// K_pF.
-    pub k_p: f64,
-    /// K_iF, 1/s.
-    pub k_i: f64,
-    /// K_dF, s.
-    pub k_d: f64,
-    /// Clamp of K_iF ∫e_F, N.
-    pub integral_limit: f64,
-    /// Cut-off of the derivative low-pass, rad/s.
-    pub derivative_cutoff: f64,
-    /// λ1, 1/s.
-    pub lambda: f64,
-    /// k_r1, N·m·s/m.
-    pub k_r: f64,
-    /// Φ1, m/s.
-    pub phi: f64,
-    /// F_smax, N.
-    pub f_smax: f64,
-    /// f_rmax, N.
-    pub f_rmax: f64,
-    /// f_lmax, N.
-    pub f_lmax: f64,
-    /// Relative spring uncertainty of the compensated ρ1.
-    pub spring_uncertainty: f64,
+    /// K_pF, K_iF, K_dF, λ1, k_r1, Φ1, the bounds of ρ1, the filter and derivative cut-offs.
+    pub gains: RopeForceConfig,
     /// K_s1, N/m.
     pub k_s1: f64,
     /// σ, kg·m.
@@ -69,38 +48,55 @@ pub struct RopeForceController {
     pub last_error: Option<f64>,
 }
 
+impl RopeForceController {
+    /// The controller of `gains` for a series-elastic unit with these constants, at rest.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        gains: RopeForceConfig,
+        k_s1: f64,
+        sigma: f64,
+        alpha: f64,
+        beta: f64,
+        m_r: f64,
+        c_m1: f64,
+        bounds: Bounds,
+        switching: Switching,
+    ) -> Self {
+        RopeForceController {
+            gains,
+            k_s1,
+            sigma,
+            alpha,
+            beta,
+            m_r,
+            c_m1,
+            bounds,
+            switching,
+            filter: ReferenceFilter::new(gains.filter_omega),
+            integral: 0.0,
+            derivative: 0.0,
+            last_error: None,
+        }
+    }
+}
+
 impl Default for RopeForceController {
     /// The `MODEL.md` defaults with the default series-elastic unit.
     fn default() -> Self {
         let lead = 0.010;
         let alpha = lead / (std::f64::consts::TAU * 0.9);
         let beta = std::f64::consts::TAU / lead;
-        RopeForceController {
-            k_p: 0.3,
-            k_i: 40.0,
-            k_d: 0.008,
-            integral_limit: 100.0,
-            derivative_cutoff: 300.0,
-            lambda: 60.0,
-            k_r: 25.0,
-            phi: 0.05,
-            f_smax: 800.0,
-            f_rmax: 10.0,
-            f_lmax: 20.0,
-            spring_uncertainty: 0.05,
-            k_s1: 10_000.0,
-            sigma: alpha * 1.0 + 4e-5 * beta,
+        RopeForceController::new(
+            RopeForceConfig::default(),
+            10_000.0,
+            alpha * 1.0 + 4e-5 * beta,
             alpha,
             beta,
-            m_r: 1.0,
-            c_m1: 1e-3,
-            bounds: Bounds::Compensated,
-            switching: Switching::BoundaryLayer,
-            filter: ReferenceFilter::new(1000.0),
-            integral: 0.0,
-            derivative: 0.0,
-            last_error: None,
-        }
+            1.0,
+            1e-3,
+            Bounds::Compensated,
+            Switching::BoundaryLayer,
+        )
     }
 }
 
@@ -139,13 +135,13 @@ impl RopeForceController {
     /// ρ1 for the measured spring compression `ds`, N·m.
     #[inline]
     pub fn rho(&self, ds: f64) -> f64 {
-        let friction = self.sigma * self.f_rmax / self.m_r + self.alpha * self.f_lmax;
+        let friction = self.sigma * self.gains.f_rmax / self.m_r + self.alpha * self.gains.f_lmax;
         match self.bounds {
             Bounds::Compensated => {
-                self.spring_coefficient() * self.spring_uncertainty * (self.k_s1 * ds).abs()
+                self.spring_coefficient() * self.gains.spring_uncertainty * (self.k_s1 * ds).abs()
                     + friction
             }
-            Bounds::Literal => self.spring_coefficient() * self.f_smax + friction, // (A21)
+            Bounds::Literal => self.spring_coefficient() * self.gains.f_smax + friction, // (A21)
         }
     }
 
@@ -155,16 +151,19 @@ impl RopeForceController {
         // Outer PID on the rope force, §3.2.
         let f_rd = m.f_d / m.cos_theta; // (B14) F_r,d = F_d / cos θ_x
         let e = f_rd - m.f_r; // e_F
-        if self.k_i > 0.0 {
-            let lim = self.integral_limit / self.k_i;
+        if self.gains.k_i > 0.0 {
+            let lim = self.gains.integral_limit / self.gains.k_i;
             self.integral = (self.integral + e * dt).clamp(-lim, lim); // K_iF ∫e_F within ±limit
         }
         if let Some(prev) = self.last_error {
-            let a = (self.derivative_cutoff * dt).min(1.0);
+            let a = (self.gains.derivative_cutoff * dt).min(1.0);
             self.derivative += a * ((e - prev) / dt - self.derivative); // low-passed backward difference
         }
         self.last_error = Some(e);
-        let f_sd = f_rd + self.k_p * e + self.k_i * self.integral + self.k_d * self.derivative;
+        let f_sd = f_rd
+            + self.gains.k_p * e
+            + self.gains.k_i * self.integral
+            + self.gains.k_d * self.derivative;
 
         // Reference Δs_d = F_sd / K_s1 through the 2nd-order filter.
         let (ds_d, dsd_d, dsdd_d) = self.filter.update(dt, f_sd / self.k_s1);
@@ -172,15 +171,16 @@ impl RopeForceController {
         // Inner sliding mode on the spring deformation (A14–A21).
         let dsd = m.xd_l - m.xd_r; // Δṡ = ẋ_l − ẋ_r
         let e_s = ds_d - m.ds;
-        let r1 = (dsd_d - dsd) + self.lambda * e_s; // r1 = ė_s + λ1 e_s
+        let r1 = (dsd_d - dsd) + self.gains.lambda * e_s; // r1 = ė_s + λ1 e_s
         let s = self.sigma;
-        let mut tau = s * dsdd_d + self.lambda * s * dsd_d + self.lambda * s * (m.xd_r - m.xd_l)
-            - 2.0 * s * m.f_r / self.m_r
-            + self.c_m1 * self.beta * m.xd_l; // (A17)
+        let mut tau =
+            s * dsdd_d + self.gains.lambda * s * dsd_d + self.gains.lambda * s * (m.xd_r - m.xd_l)
+                - 2.0 * s * m.f_r / self.m_r
+                + self.c_m1 * self.beta * m.xd_l; // (A17)
         if self.bounds == Bounds::Compensated {
             tau += self.spring_coefficient() * self.k_s1 * m.ds; // [(2σ/m_r + 2α) F_s], F_s = K_s1 Δs
         }
-        tau + self.rho(m.ds) * switching(self.switching, r1, self.phi) + self.k_r * r1
+        tau + self.rho(m.ds) * switching(self.switching, r1, self.gains.phi) + self.gains.k_r * r1
     }
 }
 
@@ -192,10 +192,8 @@ mod tests {
     /// reduces to the static cylinder torque of (8): τ_m1 = 2αF_s (to 1e-9 N·m).
     #[test]
     fn equilibrium_torque_is_the_static_balance() {
-        let mut c = RopeForceController {
-            k_i: 0.0, // no integrator drift for this check
-            ..Default::default()
-        };
+        let mut c = RopeForceController::default();
+        c.gains.k_i = 0.0; // no integrator drift for this check
         let m = RopeForceMeasurement {
             f_d: 600.0,
             cos_theta: 1.0,
@@ -229,7 +227,7 @@ mod tests {
         for _ in 0..50_000 {
             c.update(2e-4, &m);
         }
-        assert!((c.k_i * c.integral - 100.0).abs() < 1e-9);
+        assert!((c.gains.k_i * c.integral - 100.0).abs() < 1e-9);
         let expected = (600.0 + 0.3 * 50.0 + 100.0) / 10_000.0; // derivative term → 0
         assert!((c.filter.y - expected).abs() < 1e-9, "Δs_d {}", c.filter.y);
     }

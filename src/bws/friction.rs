@@ -36,16 +36,27 @@ impl Friction {
     /// acting on the body. [B] (B15) with the stiction clamp.
     #[inline(always)]
     pub fn force(&self, v: f64, t: f64) -> f64 {
-        let sgn = ((v > 0.0) as i32 - (v < 0.0) as i32) as f64; // sgn(v), sgn(0) = 0
-        let d = self.coulomb * sgn + self.viscous * v; // (B15) d(v) = z sgn(v) + k v
+        // z sgn(v) with sgn(0) = 0, as a select (the same value as z·sgn(v)).
+        let z_sgn = if v > 0.0 {
+            self.coulomb
+        } else if v < 0.0 {
+            -self.coulomb
+        } else {
+            0.0
+        };
+        let d = z_sgn + self.viscous * v; // (B15) d(v) = z sgn(v) + k v
         let q = v * v * self.inv_l2;
         if q > 60.0 {
             // exp(−60) ≈ 1e-26: the Stribeck term is gone.
             return d;
         }
         let e = (-q).exp();
-        let clamp = t.max(-self.stiction).min(self.stiction); // sat(T, F_st)
-                                                              // (B15) d_a = d + (sat(T, F_st) − d) e, arranged so that only e·sat waits on T.
+        // sat(T, F_st), written as comparisons so that it compiles to a bare max/min (the NaN
+        // handling of f64::max/min would sit on the critical path; NaN is caught as divergence).
+        let s = self.stiction;
+        let lo = if t > -s { t } else { -s };
+        let clamp = if lo < s { lo } else { s };
+        // (B15) d_a = d + (sat(T, F_st) − d) e, arranged so that only e·sat waits on T.
         e * clamp + (d - e * d)
     }
 }

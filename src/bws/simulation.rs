@@ -3,8 +3,6 @@
 //! their own rate with zero-order hold, the safety monitor (B11–B14) and the metrics, for one
 //! scenario.
 
-use std::cell::Cell;
-
 use serde::Serialize;
 
 use super::config::{Bounds, BwsConfig};
@@ -115,26 +113,9 @@ struct Loop<'a> {
     runaway_torque: f64,
     runaway_at: Option<f64>,
     halted_at: Option<f64>,
-    /// The last two patient positions evaluated, (t, x_p, z_p): RK4 asks for t + h/2 twice and
-    /// for t + h once more in the next step (as t0 + (i+1)h, which may differ in the last bit).
-    cache: Cell<[(f64, f64, f64); 2]>,
 }
 
 impl Loop<'_> {
-    #[inline(always)]
-    fn patient(&self, t: f64) -> (f64, f64) {
-        let [a, b] = self.cache.get();
-        if a.0 == t {
-            return (a.1, a.2);
-        }
-        if b.0 == t {
-            return (b.1, b.2);
-        }
-        let (x, z) = self.scenario.position(t);
-        self.cache.set([(t, x, z), a]);
-        (x, z)
-    }
-
     /// One control tick at time `t` on the measured state `s`: safety, the three laws, hold.
     fn tick(&mut self, t: f64, s: &PlantState, out: &Outputs) -> bool {
         let p = self.scenario.sample(t);
@@ -218,20 +199,43 @@ impl Loop<'_> {
 }
 
 impl HybridSystem<N> for Loop<'_> {
+    /// The patient's position (x_p, z_p), the plant's only exogenous input.
+    type Input = (f64, f64);
+
     #[inline(always)]
-    fn derivative(&self, t: f64, x: &State<N>) -> State<N> {
-        let (x_p, z_p) = self.patient(t);
+    fn input(&self, t: f64) -> (f64, f64) {
+        self.scenario.position(t)
+    }
+
+    #[inline(always)]
+    fn derivative(&self, _t: f64, x: &State<N>, &(x_p, z_p): &(f64, f64)) -> State<N> {
         self.plant.derivative(x, &self.tau, x_p, z_p)
     }
 
-    fn after_step(&mut self, _t0: f64, _x0: &State<N>, t1: f64, x1: &mut State<N>) -> StepControl {
+    #[inline(always)]
+    fn after_step(
+        &mut self,
+        _t0: f64,
+        _x0: &State<N>,
+        t1: f64,
+        x1: &mut State<N>,
+        u1: &(f64, f64),
+    ) -> StepControl {
+        // Inlined into the driver's loop: only a control tick is a call.
         self.until_tick -= 1;
         if self.until_tick != 0 {
             return StepControl::Continue;
         }
         self.until_tick = self.steps_per_tick;
+        self.control_tick(t1, x1, u1)
+    }
+}
+
+impl Loop<'_> {
+    /// The step that ends on a control tick.
+    #[inline(never)]
+    fn control_tick(&mut self, t1: f64, x1: &State<N>, &(x_p, z_p): &(f64, f64)) -> StepControl {
         // A control tick: sensors, metrics (sampled at the control rate), safety, the laws.
-        let (x_p, z_p) = self.patient(t1);
         let out = self.plant.outputs(x1, x_p, z_p);
         self.metrics
             .observe(t1, self.tc, out.f_r, out.cos, out.tan, x1[ix::XR], out.ds2);
@@ -368,7 +372,6 @@ pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, recor
         runaway_torque: cfg.control.runaway_torque,
         runaway_at: None,
         halted_at: None,
-        cache: Cell::new([(f64::NAN, 0.0, 0.0); 2]),
     };
 
     // The first tick acts on the initial state; then the loop runs.

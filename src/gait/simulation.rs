@@ -493,8 +493,14 @@ impl GaitSim<'_> {
 }
 
 impl HybridSystem<N> for GaitSim<'_> {
+    /// The gait loop is autonomous between steps.
+    type Input = ();
+
     #[inline]
-    fn derivative(&self, t: f64, x: &State<N>) -> State<N> {
+    fn input(&self, _t: f64) {}
+
+    #[inline]
+    fn derivative(&self, t: f64, x: &State<N>, _u: &()) -> State<N> {
         // The first RK4 stage of a step is evaluated at the point `after_step` just evaluated.
         if let Some((tc, xc, dx)) = self.cache.get() {
             if tc == t && xc == *x {
@@ -504,7 +510,14 @@ impl HybridSystem<N> for GaitSim<'_> {
         self.eval(t, x).0
     }
 
-    fn after_step(&mut self, _t0: f64, x0: &State<N>, t1: f64, x1: &mut State<N>) -> StepControl {
+    fn after_step(
+        &mut self,
+        _t0: f64,
+        x0: &State<N>,
+        t1: f64,
+        x1: &mut State<N>,
+        _u1: &(),
+    ) -> StepControl {
         self.step += 1;
         let (mut dx, mut s, mut zdot) = self.eval(t1, x1);
         let delta_s = self.delta_s(x1, &s);

@@ -240,8 +240,8 @@ impl Plant {
     pub fn derivative(&self, s: &PlantState, tau: &Torques, x_p: f64, z_p: f64) -> PlantState {
         let dx = x_p - s[ix::X];
         let dz = self.height - z_p;
-        // The terms of (5), (6) that do not wait on the square root are formed first: the
-        // right-hand side is latency-bound, and L_h is on every body's critical path.
+        // The terms of (5), (6) that do not wait on the square root are formed first (L_h is
+        // on every body's path).
         let ds2_rest = 2.0 * (s[ix::XR] - self.x_r0) + self.k_r * s[ix::TH2] - self.hang0;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]);
         let f_s = self.k_s1 * ds.max(0.0); // (5)

@@ -89,6 +89,40 @@ fn swarm_and_cmaes_approach_the_optimum_within_budget() {
     }
 }
 
+/// Simulated annealing with its default temperature (the objective at the start point) and
+/// step: within 300 evaluations the best point is within 0.001 of the optimum's objective 0.04;
+/// the start is evaluated once; and scaling the objective by 0.01 changes nothing but the
+/// scale (the same points are visited: acceptance does not depend on the objective's units).
+#[test]
+fn annealing_with_default_temperature_is_scale_free_and_finds_the_optimum() {
+    let mut visited = Vec::new();
+    for scale in [1.0, 0.01] {
+        let text = synthetic(
+            XY,
+            "[solver]\nname = \"annealing\"\n[budget]\nmax_evaluations = 300\n",
+        )
+        .replace(
+            "metric = \"f\"",
+            &format!("metric = \"f\"\nweight = {scale}"),
+        );
+        let (records, _) = run(&text, 1);
+        let b = best(&records);
+        assert!(
+            b.objectives[0] < (0.04 + 1e-3) * scale,
+            "scale {scale}: best {} at {:?}",
+            b.objectives[0],
+            b.params
+        );
+        assert!((records[0].params[0] - 0.8).abs() < 1e-12);
+        assert_ne!(
+            records[1].params, records[0].params,
+            "the start is evaluated once"
+        );
+        visited.push(records.iter().map(|r| r.params.clone()).collect::<Vec<_>>());
+    }
+    assert_eq!(visited[0], visited[1]);
+}
+
 #[test]
 fn target_stops_the_study_after_the_batch_that_reached_it() {
     let text = synthetic(

@@ -80,13 +80,15 @@ pub struct SolverSpec {
     /// Points evaluated in parallel per batch (grid/random/lhs; default 64). Part of the
     /// result's definition when a target is set; never the thread count.
     pub batch: Option<i64>,
-    /// nelder-mead: edge of the initial simplex in the unit cube (default 0.1); annealing: step.
+    /// nelder-mead: edge of the initial simplex in the unit cube (default 0.1); annealing: the
+    /// largest move per coordinate at the initial temperature, shrinking as √(T/T0) (default 0.1).
     pub initial_step: Option<f64>,
     /// nelder-mead: stop when the simplex's cost SD falls below (default 1e-10).
     pub sd_tolerance: Option<f64>,
     /// pso: particles (default 10 + 2·d).
     pub particles: Option<i64>,
-    /// annealing: initial temperature (default 1).
+    /// annealing: initial temperature T0, in the objective's units (default: the objective at
+    /// the start point); the schedule is T0/k.
     pub temperature: Option<f64>,
     /// cmaes: initial step size σ in the unit cube (default 0.2).
     pub sigma: Option<f64>,

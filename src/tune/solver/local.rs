@@ -21,6 +21,9 @@ use super::cmaes::CmaEs;
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
+/// Annealing's default largest move per coordinate at T0, in the unit cube.
+const ANNEALING_STEP: f64 = 0.25;
+
 /// The argmin problem of a study.
 pub struct TuneProblem<'a, 's> {
     ev: &'a Evaluator<'s>,
@@ -28,8 +31,9 @@ pub struct TuneProblem<'a, 's> {
     /// Cost calls that must not be refused for a reached target or time limit (Nelder–Mead
     /// evaluates its initial simplex with `unwrap`).
     grace: Mutex<usize>,
-    /// Annealing: step in the unit cube per unit temperature, and its random state.
+    /// Annealing: step in the unit cube at the initial temperature `t0`, and its random state.
     step: f64,
+    t0: f64,
     rng: Mutex<Xoshiro256PlusPlus>,
 }
 
@@ -41,6 +45,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             bounds_weight: study.solver.bounds_weight.unwrap_or(1e3),
             grace: Mutex::new(grace),
             step: study.solver.initial_step.unwrap_or(0.1),
+            t0: 1.0,
             rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
         }
     }
@@ -97,11 +102,14 @@ impl Anneal for TuneProblem<'_, '_> {
     type Output = Vec<f64>;
     type Float = f64;
 
-    /// Move every coordinate uniformly by up to `step · temperature`, staying in the unit cube.
+    /// Move every coordinate uniformly by up to `step · √(T/T0)` at temperature `T` (`extent`),
+    /// staying in the unit cube: the full step at the start, shrinking as thermal fluctuations
+    /// do (∝ √T) while the schedule T0/k cools.
     fn anneal(&self, p: &Vec<f64>, extent: f64) -> Result<Vec<f64>, Error> {
+        let reach = self.step * (extent / self.t0).max(0.0).sqrt();
         let mut rng = self.rng.lock().unwrap();
         Ok(p.iter()
-            .map(|x| (x + self.step * extent * (2.0 * rng.random::<f64>() - 1.0)).clamp(0.0, 1.0))
+            .map(|x| (x + reach * (2.0 * rng.random::<f64>() - 1.0)).clamp(0.0, 1.0))
             .collect())
     }
 }
@@ -156,12 +164,30 @@ pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
             ended(ev, r)
         }
         "annealing" => {
-            let t0 = study.solver.temperature.unwrap_or(1.0);
+            let mut problem = TuneProblem::new(ev, 0);
+            // Default T0: the objective at the start point, so that acceptance does not depend
+            // on the objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That
+            // first evaluation is handed to argmin as the start's cost, not repeated.
+            let (t0, c0) = match study.solver.temperature {
+                Some(t) => (t, None),
+                None => match problem.cost(&x0) {
+                    Ok(c) if c.is_finite() && c != 0.0 => (c.abs(), Some(c)),
+                    Ok(c) => (1.0, Some(c)),
+                    Err(e) => return ended::<()>(ev, Err(e)),
+                },
+            };
+            problem.t0 = t0;
+            problem.step = study.solver.initial_step.unwrap_or(ANNEALING_STEP);
             let solver =
                 SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
-            let problem = TuneProblem::new(ev, 0);
             let r = Executor::new(problem, solver)
-                .configure(|s| s.param(x0).max_iters(max_iters))
+                .configure(|s| {
+                    let s = s.param(x0).max_iters(max_iters);
+                    match c0 {
+                        Some(c) => s.cost(c),
+                        None => s,
+                    }
+                })
                 .run();
             ended(ev, r)
         }

@@ -2,7 +2,9 @@
 //! it completes, after a header line that fingerprints the study.
 //!
 //! A `kill -9` loses at most the evaluations in flight (and perhaps a half-written last line,
-//! which [`open_resume`] drops). `--resume` reads the log back: sampling studies skip the ids
+//! which [`open_resume`] drops). It is also synced to disk when a record arrives
+//! [`SYNC_INTERVAL`] or more after the last sync, and when the writer is dropped (the study's
+//! end): a power loss costs the records since the last sync. `--resume` reads the log back: sampling studies skip the ids
 //! already done; solver-driven studies replay their solver from the seed, taking logged
 //! evaluations from the log (checked bit for bit) instead of running them again — so the
 //! resumed study ends exactly as an uninterrupted one, random state included. `merge` joins the
@@ -12,6 +14,7 @@ use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -75,10 +78,21 @@ impl Record {
     }
 }
 
+/// The longest time between syncs of the log to disk while records are written.
+pub const SYNC_INTERVAL: Duration = Duration::from_secs(5);
+
 /// Appends records to a log.
 #[derive(Debug)]
 pub struct LogWriter {
     file: File,
+    synced: Instant,
+}
+
+impl Drop for LogWriter {
+    /// The study's end (or its error): the last records go to disk.
+    fn drop(&mut self) {
+        let _ = self.file.sync_data();
+    }
 }
 
 impl LogWriter {
@@ -102,15 +116,23 @@ impl LogWriter {
         file.write_all(line.as_bytes())?;
         file.flush()?;
         file.sync_data()?;
-        Ok(LogWriter { file })
+        Ok(LogWriter {
+            file,
+            synced: Instant::now(),
+        })
     }
 
-    /// Append one record and flush it to the operating system.
+    /// Append one record and flush it to the operating system; sync to disk when the last sync
+    /// is [`SYNC_INTERVAL`] old.
     pub fn write(&mut self, record: &Record) -> Result<()> {
         let mut line = serde_json::to_string(record)?;
         line.push('\n');
         self.file.write_all(line.as_bytes())?;
         self.file.flush()?;
+        if self.synced.elapsed() >= SYNC_INTERVAL {
+            self.file.sync_data()?;
+            self.synced = Instant::now();
+        }
         Ok(())
     }
 }
@@ -151,5 +173,9 @@ pub fn open_resume(path: &Path) -> Result<(Header, Vec<Record>, LogWriter)> {
     file.set_len(good_len as u64)?;
     let mut file = OpenOptions::new().append(true).open(path)?;
     file.flush()?;
-    Ok((header, records, LogWriter { file }))
+    let writer = LogWriter {
+        file,
+        synced: Instant::now(),
+    };
+    Ok((header, records, writer))
 }

@@ -53,6 +53,29 @@ fn three_shards_merged_equal_the_unsharded_study() {
             std::fs::read(whole.join("best.toml")).unwrap(),
             std::fs::read(merged.join("best.toml")).unwrap()
         );
+        // The merged folder has the whole study's log (no shard), so it merges again to the
+        // same tables.
+        let log = std::fs::read_to_string(merged.join("evaluations.jsonl")).unwrap();
+        let whole_log = std::fs::read_to_string(whole.join("evaluations.jsonl")).unwrap();
+        assert_eq!(log.lines().count(), whole_log.lines().count(), "{name}");
+        assert!(
+            log.lines().next().unwrap().contains("\"shard\":null"),
+            "{name}"
+        );
+        let again = dir.join(format!("{name}-merged-again"));
+        run_expect(
+            &[
+                "merge",
+                merged.to_str().unwrap(),
+                "--out",
+                again.to_str().unwrap(),
+            ],
+            0,
+        );
+        assert_frames_equal(
+            &parquet_no_wall(&merged.join("evaluations.parquet")),
+            &parquet_no_wall(&again.join("evaluations.parquet")),
+        );
         // Each shard holds about a third.
         let n = parquet(&whole.join("evaluations.parquet")).height();
         let s1 = parquet(&std::path::Path::new(&shards[0]).join("evaluations.parquet")).height();

@@ -25,26 +25,21 @@ pub struct MergeArgs {
 
 /// Run `rehabtune merge`.
 pub fn run(a: MergeArgs) -> Result<i32> {
-    let mut text: Option<(String, String, String)> = None;
+    let mut first: Option<log::Header> = None;
     let mut shards = Vec::new();
     let mut by_id: BTreeMap<u64, Record> = BTreeMap::new();
     for dir in &a.dirs {
         let path = dir.join(LOG_FILE);
         let (h, records, _) = log::read(&path).map_err(|e| UsageError(format!("{e:#}")))?;
-        match &text {
-            None => {
-                text = Some((
-                    h.study_file.clone(),
-                    h.study_text.clone(),
-                    h.study_hash.clone(),
-                ))
-            }
-            Some((_, t, hash)) => {
-                if *t != h.study_text || *hash != h.study_hash {
+        match &first {
+            None => first = Some(h.clone()),
+            Some(f) => {
+                if f.study_text != h.study_text || f.study_hash != h.study_hash {
                     return Err(UsageError(format!(
-                        "{}: a different study (hash {}) from the first folder's ({hash})",
+                        "{}: a different study (hash {}) from the first folder's ({})",
                         path.display(),
-                        h.study_hash
+                        h.study_hash,
+                        f.study_hash
                     ))
                     .into());
                 }
@@ -66,7 +61,10 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             by_id.insert(r.id, r);
         }
     }
-    let (file, text, _) = text.expect("at least one folder");
+    let header = log::Header {
+        shard: None,
+        ..first.expect("at least one folder")
+    };
     if let Some(Some([_, n])) = shards.first() {
         let mut seen: Vec<u32> = shards.iter().flatten().map(|s| s[0]).collect();
         seen.sort();
@@ -75,8 +73,11 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             eprintln!("warning: merging shards {seen:?} of {n}: the result is incomplete");
         }
     }
-    let study = Study::from_text(Path::new(&file), &text)?;
+    let study = Study::from_text(Path::new(&header.study_file), &header.study_text)?;
     let records: Vec<Record> = by_id.into_values().collect();
+    // The merged folder is a study folder like any other: its log holds every evaluation, in
+    // id order, under the study's header (no shard).
+    log::write_all(&a.out.join(LOG_FILE), &header, &records)?;
     report::write(
         &study,
         &records,

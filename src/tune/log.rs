@@ -8,7 +8,7 @@
 //! already done; solver-driven studies replay their solver from the seed, taking logged
 //! evaluations from the log (checked bit for bit) instead of running them again — so the
 //! resumed study ends exactly as an uninterrupted one, random state included. `merge` joins the
-//! logs of shards.
+//! logs of shards into one log of the whole study ([`write_all`]).
 
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -135,6 +135,31 @@ impl LogWriter {
         }
         Ok(())
     }
+}
+
+/// Write a whole log at once (the merged log of `merge`): header, then `records` in order. It
+/// is written beside `path` and renamed over it, so an existing log is replaced only by a
+/// complete one.
+pub fn write_all(path: &Path, header: &Header, records: &[Record]) -> Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension("jsonl.partial");
+    {
+        let mut out = std::io::BufWriter::new(
+            File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?,
+        );
+        serde_json::to_writer(&mut out, header)?;
+        out.write_all(b"\n")?;
+        for r in records {
+            serde_json::to_writer(&mut out, r)?;
+            out.write_all(b"\n")?;
+        }
+        let file = out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_data()?;
+    }
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
 }
 
 /// Read a log: its header and every complete record. A half-written last line is ignored.

@@ -44,7 +44,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             ev,
             bounds_weight: study.solver.bounds_weight.unwrap_or(1e3),
             grace: Mutex::new(grace),
-            step: study.solver.initial_step.unwrap_or(0.1),
+            step: study.solver.initial_step.unwrap_or(ANNEALING_STEP),
             t0: 1.0,
             rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
         }
@@ -177,7 +177,6 @@ pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
                 },
             };
             problem.t0 = t0;
-            problem.step = study.solver.initial_step.unwrap_or(ANNEALING_STEP);
             let solver =
                 SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
             let r = Executor::new(problem, solver)

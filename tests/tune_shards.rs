@@ -53,6 +53,11 @@ fn three_shards_merged_equal_the_unsharded_study() {
             std::fs::read(whole.join("best.toml")).unwrap(),
             std::fs::read(merged.join("best.toml")).unwrap()
         );
+        // The merge analyses the merged best's sensitivity as the unsharded study does.
+        assert_frames_equal(
+            &parquet(&whole.join("sensitivity.parquet")),
+            &parquet(&merged.join("sensitivity.parquet")),
+        );
         // The merged folder has the whole study's log (no shard), so it merges again to the
         // same tables.
         let log = std::fs::read_to_string(merged.join("evaluations.jsonl")).unwrap();
@@ -84,22 +89,9 @@ fn three_shards_merged_equal_the_unsharded_study() {
 }
 
 #[test]
-fn shards_need_a_sampling_solver_and_a_valid_slice() {
+fn shards_need_a_valid_slice() {
     let dir = tmp("shards-bad");
-    let file = write(
-        &dir,
-        "nm.toml",
-        &synthetic(
-            XY,
-            "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 10\n",
-        ),
-    );
-    let f = file.to_str().unwrap();
     let o = dir.join("o");
-    run_expect(
-        &["study", f, "--out", o.to_str().unwrap(), "--shard", "1/2"],
-        2,
-    );
     let g = write(
         &dir,
         "g.toml",

@@ -1,4 +1,5 @@
-//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N]`: run a study.
+//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N]`: run a study, or
+//! one shard (sampling) or restart (solver) of it.
 
 use std::path::{Path, PathBuf};
 
@@ -29,7 +30,13 @@ pub struct StudyArgs {
     /// Continue the study in `--out` from its evaluation log.
     #[arg(long)]
     pub resume: bool,
-    /// Run the K-th of N deterministic slices of a sampling study, e.g. `--shard 2/3`.
+    /// Run one of N independent pieces, e.g. `--shard 2/3`, for a cluster's job array; `merge`
+    /// joins them. Grid, random, lhs: the K-th of N deterministic slices of the plan (the merge
+    /// equals the unsharded study). Nelder-mead, pso, annealing, cmaes: restart K of N, a whole
+    /// run of the solver with the study's full [budget] per restart, its own seed (derived from
+    /// the study's seed and K) and start (restart 1: the study's `start` and seed, so it is the
+    /// unsharded study; others: a seeded point of the space); CMA-ES doubles its population per
+    /// restart (IPOP: lambda * 2^(K-1), at most max_evaluations/10); merge keeps the best.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// No progress output.
@@ -75,13 +82,6 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 pub fn run(a: StudyArgs) -> Result<i32> {
     let study = Study::load(&a.file)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
-    if shard.is_some() && !study.is_sampling() {
-        return Err(UsageError(format!(
-            "--shard needs a sampling solver (grid, random, lhs), not `{}`",
-            study.solver.name
-        ))
-        .into());
-    }
     let out = a.out.clone().unwrap_or_else(|| {
         let stem = a
             .file
@@ -100,6 +100,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         study_file: a.file.display().to_string(),
         study_text: study.text.clone(),
         shard: shard.map(|(k, n)| [k, n]),
+        restarts: None,
     };
     let (writer, cache) = if a.resume {
         let (h, records, w) =
@@ -140,30 +141,55 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &out,
         json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
     )?;
+    // A shard's best is not the study's: `merge` analyses the merged best.
     if shard.is_none() && !a.no_sensitivity {
-        if let Some(b) = report::best(&records) {
-            // Its own evaluator: the sensitivity points are not study evaluations (not logged,
-            // outside the budget), and depend only on the best point and the seed.
-            let sev = Evaluator::unlogged(&study);
-            let pts = pool.install(|| {
-                sensitivity::analyse(
-                    &sev,
-                    &b.params,
-                    sensitivity::DELTA,
-                    sensitivity::SAMPLES,
-                    study.seed,
-                )
-            });
-            sensitivity::table(&sev, &pts).write_parquet(&out.join("sensitivity.parquet"))?;
-        }
+        write_sensitivity(&study, &records, &out, &pool)?;
     }
     if !a.no_plots {
-        // The tables are written; a figure that cannot be drawn is a warning, not a failed run.
-        if let Err(e) = crate::plot::draw_folder(&out) {
-            eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
-        }
+        draw_figures(&out);
     }
-    match report::best(&records) {
+    print_best(&study, &records, &format!("{stop:?}"));
+    println!("results in {}", out.display());
+    Ok(0)
+}
+
+/// Write `out/sensitivity.parquet`: the local sensitivity analysis of the best of `records`
+/// (nothing without a feasible evaluation).
+pub fn write_sensitivity(
+    study: &Study,
+    records: &[log::Record],
+    out: &Path,
+    pool: &rayon::ThreadPool,
+) -> Result<()> {
+    if let Some(b) = report::best(records) {
+        // Its own evaluator: the sensitivity points are not study evaluations (not logged,
+        // outside the budget), and depend only on the best point and the study's seed.
+        let sev = Evaluator::unlogged(study);
+        let pts = pool.install(|| {
+            sensitivity::analyse(
+                &sev,
+                &b.params,
+                sensitivity::DELTA,
+                sensitivity::SAMPLES,
+                study.seed,
+            )
+        });
+        sensitivity::table(&sev, &pts).write_parquet(&out.join("sensitivity.parquet"))?;
+    }
+    Ok(())
+}
+
+/// Draw the figures of the study folder `out`. The tables are written; a figure that cannot be
+/// drawn is a warning, not a failed run.
+pub fn draw_figures(out: &Path) {
+    if let Err(e) = crate::plot::draw_folder(out) {
+        eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
+    }
+}
+
+/// Print the closing line: the number of evaluations, how the study ended and its best.
+pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
+    match report::best(records) {
         Some(b) => {
             let params: Vec<String> = study
                 .space
@@ -172,8 +198,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
                 .zip(&b.params)
                 .map(|(p, v)| format!("{}={v}", p.key))
                 .collect();
+            let restart = b.restart.map_or(String::new(), |k| format!("restart {k} "));
             println!(
-                "{} evaluations ({stop:?}); best #{}: {} = {} at {}",
+                "{} evaluations ({how}); best {restart}#{}: {} = {} at {}",
                 records.len(),
                 b.id,
                 study.objectives[0].name,
@@ -182,10 +209,8 @@ pub fn run(a: StudyArgs) -> Result<i32> {
             );
         }
         None => println!(
-            "{} evaluations ({stop:?}); no feasible evaluation",
+            "{} evaluations ({how}); no feasible evaluation",
             records.len()
         ),
     }
-    println!("results in {}", out.display());
-    Ok(0)
 }

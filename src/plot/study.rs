@@ -2,7 +2,8 @@
 //! `summary.json` and the study text stored in `best.toml` (or the log's header):
 //!
 //! - `study_history`: the objective of every evaluation in id order and the best so far
-//!   (failed, diverged and infeasible evaluations as crosses along the top edge);
+//!   (failed, diverged and infeasible evaluations as crosses along the top edge); merged restarts
+//!   of a solver study: one best-so-far curve per restart over its own evaluation ids;
 //! - `study_heatmap_<a>__<b>`: the objective over two grid parameters, the others at their best
 //!   (grid studies; one file per pair);
 //! - `study_slices`: the objective along each parameter, the others at their best (grid
@@ -87,6 +88,8 @@ struct StudyData {
     grid: bool,
     status: Vec<String>,
     id: Vec<f64>,
+    /// The restart of each evaluation (merged restarts of a solver study), else empty.
+    restart: Vec<f64>,
     /// Parameter values, per parameter.
     values: Vec<Vec<f64>>,
     /// Objective values, per objective.
@@ -163,6 +166,11 @@ impl StudyData {
         let ev = Frame::read(&dir.join("evaluations.parquet"))?;
         let status = ev.str("status")?;
         let id = ev.f64("id")?;
+        let restart = if ev.has("restart") {
+            ev.f64("restart")?
+        } else {
+            Vec::new()
+        };
         let values = params
             .iter()
             .map(|p| ev.f64(&p.key))
@@ -171,12 +179,21 @@ impl StudyData {
             .iter()
             .map(|o| ev.f64(o))
             .collect::<anyhow::Result<Vec<_>>>()?;
-        // The best: summary.json's id, else the lowest first objective among `ok` rows.
-        let best_id = read_json(&dir.join("summary.json"))
+        // The best: summary.json's (restart and) id, else the lowest first objective among `ok`
+        // rows.
+        let summary_best = read_json(&dir.join("summary.json"))
             .ok()
-            .and_then(|s| s.get("best")?.get("id")?.as_f64());
+            .and_then(|s| s.get("best").cloned());
+        let best_id = summary_best.as_ref().and_then(|b| b.get("id")?.as_f64());
+        let best_restart = summary_best
+            .as_ref()
+            .and_then(|b| b.get("restart")?.as_f64());
         let best = best_id
-            .and_then(|b| id.iter().position(|&i| i == b))
+            .and_then(|b| {
+                (0..id.len()).position(|i| {
+                    id[i] == b && best_restart.is_none_or(|k| restart.get(i) == Some(&k))
+                })
+            })
             .or_else(|| {
                 (0..id.len())
                     .filter(|&i| status[i] == "ok" && obj[0][i].is_finite())
@@ -189,6 +206,7 @@ impl StudyData {
             grid,
             status,
             id,
+            restart,
             values,
             obj,
             best,
@@ -290,27 +308,81 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The steps of the best so far through `ok` points in id order, held to `last`.
+fn best_so_far(ok: &[(f64, f64)], last: Option<f64>) -> Vec<(f64, f64)> {
+    let mut best = Vec::new();
+    let mut cur = f64::INFINITY;
+    for &(x, y) in ok {
+        if y < cur {
+            if let Some(&(_, prev)) = best.last() {
+                best.push((x, prev));
+            }
+            cur = y;
+            best.push((x, y));
+        }
+    }
+    if let (Some(&(_, y)), Some(last)) = (best.last(), last) {
+        best.push((last, y));
+    }
+    best
+}
+
+/// Merged restarts: every restart's evaluations and its best so far, one colour per restart.
+fn restart_history(s: &StudyData) -> Figure {
+    let fig = Figure::new(&format!(
+        "Study {}: optimisation history of each restart",
+        s.name
+    ));
+    let mut restarts: Vec<f64> = s.restart.clone();
+    restarts.sort_by(f64::total_cmp);
+    restarts.dedup();
+    let mut c =
+        XyChart::new("evaluation id (within its restart)", &s.obj_label(0)).caption(&format!(
+            "{} per evaluation and best so far, {} restarts",
+            s.objectives[0],
+            restarts.len()
+        ));
+    for (j, &k) in restarts.iter().enumerate() {
+        let rows: Vec<usize> = (0..s.id.len()).filter(|&i| s.restart[i] == k).collect();
+        let ok: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|&&i| s.ok(i))
+            .map(|&i| (s.id[i], s.obj[0][i]))
+            .collect();
+        let last = rows
+            .iter()
+            .map(|&i| s.id[i])
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+        let best = best_so_far(&ok, last);
+        c = c
+            .series(
+                Series::points("", ok, Marker::Ring)
+                    .color(style::color(j))
+                    .size(2),
+            )
+            .series(
+                Series::line(&format!("restart {k}"), best)
+                    .color(style::color(j))
+                    .width(2),
+            );
+    }
+    if s.log_obj(0) {
+        c = c.y_log();
+    }
+    fig.panel(c)
+}
+
 fn history(s: &StudyData) -> Figure {
+    if !s.restart.is_empty() {
+        return restart_history(s);
+    }
     let mut fig = Figure::new(&format!("Study {}: optimisation history", s.name));
     for k in 0..s.objectives.len() {
         let ok: Vec<(f64, f64)> = (0..s.id.len())
             .filter(|&i| s.ok(i))
             .map(|i| (s.id[i], s.obj[k][i]))
             .collect();
-        let mut best = Vec::new();
-        let mut cur = f64::INFINITY;
-        for &(x, y) in &ok {
-            if y < cur {
-                if let Some(&(_, prev)) = best.last() {
-                    best.push((x, prev));
-                }
-                cur = y;
-                best.push((x, y));
-            }
-        }
-        if let (Some(&(_, y)), Some(last)) = (best.last(), s.id.last()) {
-            best.push((*last, y));
-        }
+        let best = best_so_far(&ok, s.id.last().copied());
         let top = ok.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
         let failed: Vec<(f64, f64)> = (0..s.id.len())
             .filter(|&i| !s.ok(i))

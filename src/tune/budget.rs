@@ -104,6 +104,9 @@ pub enum StopReason {
     Target,
     /// `wall_clock` passed.
     WallClock,
+    /// `merge --allow-incomplete` of shards or restarts with a gap: some are missing or did not
+    /// finish.
+    Incomplete,
 }
 
 /// The error a cost function returns when the budget refuses further evaluations; the solver

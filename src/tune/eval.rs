@@ -304,6 +304,7 @@ impl<'s> Evaluator<'s> {
             .map(|(k, (s, n, missing))| (k, (!missing && n > 0).then(|| s / n as f64)))
             .collect();
         Record {
+            restart: None,
             id,
             params: values.to_vec(),
             status,

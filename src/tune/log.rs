@@ -33,8 +33,12 @@ pub struct Header {
     pub study_file: String,
     /// The study file's text (so `merge` and `check` need nothing else).
     pub study_text: String,
-    /// `[k, n]` for shard k of n (1-based), or null.
+    /// `[k, n]` for shard k of n (1-based; restart k of n of a solver study), or null.
     pub shard: Option<[u32; 2]>,
+    /// A merged solver study: the number of restarts its records come from (each record names
+    /// its own); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restarts: Option<u32>,
 }
 
 /// The format tag of the header.
@@ -43,7 +47,11 @@ pub const FORMAT: &str = "rehabtune-study-log/1";
 /// One finished evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Record {
-    /// Evaluation id (plan index for sampling solvers, call order for the others).
+    /// The restart (1-based) of a merged solver study's record; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restart: Option<u32>,
+    /// Evaluation id (plan index for sampling solvers, call order within the restart for the
+    /// others).
     pub id: u64,
     /// Parameter values, in study order.
     pub params: Vec<f64>,
@@ -65,6 +73,7 @@ impl Record {
     pub fn same_result(&self, other: &Record) -> bool {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         self.id == other.id
+            && self.restart == other.restart
             && bits(&self.params) == bits(&other.params)
             && self.status == other.status
             && self.message == other.message

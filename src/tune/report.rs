@@ -1,9 +1,10 @@
-//! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id,
-//! parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
+//! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id
+//! (and, merged from restarts of a solver study, the restart), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
 //! best feasible parameters with their objective(s), the study file's hash and text, and the
 //! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
 //! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
-//! timing is a pure function of the records, which are in id order: reproducible bit for bit.
+//! timing is a pure function of the records, which are in (restart, id) order: reproducible bit
+//! for bit.
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -17,18 +18,35 @@ use super::objective::pareto_front;
 use super::Study;
 use crate::output::{write_json, Column, Table};
 
-/// The best `ok` record: lowest first objective, ties to the lowest id.
+/// The best `ok` record: lowest first objective, ties to the lowest (restart, id).
 pub fn best(records: &[Record]) -> Option<&Record> {
     records.iter().filter(|r| r.status == "ok").min_by(|a, b| {
         a.objectives[0]
             .total_cmp(&b.objectives[0])
-            .then(a.id.cmp(&b.id))
+            .then((a.restart, a.id).cmp(&(b.restart, b.id)))
     })
+}
+
+/// Records of restarts: the restarts' number, if any record has one.
+fn has_restarts(records: &[Record]) -> bool {
+    records.iter().any(|r| r.restart.is_some())
 }
 
 /// The evaluations table.
 pub fn table(study: &Study, records: &[Record]) -> Table {
-    let mut t = Table::new().with(
+    let mut t = Table::new();
+    if has_restarts(records) {
+        t = t.with(
+            "restart",
+            Column::I64(
+                records
+                    .iter()
+                    .map(|r| r.restart.map_or(0, i64::from))
+                    .collect(),
+            ),
+        );
+    }
+    t = t.with(
         "id",
         Column::I64(records.iter().map(|r| r.id as i64).collect()),
     );
@@ -53,7 +71,7 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
         .iter()
         .map(|p| p.key.clone())
         .chain(study.objectives.iter().map(|o| o.name.clone()))
-        .chain(["id", "status", "message", "wall_time"].map(String::from))
+        .chain(["id", "restart", "status", "message", "wall_time"].map(String::from))
         .collect();
     for name in names {
         let col = if reserved.contains(name) {
@@ -99,6 +117,8 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         study_hash: String,
         system: String,
         id: i64,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        restart: Option<i64>,
         tolerance: f64,
         study_text: String,
         parameters: toml::Table,
@@ -117,6 +137,7 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         study_hash: study.hash.clone(),
         system: study.system.name().to_string(),
         id: best.id as i64,
+        restart: best.restart.map(i64::from),
         tolerance: study.tolerance,
         study_text: study.text.clone(),
         parameters,
@@ -171,11 +192,17 @@ pub fn write(
         "evaluations": records.len(),
         "status_counts": counts,
         "stop_reason": stop,
-        "best": best.map(|b| json!({
-            "id": b.id,
-            "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        })),
+        "best": best.map(|b| {
+            let mut j = json!({
+                "id": b.id,
+                "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+            });
+            if let Some(k) = b.restart {
+                j["restart"] = json!(k);
+            }
+            j
+        }),
         "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
         "run": extra,
     });

@@ -35,13 +35,16 @@ pub struct CmaEs {
 }
 
 impl CmaEs {
-    /// Start at `x0` with step size `sigma`; `lambda` offspring (default 4 + ⌊3 ln n⌋).
+    /// The default offspring per generation in dimension `n`: 4 + ⌊3 ln n⌋ (Hansen 2016, Table 1).
+    pub fn default_lambda(n: usize) -> usize {
+        4 + (3.0 * (n as f64).ln()).floor() as usize
+    }
+
+    /// Start at `x0` with step size `sigma`; `lambda` offspring (default [`Self::default_lambda`]).
     pub fn new(x0: Vec<f64>, sigma: f64, lambda: Option<usize>, seed: u64) -> Self {
         let n = x0.len();
         let nf = n as f64;
-        let lambda = lambda
-            .unwrap_or(4 + (3.0 * nf.ln()).floor() as usize)
-            .max(2);
+        let lambda = lambda.unwrap_or_else(|| Self::default_lambda(n)).max(2);
         let mu = lambda / 2;
         let raw: Vec<f64> = (0..mu)
             .map(|i| ((lambda as f64 + 1.0) / 2.0).ln() - ((i + 1) as f64).ln())

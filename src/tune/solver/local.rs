@@ -5,8 +5,9 @@
 //! clamped into the unit cube (so no evaluation leaves the bounds) plus `bounds_weight` times the
 //! squared distance the solver stepped outside (so solvers are pushed back in). Its
 //! `bulk_cost` hands a whole swarm generation to the evaluator, which runs it in parallel with
-//! ids in particle order. All random state is seeded from the study's seed, so a resumed study
-//! replays its solver exactly, reading finished evaluations from the log.
+//! ids in particle order. All random state is seeded from the study's seed (a restart's own
+//! seed, [`Restart::seed`]), so a resumed study replays its solver exactly, reading finished
+//! evaluations from the log.
 
 use std::sync::Mutex;
 
@@ -18,6 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::cmaes::CmaEs;
+use super::Restart;
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
@@ -38,7 +40,7 @@ pub struct TuneProblem<'a, 's> {
 }
 
 impl<'a, 's> TuneProblem<'a, 's> {
-    fn new(ev: &'a Evaluator<'s>, grace: usize) -> Self {
+    fn new(ev: &'a Evaluator<'s>, grace: usize, seed: u64) -> Self {
         let study = ev.study();
         TuneProblem {
             ev,
@@ -46,7 +48,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             grace: Mutex::new(grace),
             step: study.solver.initial_step.unwrap_or(ANNEALING_STEP),
             t0: 1.0,
-            rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
+            rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00a2_2ea1)),
         }
     }
 
@@ -125,13 +127,13 @@ fn ended<T>(ev: &Evaluator, r: Result<T, Error>) -> anyhow::Result<StopReason> {
     }
 }
 
-/// Run an argmin solver study.
-pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
+/// Run an argmin solver study: restart `restart` ([`Restart::FIRST`] unsharded).
+pub fn run(ev: &Evaluator, restart: Restart) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let d = study.space.dim();
-    let x0 = study.space.start_unit();
+    let x0 = restart.start(study);
     let max_iters = study.solver.max_iters.map_or(u64::MAX, |m| m as u64);
-    let seed = study.seed;
+    let seed = restart.seed(study.seed);
     match study.solver.name.as_str() {
         "nelder-mead" => {
             let step = study.solver.initial_step.unwrap_or(0.1);
@@ -147,7 +149,7 @@ pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
             }
             let solver = NelderMead::new(simplex)
                 .with_sd_tolerance(study.solver.sd_tolerance.unwrap_or(1e-10))?;
-            let problem = TuneProblem::new(ev, d + 1);
+            let problem = TuneProblem::new(ev, d + 1, seed);
             let r = Executor::new(problem, solver)
                 .configure(|s| s.max_iters(max_iters))
                 .run();
@@ -157,14 +159,14 @@ pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
             let n = study.solver.particles.map_or(10 + 2 * d, |p| p as usize);
             let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
                 .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(seed));
-            let problem = TuneProblem::new(ev, 0);
+            let problem = TuneProblem::new(ev, 0, seed);
             let r = Executor::new(problem, solver)
                 .configure(|s| s.max_iters(max_iters))
                 .run();
             ended(ev, r)
         }
         "annealing" => {
-            let mut problem = TuneProblem::new(ev, 0);
+            let mut problem = TuneProblem::new(ev, 0, seed);
             // Default T0: the objective at the start point, so that acceptance does not depend
             // on the objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That
             // first evaluation is handed to argmin as the start's cost, not repeated.
@@ -191,13 +193,18 @@ pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
             ended(ev, r)
         }
         "cmaes" => {
+            let base = study
+                .solver
+                .lambda
+                .map_or_else(|| CmaEs::default_lambda(d), |l| l as usize);
+            let max_evaluations = study.budget.max_evaluations.map(|m| m.max(0) as u64);
             let solver = CmaEs::new(
                 x0,
                 study.solver.sigma.unwrap_or(0.2),
-                study.solver.lambda.map(|l| l as usize),
+                Some(restart.cmaes_lambda(base, max_evaluations)),
                 seed,
             );
-            let problem = TuneProblem::new(ev, 0);
+            let problem = TuneProblem::new(ev, 0, seed);
             let r = Executor::new(problem, solver)
                 .configure(|s| s.max_iters(max_iters))
                 .run();

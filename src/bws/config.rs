@@ -696,11 +696,30 @@ impl Validate for BwsConfig {
                     k.rate,
                     "a rate whose period 1/rate is a whole number (>= 1) of control.plant_step",
                 );
-                c.require(
-                    "plant_step",
+                let s = &self.scenario;
+                let mut fields = vec![
+                    ("plant_step", k.plant_step),
+                    ("/bws.scenario.pretension", s.pretension),
+                ];
+                match s.kind {
+                    ScenarioKind::Walk => {
+                        fields.push(("/bws.scenario.walk.duration", s.walk.duration))
+                    }
+                    ScenarioKind::Squat => fields.extend([
+                        ("/bws.scenario.squat.down", s.squat.down),
+                        ("/bws.scenario.squat.hold", s.squat.hold),
+                        ("/bws.scenario.squat.up", s.squat.up),
+                        ("/bws.scenario.squat.hold_end", s.squat.hold_end),
+                    ]),
+                    ScenarioKind::Step | ScenarioKind::Csv => {}
+                }
+                c.joint(
+                    &fields,
                     self.duration() / k.plant_step <= 1e8,
-                    k.plant_step,
-                    "at most 1e8 steps over the duration",
+                    &format!(
+                        "at most 1e8 steps: duration {} s / plant_step <= 1e8",
+                        self.duration()
+                    ),
                 );
             }
             c.range("delta_f_rmax", k.delta_f_rmax, Range::NON_NEGATIVE);

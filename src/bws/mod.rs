@@ -19,3 +19,11 @@ pub use metrics::{BwsMetrics, Saturation, Status};
 pub use safety::{Event, EventKind};
 pub use scenario::CsvError;
 pub use simulation::{simulate, BwsRun, BwsSeries};
+
+/// Bytes of the time series a recorded run of `duration` seconds keeps ([`BwsSeries`]: 14
+/// columns of f64, one row per control tick), for the memory bound of [`crate::core::memory`].
+pub fn recorded_bytes(cfg: &BwsConfig, duration: f64) -> u64 {
+    let tick = cfg.control.plant_step * cfg.control.steps_per_tick().unwrap_or(1) as f64;
+    let rows = (duration / tick).floor() + 1.0;
+    (rows * 14.0 * 8.0) as u64
+}

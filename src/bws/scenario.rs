@@ -30,6 +30,9 @@ pub struct PatientSample {
     pub zd: f64,
 }
 
+/// The most plant steps one run may take (the configuration's limit for the other scenarios).
+pub const MAX_STEPS: f64 = 1e8;
+
 /// A CSV patient motion could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
@@ -50,6 +53,21 @@ pub enum CsvError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// The motion is too long for the plant step.
+    #[error(
+        "{path}: the motion ends at t = {end} s: {steps:.3e} plant steps of {plant_step} s; \
+         the limit is {MAX_STEPS:.0e} steps (bws.control.plant_step)"
+    )]
+    TooLong {
+        /// The file.
+        path: String,
+        /// Last time of the motion, s.
+        end: f64,
+        /// Steps the run would take.
+        steps: f64,
+        /// `bws.control.plant_step`, s.
+        plant_step: f64,
     },
     /// Too few samples.
     #[error("{path}: needs at least 2 samples of t, x_p, z_p, found {found}")]
@@ -339,6 +357,17 @@ impl Scenario {
             Motion::Tabulated(tab) => s.pretension + tab.end().max(0.0),
             _ => cfg.duration(),
         };
+        // The same step limit as the configuration's for the other scenarios, known here only
+        // once the CSV is read.
+        let steps = duration / cfg.control.plant_step;
+        if let (Motion::Tabulated(tab), false) = (&motion, steps <= MAX_STEPS) {
+            return Err(CsvError::TooLong {
+                path: s.csv.path.clone(),
+                end: tab.end(),
+                steps,
+                plant_step: cfg.control.plant_step,
+            });
+        }
         Ok(Scenario {
             pretension: s.pretension,
             z0: cfg.patient.z0,

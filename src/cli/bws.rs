@@ -101,13 +101,6 @@ pub fn series_table(run: &BwsRun) -> Table {
 /// `rehabtune simulate bws`: run, write `timeseries.parquet` and `metrics.json`, summarise.
 pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
     let cfg = build(args.scenario, args.no_position_control, &args.config)?;
-    let run = match simulate_bws(&cfg, true) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(2);
-        }
-    };
     let dir = args.out.clone().unwrap_or_else(|| {
         let pc = if cfg.position_control.enabled {
             ""
@@ -116,6 +109,15 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
         };
         PathBuf::from(format!("results/runs/bws-{}{pc}", cfg.scenario.kind.name()))
     });
+    super::study::check_out(&dir)?;
+    // Reads a CSV motion (refusing one too long for the plant step) and bounds the recording.
+    let scenario = crate::bws::scenario::Scenario::new(&cfg)?;
+    crate::core::memory::fits(
+        "the recorded time series",
+        crate::bws::recorded_bytes(&cfg, scenario.duration),
+    )
+    .map_err(super::study::UsageError)?;
+    let run = simulate_bws(&cfg, true)?;
     series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
     write_json(&dir.join("metrics.json"), &run.to_json())?;
     if !args.no_plots {

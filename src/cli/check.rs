@@ -25,8 +25,17 @@ fn get<'a>(doc: &'a toml::Table, key: &str, path: &Path) -> Result<&'a toml::Val
         .ok_or_else(|| UsageError(format!("{}: missing `{key}`", path.display())))
 }
 
-/// Check one file; Ok(true) if within tolerance.
-fn check_one(path: &Path) -> Result<bool> {
+/// A `best.toml` read and validated, ready to re-evaluate.
+struct Stored {
+    path: PathBuf,
+    study: Study,
+    values: Vec<f64>,
+    objectives: Vec<f64>,
+    tolerance: f64,
+}
+
+/// Read and validate one file (bad input is a [`UsageError`] or a study error: exit 2).
+fn load(path: &Path) -> Result<Stored> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
     let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
@@ -40,7 +49,15 @@ fn check_one(path: &Path) -> Result<bool> {
         .unwrap_or("study.toml");
     let tolerance = get(&doc, "tolerance", path)?
         .as_float()
+        .or_else(|| doc["tolerance"].as_integer().map(|i| i as f64))
         .ok_or_else(|| UsageError(format!("{}: `tolerance` is not a number", path.display())))?;
+    if !(tolerance >= 0.0 && tolerance.is_finite()) {
+        return Err(UsageError(format!(
+            "{}: key `tolerance` = {tolerance}; allowed: a finite number >= 0",
+            path.display()
+        ))
+        .into());
+    }
     let study = Study::from_text(Path::new(study_file), study_text)?;
     let stored_hash = get(&doc, "study_hash", path)?.as_str().unwrap_or("");
     if stored_hash != study.hash {
@@ -58,25 +75,66 @@ fn check_one(path: &Path) -> Result<bool> {
         let v = params
             .get(&p.key)
             .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)));
-        values.push(v.ok_or_else(|| {
+        let v = v.ok_or_else(|| {
             UsageError(format!(
                 "{}: parameters: missing number `{}`",
                 path.display(),
                 p.key
             ))
-        })?);
+        })?;
+        if !(v >= p.lower && v <= p.upper) {
+            return Err(UsageError(format!(
+                "{}: key `parameters.{}` = {v} is outside the study's bounds; allowed: [{}, {}]",
+                path.display(),
+                p.key,
+                p.lower,
+                p.upper
+            ))
+            .into());
+        }
+        values.push(v);
     }
     let objectives = get(&doc, "objectives", path)?
         .as_table()
         .ok_or_else(|| UsageError(format!("{}: `objectives` is not a table", path.display())))?;
+    // Every stored objective is read before anything runs.
+    let stored = study
+        .objectives
+        .iter()
+        .map(|o| {
+            objectives
+                .get(&o.name)
+                .and_then(|v| v.as_float())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    UsageError(format!(
+                        "{}: objectives: missing finite number `{}`",
+                        path.display(),
+                        o.name
+                    ))
+                })
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
+    Ok(Stored {
+        path: path.to_path_buf(),
+        study,
+        values,
+        objectives: stored,
+        tolerance,
+    })
+}
+
+/// Re-evaluate one stored file; true if within tolerance.
+fn check_one(s: &Stored) -> bool {
+    let (path, study, tolerance) = (&s.path, &s.study, s.tolerance);
     let ev = Evaluator::new(
-        &study,
+        study,
         None,
         Vec::new(),
         BudgetSpec::default().start(1),
         Progress::new(false, 0),
     );
-    let r = ev.evaluate(0, &values);
+    let r = ev.evaluate(0, &s.values);
     let mut ok = r.status == "ok";
     if !ok {
         println!(
@@ -86,17 +144,12 @@ fn check_one(path: &Path) -> Result<bool> {
             r.message.clone().unwrap_or_default()
         );
     }
-    for (o, now) in study.objectives.iter().zip(&r.objectives) {
-        let stored = objectives
-            .get(&o.name)
-            .and_then(|v| v.as_float())
-            .ok_or_else(|| {
-                UsageError(format!(
-                    "{}: objectives: missing `{}`",
-                    path.display(),
-                    o.name
-                ))
-            })?;
+    for ((o, now), stored) in study
+        .objectives
+        .iter()
+        .zip(&r.objectives)
+        .zip(&s.objectives)
+    {
         let diff = (now - stored).abs();
         let pass = diff <= tolerance;
         ok &= pass;
@@ -107,14 +160,19 @@ fn check_one(path: &Path) -> Result<bool> {
             o.name
         );
     }
-    Ok(ok)
+    ok
 }
 
-/// Run `rehabtune check`.
+/// Run `rehabtune check`: every file is validated before the first is re-evaluated.
 pub fn run(a: CheckArgs) -> Result<i32> {
+    let stored = a
+        .files
+        .iter()
+        .map(|f| load(f))
+        .collect::<Result<Vec<_>>>()?;
     let mut all = true;
-    for f in &a.files {
-        all &= check_one(f)?;
+    for s in &stored {
+        all &= check_one(s);
     }
     Ok(if all { 0 } else { 1 })
 }

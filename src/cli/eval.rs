@@ -22,6 +22,13 @@ use crate::tune::{system_by_name, Study};
 
 /// Arguments of `rehabtune eval`.
 #[derive(Debug, Args)]
+#[command(
+    after_help = "With --study, --set on a study parameter must lie within its bounds \
+(exit 2 otherwise); an integer parameter is rounded to the nearest integer, as the study's \
+solvers round it, and the JSON's `parameters` report the value that ran. --objective is checked \
+against the system's metrics before the run (exit 2 for an unknown metric or a reduction that \
+does not fit)."
+)]
 pub struct EvalArgs {
     /// `gait`, `bws` or `synthetic` (not needed with `--study`).
     #[arg(long)]
@@ -87,10 +94,21 @@ pub fn run(a: EvalArgs) -> Result<i32> {
                 .ok_or_else(|| UsageError(format!("--set {s}: expected dotted.key=value")))?;
             match study.space.params.iter().position(|p| p.key == k.trim()) {
                 Some(i) => {
-                    values[i] = v
+                    let p = &study.space.params[i];
+                    let x = v
                         .trim()
                         .parse::<f64>()
                         .map_err(|_| UsageError(format!("--set {s}: not a number")))?;
+                    if !(x >= p.lower && x <= p.upper) {
+                        return Err(UsageError(format!(
+                            "--set {s}: key `{}` = {x} is outside the study's bounds; \
+                             allowed: [{}, {}]",
+                            p.key, p.lower, p.upper
+                        ))
+                        .into());
+                    }
+                    // As the solvers round it; the value that ran is reported.
+                    values[i] = p.finish(x);
                 }
                 None => {
                     base.set(s)?;
@@ -129,10 +147,17 @@ pub fn run(a: EvalArgs) -> Result<i32> {
         .iter()
         .map(|s| parse_term(s))
         .collect::<Result<Vec<_>, _>>()?;
+    let schema = system.schema();
+    for (s, t) in a.objective.iter().zip(&terms) {
+        schema
+            .check_term(system.name(), t)
+            .map_err(|e| UsageError(format!("--objective {s}: {}", e.message)))?;
+    }
     let preset = a.preset.as_deref().map(preset_value);
     let base = system.base(preset.as_ref()).map_err(UsageError)?;
     let origin = Origin::Preset(a.preset.clone().unwrap_or_else(|| "defaults".into()));
     let config = a.config.build(&base, origin)?;
+    system.preflight(&config).map_err(UsageError)?;
     let t0 = std::time::Instant::now();
     let metrics = system.run(&config)?;
     let mut out = json!({"system": system.name(), "metrics": metrics, "wall_time": t0.elapsed().as_secs_f64()});

@@ -129,7 +129,6 @@ pub fn summary(run: &FullRun) -> String {
 /// `rehabtune simulate full`.
 pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
     let cfg = full_config(args.condition, args.no_position_control, &args.config)?;
-    let run = full::simulate(&cfg, true)?;
     let dir = args.out.clone().unwrap_or_else(|| {
         let pc = if cfg.bws.position_control.enabled {
             ""
@@ -138,6 +137,16 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
         };
         PathBuf::from(format!("results/runs/full-c{}{pc}", args.condition))
     });
+    super::study::check_out(&dir)?;
+    let gait_bytes = crate::gait::recorded_bytes(&cfg.gait);
+    let bws_bytes =
+        crate::bws::recorded_bytes(&cfg.bws, cfg.bws.scenario.pretension + cfg.gait.duration);
+    crate::core::memory::fits(
+        "the recorded time series",
+        gait_bytes.saturating_add(bws_bytes),
+    )
+    .map_err(super::study::UsageError)?;
+    let run = full::simulate(&cfg, true)?;
     write_outputs(&dir, &run)?;
     if !args.no_plots {
         // the stacked figure here, each system's own in its subfolder

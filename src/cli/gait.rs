@@ -48,11 +48,14 @@ pub fn gait_config(
 /// Run `simulate gait`.
 pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
     let cfg = gait_config(args.condition, args.spasm, &args.config)?;
-    let run = gait::simulate(&cfg.gait, true)?;
     let out = args.out.clone().unwrap_or_else(|| {
         let spasm = if args.spasm { "-spasm" } else { "" };
         PathBuf::from(format!("results/runs/gait-c{}{spasm}", args.condition))
     });
+    super::study::check_out(&out)?;
+    crate::core::memory::fits("the recorded time series", gait::recorded_bytes(&cfg.gait))
+        .map_err(super::study::UsageError)?;
+    let run = gait::simulate(&cfg.gait, true)?;
     write_outputs(&out, &run)?;
     if !args.no_plots {
         // The tables are written; a figure that cannot be drawn is a warning, not a failed run.

@@ -122,6 +122,7 @@ pub fn main() -> i32 {
             let code = if e.downcast_ref::<ConfigError>().is_some()
                 || e.downcast_ref::<crate::tune::StudyError>().is_some()
                 || e.downcast_ref::<study::UsageError>().is_some()
+                || e.downcast_ref::<crate::bws::CsvError>().is_some()
             {
                 2
             } else {

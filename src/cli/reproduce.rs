@@ -23,6 +23,7 @@ pub struct ReproduceArgs {
 /// Run `reproduce`; exit 0 only if every claim passes.
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     let t0 = Instant::now();
+    super::study::check_out(&args.out)?;
     let experiments = reproduce::experiments();
     let outcomes = reproduce::run_all(&experiments, true)?;
     for (e, o) in experiments.iter().zip(&outcomes) {
@@ -90,7 +91,7 @@ fn write_summary(
         &dir.join("summary.json"),
         &summary_json(experiments, outcomes, claims),
     )?;
-    std::fs::write(dir.join("summary.md"), summary_markdown(claims))?;
+    crate::output::write_text(&dir.join("summary.md"), &summary_markdown(claims))?;
     Ok(())
 }
 

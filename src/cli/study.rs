@@ -43,6 +43,24 @@ pub struct StudyArgs {
     pub no_sensitivity: bool,
 }
 
+/// Refuse an output folder that exists as something other than a folder.
+pub fn check_out(out: &Path) -> Result<(), UsageError> {
+    if out.exists() && !out.is_dir() {
+        return Err(UsageError(format!(
+            "--out {}: exists and is not a folder",
+            out.display()
+        )));
+    }
+    if let Some(file) = out.ancestors().skip(1).find(|p| p.is_file()) {
+        return Err(UsageError(format!(
+            "--out {}: {} is a file, not a folder",
+            out.display(),
+            file.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Parse `K/N` with 1 ≤ K ≤ N.
 pub fn parse_shard(s: &str) -> Result<(u32, u32), UsageError> {
     let bad = || {
@@ -59,10 +77,16 @@ pub fn parse_shard(s: &str) -> Result<(u32, u32), UsageError> {
     Ok((k, n))
 }
 
-/// A rayon pool of `threads` workers (default: all cores).
+/// The most worker threads `--threads` may ask for.
+pub const MAX_THREADS: usize = 256;
+
+/// A rayon pool of `threads` workers (default: all cores), 1 to [`MAX_THREADS`].
 pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(UsageError("--threads must be at least 1".into()).into());
+    if let Some(n) = threads.filter(|n| *n == 0 || *n > MAX_THREADS) {
+        return Err(UsageError(format!(
+            "--threads {n}: allowed: an integer in [1, {MAX_THREADS}]"
+        ))
+        .into());
     }
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
@@ -93,6 +117,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         };
         Path::new("results/studies").join(name)
     });
+    check_out(&out)?;
+    // Everything that can be refused is refused before the log is created.
+    let pool = pool(a.threads)?;
     let log_path = out.join(LOG_FILE);
     let header = Header {
         format: log::FORMAT.into(),
@@ -129,7 +156,6 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     let resumed = cache.len();
     let budget = study.budget.start(u64::MAX);
     let progress = Progress::new(!a.quiet, solver::planned(&study, shard));
-    let pool = pool(a.threads)?;
     let ev = Evaluator::new(&study, Some(writer), cache, budget, progress);
     let stop = pool.install(|| solver::run(&ev, shard))?;
     let records = ev.finish();

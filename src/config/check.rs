@@ -66,6 +66,9 @@ pub struct Violation {
     pub value: String,
     /// What is allowed, in words or as a range.
     pub allowed: String,
+    /// Other keys that decide the check jointly with `key` (full key, value), e.g. the duration
+    /// and the time step of a step limit: the error blames whichever of them was set last.
+    pub related: Vec<(String, String)>,
 }
 
 /// Collects violations while walking the configuration tree.
@@ -100,6 +103,7 @@ impl Checker {
                 key: self.key(field),
                 value: format!("{value}"),
                 allowed: range.to_string(),
+                related: Vec::new(),
             });
         }
     }
@@ -116,6 +120,7 @@ impl Checker {
                 key: self.key(field),
                 value: value.to_string(),
                 allowed,
+                related: Vec::new(),
             });
         }
     }
@@ -127,8 +132,31 @@ impl Checker {
                 key: self.key(field),
                 value: value.to_string(),
                 allowed: allowed.to_string(),
+                related: Vec::new(),
             });
         }
+    }
+
+    /// Refuse unless `ok`, for a check that several fields decide together (`fields`: (field,
+    /// value), relative to the current scope, or absolute with a leading `/`). The error names
+    /// whichever field a layer set last (see [`super::Layers::build`]).
+    pub fn joint(&mut self, fields: &[(&str, f64)], ok: bool, allowed: &str) {
+        if ok || fields.is_empty() {
+            return;
+        }
+        let key = |f: &str| match f.strip_prefix('/') {
+            Some(abs) => abs.to_string(),
+            None => self.key(f),
+        };
+        self.violations.push(Violation {
+            key: key(fields[0].0),
+            value: fields[0].1.to_string(),
+            allowed: allowed.to_string(),
+            related: fields[1..]
+                .iter()
+                .map(|(f, v)| (key(f), v.to_string()))
+                .collect(),
+        });
     }
 }
 

@@ -192,16 +192,39 @@ impl Layers {
         Ok(self)
     }
 
+    /// Index in `set_by` of the layer that set `key` last.
+    fn last_set(&self, key: &str) -> Option<usize> {
+        self.set_by.iter().rposition(|(k, _)| {
+            k == key || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+        })
+    }
+
     /// Where the value at `key` came from.
     pub fn origin_of(&self, key: &str) -> Origin {
-        self.set_by
-            .iter()
-            .rev()
-            .find(|(k, _)| {
-                k == key || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
-            })
-            .map(|(_, o)| o.clone())
+        self.last_set(key)
+            .map(|i| self.set_by[i].1.clone())
             .unwrap_or_else(|| self.base_origin.clone())
+    }
+
+    /// A violation decided by several keys blames the one a layer set last (the others are
+    /// named in its allowed range with their values).
+    fn attribute(&self, mut v: Violation) -> Violation {
+        if v.related.is_empty() {
+            return v;
+        }
+        let mut all = vec![(v.key.clone(), v.value.clone())];
+        all.append(&mut v.related);
+        let blamed = (0..all.len())
+            .max_by_key(|&i| self.last_set(&all[i].0).map(|n| n + 1).unwrap_or(0))
+            .unwrap_or(0);
+        let (key, value) = all.remove(blamed);
+        let others: Vec<String> = all.iter().map(|(k, x)| format!("{k} = {x}")).collect();
+        Violation {
+            key,
+            value,
+            allowed: format!("{} (with {})", v.allowed, others.join(", ")),
+            related: all,
+        }
     }
 
     /// Deserialise and validate.
@@ -231,6 +254,7 @@ impl Layers {
             Err(ConfigError::OutOfRange(
                 violations
                     .into_iter()
+                    .map(|v| self.attribute(v))
                     .map(|v| (self.origin_of(&v.key), v))
                     .collect(),
             ))

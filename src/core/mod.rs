@@ -7,6 +7,7 @@
 //! [`run`] detects a non-finite state and reports divergence instead of propagating NaN.
 
 mod interp;
+pub mod memory;
 mod rk4;
 mod run;
 

@@ -581,7 +581,14 @@ impl Condition {
     }
 }
 
-fn check_fourier(c: &mut Checker, f: &FourierDeg) {
+fn check_fourier(c: &mut Checker, f: &FourierDeg, used: bool) {
+    // A constant y_d has no range: its RRMSE (G20) divides by max y_d − min y_d = 0.
+    c.require(
+        "a",
+        !used || f.a.iter().chain(f.b.iter()).any(|v| *v != 0.0),
+        format!("{:?}", f.a),
+        "a trajectory that varies: some a_k or b_k not 0 (the RRMSE divides by its range)",
+    );
     c.require(
         "b",
         f.a.len() == f.b.len(),
@@ -603,11 +610,10 @@ impl Validate for GaitConfig {
         c.range("duration", self.duration, Range::POSITIVE);
         c.range("dt", self.dt, Range::OpenClosed(0.0, 0.005));
         if self.dt > 0.0 && self.duration > 0.0 {
-            c.require(
-                "dt",
+            c.joint(
+                &[("duration", self.duration), ("dt", self.dt)],
                 self.duration / self.dt <= 1e8,
-                self.dt,
-                "at most 1e8 steps over the duration",
+                "at most 1e8 steps: duration / dt <= 1e8",
             );
         }
         c.range("desired_period", self.desired_period, Range::POSITIVE);
@@ -675,8 +681,11 @@ impl Validate for GaitConfig {
         }
         c.scope("desired", |c| {
             c.scope("fourier", |c| {
-                c.scope("hip", |c| check_fourier(c, &self.desired.fourier.hip));
-                c.scope("knee", |c| check_fourier(c, &self.desired.fourier.knee));
+                let used = self.desired.source == DesiredSource::Fourier;
+                c.scope("hip", |c| check_fourier(c, &self.desired.fourier.hip, used));
+                c.scope("knee", |c| {
+                    check_fourier(c, &self.desired.fourier.knee, used)
+                });
             });
             c.int("csv_order", self.desired.csv_order as i64, 1, Some(40));
         });

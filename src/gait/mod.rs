@@ -43,3 +43,10 @@ pub fn desired_trajectories(cfg: &DesiredConfig) -> anyhow::Result<[Fourier; 2]>
         }
     }
 }
+
+/// Bytes of the time series a recorded run keeps ([`TimeSeries`]: 16 columns of f64, one row
+/// per step, t = 0 included), for the memory bound of [`crate::core::memory`].
+pub fn recorded_bytes(cfg: &GaitConfig) -> u64 {
+    let rows = (cfg.duration / cfg.dt).round() + 1.0;
+    (rows * 16.0 * 8.0) as u64
+}

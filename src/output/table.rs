@@ -70,9 +70,17 @@ impl Table {
                     c.len()
                 );
                 let name = pl::PlSmallStr::from(name.as_str());
+                // A figure that could not be computed (NaN, infinity) is written as null.
+                let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+                let nulls = |v: Vec<Option<f64>>| -> Vec<Option<f64>> {
+                    v.into_iter().map(|x| x.filter(|x| x.is_finite())).collect()
+                };
                 Ok(match c {
-                    Column::F64(v) => pl::Column::new(name, v),
-                    Column::OptF64(v) => pl::Column::new(name, v),
+                    Column::F64(v) if finite(v) => pl::Column::new(name, v),
+                    Column::F64(v) => {
+                        pl::Column::new(name, nulls(v.iter().copied().map(Some).collect()))
+                    }
+                    Column::OptF64(v) => pl::Column::new(name, nulls(v.clone())),
                     Column::I64(v) => pl::Column::new(name, v),
                     Column::Str(v) => pl::Column::new(name, v),
                 })
@@ -81,31 +89,26 @@ impl Table {
         Ok(pl::DataFrame::new(height, cols)?)
     }
 
-    /// Write as Parquet, creating parent folders.
+    /// Write as Parquet atomically ([`super::write_atomic`]), creating parent folders.
     pub fn write_parquet(&self, path: &Path) -> anyhow::Result<()> {
         let mut df = self.frame()?;
-        let file = create(path)?;
-        pl::ParquetWriter::new(file)
-            .finish(&mut df)
-            .with_context(|| format!("writing {}", path.display()))?;
-        Ok(())
+        super::write_atomic(path, |file| {
+            pl::ParquetWriter::new(file)
+                .finish(&mut df)
+                .with_context(|| format!("writing {}", path.display()))?;
+            Ok(())
+        })
     }
 
-    /// Write as CSV with a header row, creating parent folders.
+    /// Write as CSV with a header row atomically, creating parent folders.
     pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
         use pl::SerWriter;
         let mut df = self.frame()?;
-        let file = create(path)?;
-        pl::CsvWriter::new(file)
-            .finish(&mut df)
-            .with_context(|| format!("writing {}", path.display()))?;
-        Ok(())
+        super::write_atomic(path, |file| {
+            pl::CsvWriter::new(file)
+                .finish(&mut df)
+                .with_context(|| format!("writing {}", path.display()))?;
+            Ok(())
+        })
     }
-}
-
-fn create(path: &Path) -> anyhow::Result<std::fs::File> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))
 }

@@ -15,6 +15,11 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
+/// The most evaluations one study may plan: a larger grid, sample or budget is refused before
+/// anything is allocated (a study keeps every record in memory and in its log). Larger searches
+/// are split into several studies.
+pub const MAX_EVALUATIONS: u64 = 1_000_000;
+
 /// The `[budget]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -32,10 +37,10 @@ impl BudgetSpec {
     pub fn check(&self) -> Vec<(&'static str, String)> {
         let mut e = Vec::new();
         if let Some(m) = self.max_evaluations {
-            if m < 1 {
+            if m < 1 || m as u64 > MAX_EVALUATIONS {
                 e.push((
                     "max_evaluations",
-                    format!("max_evaluations = {m}; allowed: an integer >= 1"),
+                    format!("max_evaluations = {m}; allowed: an integer in [1, {MAX_EVALUATIONS}]"),
                 ));
             }
         }

@@ -25,6 +25,7 @@ pub mod log;
 pub mod objective;
 pub mod population;
 pub mod report;
+pub mod schema;
 pub mod sensitivity;
 pub mod solver;
 pub mod space;

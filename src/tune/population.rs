@@ -26,6 +26,10 @@ use crate::config::Config;
 /// The normative data of the project (CC BY-SA 4.0, attribution in the file header).
 pub const NORMATIVE_CSV: &str = include_str!("../../data/gait_normative.csv");
 
+/// The most patients (sampled patients × cases) a population may have: every evaluation runs
+/// each of them.
+pub const MAX_PATIENTS: u64 = 10_000;
+
 /// How patients are aggregated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -111,10 +115,13 @@ impl PopulationSpec {
     /// Problems, as (field, message).
     pub fn check(&self) -> Vec<(String, String)> {
         let mut e = Vec::new();
-        if self.size < 1 {
+        if self.size < 1 || self.size as u64 > MAX_PATIENTS {
             e.push((
                 "size".into(),
-                format!("need at least one patient, got {}", self.size),
+                format!(
+                    "size = {}; allowed: an integer in [1, {MAX_PATIENTS}]",
+                    self.size
+                ),
             ));
         }
         if let Some(a) = self.alpha {

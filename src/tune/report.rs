@@ -141,7 +141,7 @@ pub fn write(
     let best = best(records);
     let best_path = out.join("best.toml");
     match best {
-        Some(b) => std::fs::write(&best_path, best_toml(study, b))?,
+        Some(b) => crate::output::write_text(&best_path, &best_toml(study, b))?,
         None => {
             let _ = std::fs::remove_file(&best_path);
         }

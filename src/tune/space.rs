@@ -74,11 +74,30 @@ impl Parameter {
                 format!("a log-scale parameter needs lower > 0, got {}", self.lower),
             ));
         }
+        if self.kind == Kind::Integer
+            && self.lower.is_finite()
+            && self.upper.is_finite()
+            && self.lower.ceil() > self.upper.floor()
+        {
+            e.push((
+                "lower",
+                format!(
+                    "an integer parameter needs an integer within [{}, {}]; there is none",
+                    self.lower, self.upper
+                ),
+            ));
+        }
+        let max = super::budget::MAX_EVALUATIONS;
         if let Some(p) = self.points {
             if p < 1 {
                 e.push((
                     "points",
                     format!("the grid is empty: points = {p}, need at least 1"),
+                ));
+            } else if p as u64 > max {
+                e.push((
+                    "points",
+                    format!("points = {p}; the limit is {max} evaluations per study"),
                 ));
             }
         }
@@ -125,7 +144,9 @@ impl Parameter {
         u.clamp(0.0, 1.0)
     }
 
-    fn finish(&self, v: f64) -> f64 {
+    /// The value as the solvers run it: clamped to the bounds, an integer parameter rounded to
+    /// the nearest integer within them.
+    pub fn finish(&self, v: f64) -> f64 {
         let v = v.clamp(self.lower, self.upper);
         match self.kind {
             Kind::Real => v,
@@ -201,6 +222,14 @@ impl Space {
             .iter()
             .map(|p| p.unit(p.start_value()))
             .collect()
+    }
+
+    /// Number of points of the full-factorial grid (saturating; `None` if a parameter has no
+    /// grid), without building it.
+    pub fn grid_size(&self) -> Option<u64> {
+        self.params.iter().try_fold(1u64, |n, p| {
+            p.grid().map(|g| n.saturating_mul(g.len() as u64))
+        })
     }
 
     /// The full-factorial grid in value space, last parameter fastest.

@@ -37,11 +37,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::budget::BudgetSpec;
+use super::budget::{BudgetSpec, MAX_EVALUATIONS};
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
+use super::schema::check_study;
 use super::space::{Parameter, Space};
-use super::system::{system_by_name, system_names, System};
+use super::system::{reads_key, system_by_name, system_names, System};
 use crate::config::{Config, Layers, Origin};
 
 /// A refused study file.
@@ -271,14 +272,38 @@ impl Study {
         );
         let mut base = Layers::new(&base_config, Origin::Preset(preset_name));
         if let Some(cfg) = &file.config {
+            let sections: Vec<&str> = system
+                .keys()
+                .iter()
+                .filter_map(|k| k.split('.').next())
+                .collect();
+            if let Some(k) = cfg.keys().find(|k| !sections.contains(&k.as_str())) {
+                return Err(StudyError {
+                    file: path.to_path_buf(),
+                    line: text
+                        .lines()
+                        .position(|l| l.trim_start().starts_with(k.as_str()))
+                        .map(|n| n + 1),
+                    key: Some(format!("config.{k}")),
+                    message: format!(
+                        "the {} system reads no `{k}.*` keys (its keys: {})",
+                        system.name(),
+                        system.keys().join(", ")
+                    ),
+                });
+            }
             base.table(cfg, Origin::File(path.to_path_buf()));
         }
-        let base_built = base.build().map_err(|e| StudyError {
-            file: path.to_path_buf(),
-            line: None,
-            key: Some("config".into()),
-            message: e.to_string(),
-        })?;
+        let base_built = base
+            .build()
+            .map_err(|e| e.to_string())
+            .and_then(|c| system.preflight(&c).map(|()| c))
+            .map_err(|message| StudyError {
+                file: path.to_path_buf(),
+                line: None,
+                key: Some("config".into()),
+                message,
+            })?;
 
         // Parameters.
         if file.parameter.is_empty() {
@@ -309,8 +334,27 @@ impl Study {
                     format!("`{}` is given twice", p.key),
                 ));
             }
+            if !reads_key(system.keys(), &p.key) {
+                return Err(err(
+                    "parameter",
+                    i,
+                    "key",
+                    format!("parameter[{i}].key"),
+                    format!(
+                        "`{}` is not read by the {} system (its keys: {})",
+                        p.key,
+                        system.name(),
+                        system.keys().join(", ")
+                    ),
+                ));
+            }
+            // The bounds, the start and the grid values; a long grid's values all lie within
+            // the bounds, which are checked.
             let mut values = vec![p.lower, p.upper, p.start_value()];
-            values.extend(p.grid().unwrap_or_default());
+            let grid = p.grid().unwrap_or_default();
+            if grid.len() <= 1000 {
+                values.extend(grid);
+            }
             for v in values {
                 let v = p.value(p.unit(v));
                 let mut l = base.clone();
@@ -319,7 +363,9 @@ impl Study {
                     p.toml(v),
                     Origin::Preset(format!("study parameter {} = {v}", p.key)),
                 )
-                .and_then(|l| l.build().map(|_| ()))
+                .and_then(|l| l.build())
+                .map_err(|e| e.to_string())
+                .and_then(|c| system.preflight(&c))
                 .map_err(|e| {
                     err(
                         "parameter",
@@ -335,9 +381,38 @@ impl Study {
             params: file.parameter.clone(),
         };
         if file.solver.name == "grid" {
-            space
-                .grid()
-                .map_err(|(i, m)| err("parameter", i, "key", format!("parameter[{i}]"), m))?;
+            if let Some(i) = space.params.iter().position(|p| p.grid().is_none()) {
+                return Err(err(
+                    "parameter",
+                    i,
+                    "key",
+                    format!("parameter[{i}]"),
+                    "a grid study needs `points` or `values` for every parameter".into(),
+                ));
+            }
+        }
+        // The plan must fit before anything is allocated.
+        let planned = match file.solver.name.as_str() {
+            "grid" => space.grid_size(),
+            "random" | "lhs" => file.solver.samples.map(|n| n.max(0) as u64),
+            _ => None,
+        };
+        if let Some(n) = planned.filter(|n| *n > MAX_EVALUATIONS) {
+            let (table, key, full) = if file.solver.name == "grid" {
+                ("", "", "parameter".to_string())
+            } else {
+                ("solver", "samples", "solver.samples".to_string())
+            };
+            return Err(err(
+                table,
+                0,
+                key,
+                full,
+                format!(
+                    "the plan has {n} points; the limit is {MAX_EVALUATIONS} evaluations per study \
+                     (split the search into several studies)"
+                ),
+            ));
         }
 
         // Objectives and constraints.
@@ -380,6 +455,13 @@ impl Study {
         if local && file.objective.len() == 2 {
             return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", file.solver.name)));
         }
+        check_study(
+            system.name(),
+            &system.schema(),
+            &file.objective,
+            &file.constraint,
+        )
+        .map_err(|e| err(e.table, e.occurrence, e.field, e.key, e.message))?;
         for (i, c) in file.constraint.iter().enumerate() {
             if c.max.is_none() && c.min.is_none() {
                 return Err(err(
@@ -492,6 +574,37 @@ impl Study {
         if let Some(pop) = &file.population {
             if let Some((k, m)) = pop.check().into_iter().next() {
                 return Err(err("population", 0, &k, format!("population.{k}"), m));
+            }
+            for (k, v) in pop.vary.iter().enumerate() {
+                if !reads_key(system.keys(), &v.key) {
+                    return Err(err(
+                        "population.vary",
+                        k,
+                        "key",
+                        format!("population.vary[{k}].key"),
+                        format!(
+                            "`{}` is not read by the {} system (its keys: {})",
+                            v.key,
+                            system.name(),
+                            system.keys().join(", ")
+                        ),
+                    ));
+                }
+            }
+            let n = (pop.size.max(1) as u64).saturating_mul(pop.case.len().max(1) as u64);
+            if n > super::population::MAX_PATIENTS {
+                return Err(err(
+                    "population",
+                    0,
+                    "size",
+                    "population.size".into(),
+                    format!(
+                        "{} patients x {} cases = {n} runs per evaluation; the limit is {}",
+                        pop.size,
+                        pop.case.len(),
+                        super::population::MAX_PATIENTS
+                    ),
+                ));
             }
             patients = pop
                 .sample(&base_built, seed)

@@ -11,6 +11,7 @@
 use anyhow::Result;
 use serde_json::{json, Value};
 
+use super::schema::{self, Schema};
 use crate::config::Config;
 
 /// Named metrics of one run, as the system's `metrics.json` object.
@@ -28,6 +29,30 @@ pub trait System: Send + Sync {
     /// Run one validated configuration. `Err` is a failed run (recorded as `failed`); a run that
     /// diverges returns metrics with `status = "diverged"`.
     fn run(&self, config: &Config) -> Result<Metrics>;
+
+    /// The names and shapes of the metrics [`System::run`] produces (tested against them).
+    fn schema(&self) -> Schema;
+
+    /// The configuration keys the system reads: dotted prefixes (`gait.`) or whole keys. A study
+    /// parameter on any other key would have no effect and is refused.
+    fn keys(&self) -> &'static [&'static str];
+
+    /// Checks of a valid configuration that need more than its values: reading a CSV motion and
+    /// bounding the run's length, the memory its recorded series take. `Err` is bad input.
+    fn preflight(&self, _config: &Config) -> std::result::Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Does `key` belong to a system reading `keys`?
+pub fn reads_key(keys: &[&str], key: &str) -> bool {
+    keys.iter().any(|k| {
+        if let Some(prefix) = k.strip_suffix('.') {
+            key == prefix || key.starts_with(k)
+        } else {
+            key == *k
+        }
+    })
 }
 
 /// The system registered under `name`, if any.
@@ -47,7 +72,7 @@ pub fn system_names() -> Vec<&'static str> {
 
 /// Adapters of the real models.
 mod adapters {
-    use super::{Metrics, System};
+    use super::{schema, Metrics, Schema, System};
     use crate::config::Config;
 
     pub const NAMES: &[&str] = &["gait", "bws", "full"];
@@ -79,6 +104,22 @@ mod adapters {
 
         fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
             Ok(crate::full::simulate(config, false)?.metrics_json())
+        }
+
+        fn schema(&self) -> Schema {
+            schema::full()
+        }
+
+        fn keys(&self) -> &'static [&'static str] {
+            &["gait.", "bws.", "full."]
+        }
+
+        fn preflight(&self, config: &Config) -> Result<(), String> {
+            // The coupling always records the gait's time series.
+            crate::core::memory::fits(
+                "the full system's recorded gait series",
+                crate::gait::recorded_bytes(&config.gait),
+            )
         }
     }
 
@@ -116,6 +157,20 @@ mod adapters {
         fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
             Ok(crate::bws::simulate(&config.bws, false)?.to_json())
         }
+
+        fn schema(&self) -> Schema {
+            schema::bws()
+        }
+
+        fn keys(&self) -> &'static [&'static str] {
+            &["bws."]
+        }
+
+        fn preflight(&self, config: &Config) -> Result<(), String> {
+            crate::bws::scenario::Scenario::new(&config.bws)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }
     }
 
     /// The gait-trajectory adaptation system [G]; preset = condition 1, 2 or 3. Metrics: its
@@ -143,6 +198,14 @@ mod adapters {
 
         fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
             Ok(crate::gait::simulate(&config.gait, false)?.metrics_json())
+        }
+
+        fn schema(&self) -> Schema {
+            schema::gait()
+        }
+
+        fn keys(&self) -> &'static [&'static str] {
+            &["gait."]
         }
     }
 }
@@ -212,5 +275,17 @@ impl System for Synthetic {
             "err": err,
             "q_final": q[0],
         }))
+    }
+
+    fn schema(&self) -> Schema {
+        schema::synthetic()
+    }
+
+    fn keys(&self) -> &'static [&'static str] {
+        &[
+            "gait.waveform.gains.hip.k_s",
+            "gait.waveform.gains.knee.k_s",
+            "gait.period.n_win",
+        ]
     }
 }

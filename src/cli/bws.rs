@@ -113,7 +113,10 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
     // Reads a CSV motion (refusing one too long for the plant step) and bounds the recording.
     let scenario = crate::bws::scenario::Scenario::new(&cfg)?;
     crate::core::memory::fits(
-        "the recorded time series",
+        &format!(
+            "recording {} s of the scenario at bws.control.plant_step = {} s",
+            scenario.duration, cfg.control.plant_step
+        ),
         crate::bws::recorded_bytes(&cfg, scenario.duration),
     )
     .map_err(super::study::UsageError)?;

@@ -142,7 +142,10 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
     let bws_bytes =
         crate::bws::recorded_bytes(&cfg.bws, cfg.bws.scenario.pretension + cfg.gait.duration);
     crate::core::memory::fits(
-        "the recorded time series",
+        &format!(
+            "recording gait.duration = {} s at gait.dt = {} s with the BWS",
+            cfg.gait.duration, cfg.gait.dt
+        ),
         gait_bytes.saturating_add(bws_bytes),
     )
     .map_err(super::study::UsageError)?;

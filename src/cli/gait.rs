@@ -53,8 +53,14 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         PathBuf::from(format!("results/runs/gait-c{}{spasm}", args.condition))
     });
     super::study::check_out(&out)?;
-    crate::core::memory::fits("the recorded time series", gait::recorded_bytes(&cfg.gait))
-        .map_err(super::study::UsageError)?;
+    crate::core::memory::fits(
+        &format!(
+            "recording gait.duration = {} s at gait.dt = {} s",
+            cfg.gait.duration, cfg.gait.dt
+        ),
+        gait::recorded_bytes(&cfg.gait),
+    )
+    .map_err(super::study::UsageError)?;
     let run = gait::simulate(&cfg.gait, true)?;
     write_outputs(&out, &run)?;
     if !args.no_plots {

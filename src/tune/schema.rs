@@ -458,30 +458,28 @@ pub fn bws() -> Schema {
     .group("saturation", &["cylinder", "winch", "gantry"])
 }
 
-/// The metrics of the coupling of the full system (`CouplingMetrics`).
-fn coupling() -> Schema {
-    use Shape::*;
-    Schema::new(&[
-        ("stride_length", Scalar),
-        ("pelvis_mean", Scalar),
-        ("pelvis_peak_to_peak", Scalar),
-        ("pelvis_peak_to_peak_last_cycle", Scalar),
-        ("pelvis_bumps_last_cycle", Scalar),
-        ("stance_changes_per_cycle", Scalar),
-        ("speed_mean", Scalar),
-        ("speed_min", Scalar),
-        ("speed_max", Scalar),
-        ("cycles", Scalar),
-        ("gait_start", Scalar),
-    ])
-}
-
-/// The metrics of the full system: `gait.*`, `bws.*`, `coupling.*`.
+/// The metrics of the full system: `gait.*`, `bws.*`, and `coupling.*` (`CouplingMetrics`, all
+/// numbers).
 pub fn full() -> Schema {
     Schema::new(&[("status", Shape::Label)])
         .nest("gait", gait())
         .nest("bws", bws())
-        .nest("coupling", coupling())
+        .group(
+            "coupling",
+            &[
+                "stride_length",
+                "pelvis_mean",
+                "pelvis_peak_to_peak",
+                "pelvis_peak_to_peak_last_cycle",
+                "pelvis_bumps_last_cycle",
+                "stance_changes_per_cycle",
+                "speed_mean",
+                "speed_min",
+                "speed_max",
+                "cycles",
+                "gait_start",
+            ],
+        )
 }
 
 /// The metrics of the synthetic test system (a run that does not diverge).

@@ -117,7 +117,10 @@ mod adapters {
         fn preflight(&self, config: &Config) -> Result<(), String> {
             // The coupling always records the gait's time series.
             crate::core::memory::fits(
-                "the full system's recorded gait series",
+                &format!(
+                    "the full system's recorded gait series (gait.duration = {} s, gait.dt = {} s)",
+                    config.gait.duration, config.gait.dt
+                ),
                 crate::gait::recorded_bytes(&config.gait),
             )
         }

@@ -1,0 +1,855 @@
+//! Bad input never runs, never crashes, never leaves a mess (issue 12): one table per interface
+//! (study file, configuration and `--set`, CSV motion, command line, damaged study folder,
+//! `eval`, `check`) of inputs and the expected exit status and message fragments. A new
+//! interface joins as a new table here. Every refused case must also leave no output folder
+//! and print no panic.
+//!
+//! And the schema test: every system runs once, and the metrics it produces are exactly its
+//! declared schema, so the validation of objectives cannot drift from the models.
+
+mod tune_common;
+
+use std::path::{Path, PathBuf};
+
+use rehabtune::tune::schema::{Schema, Shape};
+use tune_common::*;
+
+/// One row of a table: a name, the input, the expected exit status and message fragments.
+struct Case {
+    name: &'static str,
+    input: String,
+    code: i32,
+    expect: &'static [&'static str],
+}
+
+fn case(name: &'static str, input: impl Into<String>, expect: &'static [&'static str]) -> Case {
+    Case {
+        name,
+        input: input.into(),
+        code: 2,
+        expect,
+    }
+}
+
+/// Run the binary with `args`; check the status, the fragments (in stderr), no panic and that
+/// `out` (if any) was not created.
+fn expect(c: &Case, args: &[String], out: Option<&Path>) {
+    let o = bin()
+        .args(args)
+        .env("REHABTUNE_PROGRESS_SECS", "0")
+        .output()
+        .expect("binary runs");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(c.code),
+        "{}: rehabtune {args:?}\nstdout: {}\nstderr: {err}",
+        c.name,
+        String::from_utf8_lossy(&o.stdout)
+    );
+    for e in c.expect {
+        assert!(err.contains(e), "{}: `{e}` missing from: {err}", c.name);
+    }
+    assert!(!err.contains("panicked"), "{}: {err}", c.name);
+    if let Some(out) = out {
+        assert!(
+            !out.exists(),
+            "{}: a refused run left {}",
+            c.name,
+            out.display()
+        );
+    }
+}
+
+fn s(x: &str) -> String {
+    x.to_string()
+}
+
+/// A synthetic grid study.
+fn grid() -> String {
+    synthetic(XY, "[solver]\nname = \"grid\"\n")
+}
+
+/// A synthetic grid study with `term` as its objective's term.
+fn with_term(term: &str) -> String {
+    format!(
+        "system = \"synthetic\"\n{XY}[[objective]]\nname = \"f\"\n[[objective.term]]\n{term}\n[solver]\nname = \"grid\"\n"
+    )
+}
+
+/// Six gait gains with 100 grid points each.
+fn grid_100_pow_6() -> String {
+    let mut t = String::from("system = \"gait\"\npreset = 1\n");
+    for j in ["hip", "knee"] {
+        for g in ["k_s", "k_v", "k_a"] {
+            t += &format!(
+                "[[parameter]]\nkey = \"gait.waveform.gains.{j}.{g}\"\nlower = 0.1\nupper = 1.0\npoints = 100\n"
+            );
+        }
+    }
+    t + "[[objective]]\nname = \"r\"\n[[objective.term]]\nmetric = \"rrmse_hip\"\nreduce = \"last\"\n[solver]\nname = \"grid\"\n"
+}
+
+#[test]
+fn study_files() {
+    let cases = vec![
+        // The metric schema: unknown metrics and reductions that do not fit.
+        case(
+            "unknown_metric",
+            with_term("metric = \"ff\""),
+            &["objective[0].term[0].metric", "no metric `ff`", "err"],
+        ),
+        case(
+            "mean_over_scalar",
+            with_term("metric = \"f\"\nreduce = \"mean\""),
+            &["objective[0].term[0].reduce", "per-cycle array", "is a scalar"],
+        ),
+        case(
+            "overshoot_without_target",
+            with_term("metric = \"err\"\nreduce = \"overshoot\""),
+            &["needs `target`"],
+        ),
+        case(
+            "settle_time_without_times",
+            with_term("metric = \"err\"\nreduce = \"settle_time\"\nthreshold = 0.1"),
+            &["needs `times`"],
+        ),
+        case(
+            "settle_time_times_not_array",
+            with_term(
+                "metric = \"err\"\nreduce = \"settle_time\"\nthreshold = 0.1\ntimes = \"f\"",
+            ),
+            &["objective[0].term[0].times", "not an array metric"],
+        ),
+        case(
+            "from_above_to",
+            with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = 4\nto = 2"),
+            &["objective[0].term[0].from", "from = 4 > to = 2"],
+        ),
+        case(
+            "to_zero",
+            with_term("metric = \"err\"\nreduce = \"mean\"\nto = 0"),
+            &["objective[0].term[0].to", "to = 0"],
+        ),
+        case(
+            "from_zero",
+            with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = 0"),
+            &["from = 0", ">= 1"],
+        ),
+        case(
+            "from_negative",
+            with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = -3"),
+            &["from = -3"],
+        ),
+        case(
+            "range_on_scalar",
+            with_term("metric = \"f\"\nfrom = 2"),
+            &["`from` does not apply"],
+        ),
+        case(
+            "nan_weight",
+            with_term("metric = \"f\"\nweight = nan"),
+            &["objective[0].term[0].weight", "NaN"],
+        ),
+        case(
+            "infinite_weight",
+            with_term("metric = \"f\"\nweight = inf"),
+            &["weight = inf"],
+        ),
+        case(
+            "constraint_unknown_metric",
+            format!("{}[[constraint]]\nmetric = \"estops\"\nreduce = \"count\"\nmax = 0\n", grid()),
+            &["constraint[0].metric", "no metric `estops`"],
+        ),
+        case(
+            "constraint_min_above_max",
+            format!("{}[[constraint]]\nmetric = \"f\"\nmin = 2\nmax = 1\n", grid()),
+            &["constraint[0].min", "no value satisfies"],
+        ),
+        // Parameters.
+        case(
+            "parameter_of_another_system",
+            grid().replace("gait.waveform.gains.knee.k_s", "bws.rope_force.k_p"),
+            &["parameter[1].key", "not read by the synthetic system"],
+        ),
+        case(
+            "gait_parameter_in_bws_study",
+            "system = \"bws\"\npreset = \"step\"\n[[parameter]]\nkey = \"gait.period.k_p\"\nlower = 0.1\nupper = 1\npoints = 2\n[[objective]]\nname = \"e\"\n[[objective.term]]\nmetric = \"force_error_max\"\n[solver]\nname = \"grid\"\n",
+            &["`gait.period.k_p` is not read by the bws system"],
+        ),
+        case(
+            "config_of_another_system",
+            format!("{}[config]\nbws.desired_force = 300.0\n", grid_100_pow_6()
+                .replace("points = 100", "points = 1")),
+            &["config.bws", "reads no `bws.*` keys"],
+        ),
+        case(
+            "integer_without_integer",
+            synthetic(
+                "[[parameter]]\nkey = \"gait.period.n_win\"\nlower = 1.2\nupper = 1.8\nkind = \"integer\"\npoints = 3\n",
+                "[solver]\nname = \"grid\"\n",
+            ),
+            &["parameter[0].lower", "there is none"],
+        ),
+        // Plans that cannot fit.
+        case(
+            "grid_1e9_points",
+            grid().replace("points = 10\nstart = 0.8", "points = 1000000000"),
+            &["parameter[0].points", "the limit is 1000000"],
+        ),
+        case(
+            "grid_100_pow_6",
+            grid_100_pow_6(),
+            &["the plan has 1000000000000 points", "the limit is 1000000"],
+        ),
+        case(
+            "samples_1e9",
+            synthetic(XY, "[solver]\nname = \"random\"\nsamples = 1000000000\n"),
+            &["solver.samples", "the limit is 1000000"],
+        ),
+        case(
+            "population_1e9",
+            format!("{}[population]\nsize = 1000000000\n", grid()),
+            &["population.size", "1000000000"],
+        ),
+        case(
+            "budget_1e12",
+            synthetic(XY, "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 1000000000000\n"),
+            &["budget.max_evaluations", "[1, 1000000]"],
+        ),
+        // Files a configuration names, read before the first evaluation.
+        case(
+            "missing_csv_motion",
+            "system = \"bws\"\n[config]\nbws.scenario.kind = \"csv\"\nbws.scenario.csv.path = \"/nonexistent/motion.csv\"\n[[parameter]]\nkey = \"bws.rope_force.k_p\"\nlower = 0.1\nupper = 1\npoints = 2\n[[objective]]\nname = \"e\"\n[[objective.term]]\nmetric = \"force_error_max\"\n[solver]\nname = \"grid\"\n",
+            &["/nonexistent/motion.csv", "cannot read"],
+        ),
+        // Folded in from the former tune_bad_files.rs.
+        case(
+            "unknown_solver",
+            grid().replace("name = \"grid\"", "name = \"gradient-descent\""),
+            &["solver.name", "unknown solver `gradient-descent`", "nelder-mead"],
+        ),
+        case(
+            "unknown_key",
+            grid().replace("points = 10\nstart = 0.8", "points = 10\nstep = 0.8"),
+            &["unknown field `step`"],
+        ),
+        case(
+            "unknown_config_key",
+            grid().replace("gait.waveform.gains.hip.k_s", "gait.waveform.gains.hip.k_x"),
+            &["gait.waveform.gains.hip.k_x", "not read by the synthetic system"],
+        ),
+        case(
+            "bounds",
+            grid().replace(
+                "lower = 0.1\nupper = 1.0\npoints = 10\nstart = 0.2",
+                "lower = 0.9\nupper = 0.5\npoints = 10",
+            ),
+            &["parameter[1].lower", "must be less than upper"],
+        ),
+        case(
+            "config_range",
+            grid().replace(
+                "upper = 1.0\npoints = 10\nstart = 0.8",
+                "upper = 1.5\npoints = 10\nstart = 0.8",
+            ),
+            &["gait.waveform.gains.hip.k_s", "1.5", "out of range", "(0, 1]"],
+        ),
+        case(
+            "empty_grid",
+            grid().replace("points = 10\nstart = 0.8", "points = 0"),
+            &["parameter[0].points", "grid is empty"],
+        ),
+        case(
+            "empty_values",
+            grid().replace("points = 10\nstart = 0.8", "values = []"),
+            &["parameter[0].values", "grid is empty"],
+        ),
+        case(
+            "negative_budget",
+            format!("{}[budget]\nmax_evaluations = -5\n", grid()),
+            &["budget.max_evaluations", "-5"],
+        ),
+        case(
+            "negative_wall",
+            format!("{}[budget]\nwall_clock = -1.0\n", grid()),
+            &["budget.wall_clock", "-1"],
+        ),
+        case(
+            "bound_string",
+            grid().replace(
+                "upper = 1.0\npoints = 10\nstart = 0.8",
+                "upper = \"one\"\npoints = 10",
+            ),
+            &["invalid type: string"],
+        ),
+        case(
+            "syntax",
+            grid().replace(
+                "lower = 0.1\nupper = 1.0\npoints = 10\nstart = 0.8",
+                "lower = 0.1\nupper = = 1.0",
+            ),
+            &[],
+        ),
+        case(
+            "unknown_system",
+            grid().replace("system = \"synthetic\"", "system = \"rocket\""),
+            &["unknown system `rocket`"],
+        ),
+        case(
+            "no_objective",
+            grid().replace(
+                "[[objective]]\nname = \"f\"\n[[objective.term]]\nmetric = \"f\"\n",
+                "",
+            ),
+            &["objective", "need one or two"],
+        ),
+    ];
+    let dir = tmp("bad-study-files");
+    for c in &cases {
+        let file = write(&dir, &format!("{}.toml", c.name), &c.input);
+        let out = dir.join(format!("{}-out", c.name));
+        let args = [
+            s("study"),
+            file.display().to_string(),
+            s("--out"),
+            out.display().to_string(),
+            s("--quiet"),
+        ];
+        expect(c, &args, Some(&out));
+        // Every message names the file.
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("{}.toml", c.name)),
+            "{}: {err}",
+            c.name
+        );
+    }
+}
+
+#[test]
+fn study_errors_name_the_line() {
+    // The line of the offending key, for the term and parameter checks.
+    let text = with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = 4\nto = 2");
+    let line = text.lines().position(|l| l == "from = 4").unwrap() + 1;
+    let dir = tmp("bad-study-line");
+    let file = write(&dir, "line.toml", &text);
+    let out = run_expect(&["study", file.to_str().unwrap(), "--quiet"], 2);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&format!("line.toml:{line}:")), "{err}");
+}
+
+#[test]
+fn configurations_and_set() {
+    let cases = vec![
+        // The step limit blames the key that was set, with its source.
+        case(
+            "gait_duration",
+            "gait.duration=1e9",
+            &[
+                "--set gait.duration=1e9",
+                "key `gait.duration`",
+                "1e8 steps",
+                "gait.dt = 0.001",
+            ],
+        ),
+        case(
+            "gait_dt",
+            "gait.dt=1e-9",
+            &["--set gait.dt=1e-9", "key `gait.dt`", "1e8 steps"],
+        ),
+        case(
+            "degenerate_trajectory",
+            "gait.desired.fourier.knee.a=[0.0, 0.0]",
+            &["gait.desired.fourier.knee.a", "a trajectory that varies"],
+        ),
+        case(
+            "recording_too_large",
+            "gait.duration=100000",
+            &["recording gait.duration = 100000 s", "GB", "the limit is"],
+        ),
+        case(
+            "nan_gain",
+            "gait.waveform.gains.hip.k_s=nan",
+            &["gait.waveform.gains.hip.k_s", "NaN", "(0, 1]"],
+        ),
+    ];
+    let dir = tmp("bad-config");
+    for c in &cases {
+        let out = dir.join(c.name);
+        let mut args: Vec<String> = ["simulate", "gait", "--condition", "1", "--no-plots"]
+            .map(String::from)
+            .to_vec();
+        if c.name == "degenerate_trajectory" {
+            args.extend([s("--set"), s("gait.desired.fourier.knee.b=[0.0, 0.0]")]);
+        }
+        args.extend([
+            s("--set"),
+            c.input.clone(),
+            s("--out"),
+            out.display().to_string(),
+        ]);
+        expect(c, &args, Some(&out));
+        if c.name == "gait_duration" {
+            let o = bin().args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!err.contains("preset condition"), "{err}");
+        }
+    }
+    // The BWS walking duration likewise.
+    let c = case(
+        "bws_walk_duration",
+        "bws.scenario.walk.duration=1e4",
+        &[
+            "--set bws.scenario.walk.duration=1e4",
+            "key `bws.scenario.walk.duration`",
+            "1e8 steps",
+        ],
+    );
+    let out = dir.join(c.name);
+    let args = [
+        s("simulate"),
+        s("bws"),
+        s("--scenario"),
+        s("walk"),
+        s("--set"),
+        c.input.clone(),
+        s("--out"),
+        out.display().to_string(),
+    ];
+    expect(&c, &args, Some(&out));
+}
+
+#[test]
+fn csv_motions() {
+    let cases = vec![
+        case(
+            "ends_at_1e9",
+            "t,x_p,z_p\n0,0,1.0\n1e9,0,1.0\n",
+            &[
+                "ends_at_1e9.csv",
+                "the motion ends at t = 1000000000 s",
+                "limit is 1e8 steps",
+            ],
+        ),
+        case(
+            "not_numbers",
+            "t,x_p,z_p\n0,0,1.0\n1,zero,1.0\n",
+            &["not_numbers.csv:3", "not three numbers"],
+        ),
+        case(
+            "decreasing",
+            "0,0,1.0\n1,0,1.0\n0.5,0,1.0\n",
+            &["decreasing.csv:3", "does not increase"],
+        ),
+        case(
+            "one_row",
+            "0,0,1.0\n",
+            &["one_row.csv", "at least 2 samples"],
+        ),
+        case("nan", "0,0,1.0\n1,nan,1.0\n", &["nan.csv:2", "non-finite"]),
+        case(
+            "two_columns",
+            "0,0\n1,0\n",
+            &["two_columns.csv:1", "expected 3 columns"],
+        ),
+    ];
+    let dir = tmp("bad-csv");
+    for c in &cases {
+        let file = write(&dir, &format!("{}.csv", c.name), &c.input);
+        let out = dir.join(c.name);
+        let args = [
+            s("simulate"),
+            s("bws"),
+            s("--scenario"),
+            s("step"),
+            s("--set"),
+            s("bws.scenario.kind=\"csv\""),
+            s("--set"),
+            format!("bws.scenario.csv.path=\"{}\"", file.display()),
+            s("--out"),
+            out.display().to_string(),
+        ];
+        expect(c, &args, Some(&out));
+    }
+}
+
+fn small_study(dir: &Path) -> PathBuf {
+    write(
+        dir,
+        "small.toml",
+        &synthetic(
+            &XY.replace("points = 10", "points = 2"),
+            "[solver]\nname = \"grid\"\n",
+        ),
+    )
+}
+
+#[test]
+fn command_lines() {
+    let dir = tmp("bad-cli");
+    let study = small_study(&dir).display().to_string();
+    let file = write(&dir, "a-file", "x").display().to_string();
+    let cases: Vec<(Case, Vec<String>, Option<PathBuf>)> = vec![
+        (
+            case("threads_0", "--threads 0", &["--threads 0", "[1, 256]"]),
+            vec![s("--threads"), s("0")],
+            Some(dir.join("threads_0")),
+        ),
+        (
+            case(
+                "threads_1e6",
+                "--threads 1000000",
+                &["--threads 1000000", "[1, 256]"],
+            ),
+            vec![s("--threads"), s("1000000")],
+            Some(dir.join("threads_1e6")),
+        ),
+        (
+            case("shard_0", "--shard 0/2", &["--shard 0/2"]),
+            vec![s("--shard"), s("0/2")],
+            Some(dir.join("shard_0")),
+        ),
+        (
+            case("shard_3_of_2", "--shard 3/2", &["--shard 3/2"]),
+            vec![s("--shard"), s("3/2")],
+            Some(dir.join("shard_3_of_2")),
+        ),
+        (
+            case("out_is_a_file", "--out FILE", &["a-file", "not a folder"]),
+            vec![],
+            None,
+        ),
+        (
+            case("out_under_a_file", "--out FILE/x", &["a-file", "is a file"]),
+            vec![],
+            None,
+        ),
+    ];
+    for (c, extra, out) in &cases {
+        let target = match c.name {
+            "out_is_a_file" => file.clone(),
+            "out_under_a_file" => format!("{file}/x"),
+            _ => out.as_ref().unwrap().display().to_string(),
+        };
+        let mut args = vec![s("study"), study.clone(), s("--out"), target, s("--quiet")];
+        args.extend(extra.iter().cloned());
+        expect(c, &args, out.as_deref());
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    let c = case("missing_study_file", "", &["/nonexistent/study.toml"]);
+    expect(&c, &[s("study"), s("/nonexistent/study.toml")], None);
+    // The refused `--threads 0` left nothing: the corrected command runs.
+    let out = dir.join("threads_0");
+    run_expect(
+        &[
+            "study",
+            &study,
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+            "--no-plots",
+        ],
+        0,
+    );
+    // Other commands refuse an --out under a file too.
+    let c = case("simulate_out_file", "", &["a-file", "is a file"]);
+    expect(
+        &c,
+        &[
+            s("simulate"),
+            s("gait"),
+            s("--condition"),
+            s("1"),
+            s("--out"),
+            format!("{file}/run"),
+        ],
+        None,
+    );
+}
+
+#[test]
+fn damaged_study_folders() {
+    let dir = tmp("bad-folders");
+    let study = small_study(&dir).display().to_string();
+    let ran = dir.join("ran");
+    run_expect(
+        &[
+            "study",
+            &study,
+            "--out",
+            ran.to_str().unwrap(),
+            "--quiet",
+            "--no-plots",
+        ],
+        0,
+    );
+    let garbage = dir.join("garbage");
+    std::fs::create_dir_all(&garbage).unwrap();
+    std::fs::write(garbage.join("evaluations.jsonl"), "garbage\n").unwrap();
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let cases = vec![
+        (
+            case("resume_without_log", "", &["--resume", "evaluations.jsonl"]),
+            &empty,
+            true,
+        ),
+        (
+            case("resume_garbage_log", "", &["--resume", "not a study log"]),
+            &garbage,
+            true,
+        ),
+        (
+            case("run_twice", "", &["a study already ran here"]),
+            &ran,
+            false,
+        ),
+    ];
+    for (c, folder, resume) in &cases {
+        let before = std::fs::read_dir(folder).unwrap().count();
+        let mut args = vec![
+            s("study"),
+            study.clone(),
+            s("--out"),
+            folder.display().to_string(),
+            s("--quiet"),
+        ];
+        if *resume {
+            args.push(s("--resume"));
+        }
+        expect(c, &args, None);
+        assert_eq!(
+            std::fs::read_dir(folder).unwrap().count(),
+            before,
+            "{}",
+            c.name
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(garbage.join("evaluations.jsonl")).unwrap(),
+        "garbage\n"
+    );
+}
+
+#[test]
+fn eval() {
+    let dir = tmp("bad-eval");
+    let study = small_study(&dir).display().to_string();
+    let cases: Vec<(Case, Vec<&str>)> = vec![
+        (
+            case(
+                "unknown_metric",
+                "",
+                &["--objective ff", "no metric `ff`", "err"],
+            ),
+            vec!["--system", "synthetic", "--objective", "ff"],
+        ),
+        (
+            case(
+                "mean_over_scalar",
+                "",
+                &["--objective f:mean", "per-cycle array"],
+            ),
+            vec!["--system", "synthetic", "--objective", "f:mean"],
+        ),
+        (
+            case("from_above_to", "", &["from = 5 > to = 3"]),
+            vec!["--system", "synthetic", "--objective", "err:mean:5:3"],
+        ),
+        (
+            case("from_zero", "", &["from = 0"]),
+            vec!["--system", "synthetic", "--objective", "err:mean:0"],
+        ),
+        (
+            case("unknown_reduce", "", &["--objective err:median"]),
+            vec!["--system", "synthetic", "--objective", "err:median"],
+        ),
+        (
+            case(
+                "set_nan",
+                "",
+                &[
+                    "gait.waveform.gains.hip.k_s",
+                    "outside the study's bounds",
+                    "[0.1, 1]",
+                ],
+            ),
+            vec![
+                "--study",
+                &study,
+                "--set",
+                "gait.waveform.gains.hip.k_s=nan",
+            ],
+        ),
+        (
+            case(
+                "set_outside_bounds",
+                "",
+                &["gait.waveform.gains.hip.k_s", "= 5", "[0.1, 1]"],
+            ),
+            vec!["--study", &study, "--set", "gait.waveform.gains.hip.k_s=5"],
+        ),
+        (
+            case("set_not_number", "", &["not a number"]),
+            vec![
+                "--study",
+                &study,
+                "--set",
+                "gait.waveform.gains.hip.k_s=abc",
+            ],
+        ),
+        (case("no_system", "", &["--system or --study"]), vec![]),
+    ];
+    for (c, extra) in &cases {
+        let mut args = vec![s("eval")];
+        args.extend(extra.iter().map(|x| x.to_string()));
+        expect(c, &args, None);
+    }
+}
+
+#[test]
+fn eval_runs_an_integer_parameter_as_the_solvers_round_it() {
+    let dir = tmp("eval-integer");
+    let file = write(
+        &dir,
+        "n.toml",
+        &synthetic(&format!("{XY}{N}"), "[solver]\nname = \"grid\"\n"),
+    );
+    let out = run_expect(
+        &[
+            "eval",
+            "--study",
+            file.to_str().unwrap(),
+            "--set",
+            "gait.period.n_win=2.5",
+        ],
+        0,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 2.5 rounds to 3 (half away from zero), and 3 is what is reported.
+    assert_eq!(v["parameters"]["gait.period.n_win"], serde_json::json!(3.0));
+    let f = v["objective"].as_f64().unwrap();
+    let expected = rehabtune::tune::system::Synthetic::f(0.8, 0.2, 3.0);
+    assert!((f - expected).abs() < 1e-12, "{f} vs {expected}");
+}
+
+#[test]
+fn check() {
+    let dir = tmp("bad-check");
+    let study = small_study(&dir).display().to_string();
+    let ran = dir.join("ran");
+    run_expect(
+        &[
+            "study",
+            &study,
+            "--out",
+            ran.to_str().unwrap(),
+            "--quiet",
+            "--no-plots",
+            "--no-sensitivity",
+        ],
+        0,
+    );
+    let best = std::fs::read_to_string(ran.join("best.toml")).unwrap();
+    let tol_line = best
+        .lines()
+        .find(|l| l.starts_with("tolerance"))
+        .unwrap()
+        .to_string();
+    let obj = best
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("f = "))
+        .unwrap()
+        .to_string();
+    let param = best
+        .lines()
+        .rev()
+        .find(|l| l.starts_with("\"gait.waveform.gains.hip.k_s\""))
+        .unwrap()
+        .to_string();
+    let cases = vec![
+        case(
+            "tolerance_nan",
+            best.replace(&tol_line, "tolerance = nan"),
+            &["tolerance", "NaN", ">= 0"],
+        ),
+        case(
+            "tolerance_negative",
+            best.replace(&tol_line, "tolerance = -1.0"),
+            &["tolerance", "-1", ">= 0"],
+        ),
+        case(
+            "objective_nan",
+            best.replace(&obj, "f = nan"),
+            &["missing finite number `f`"],
+        ),
+        case(
+            "parameter_outside_bounds",
+            best.replace(&param, "\"gait.waveform.gains.hip.k_s\" = 7.0"),
+            &["parameters.gait.waveform.gains.hip.k_s", "7", "[0.1, 1]"],
+        ),
+        case(
+            "missing_parameters",
+            best.replace(&param, ""),
+            &["missing number"],
+        ),
+    ];
+    for c in &cases {
+        let f = write(&dir, &format!("{}.toml", c.name), &c.input);
+        // Refused before anything runs, even after a good file.
+        let args = [
+            s("check"),
+            ran.join("best.toml").display().to_string(),
+            f.display().to_string(),
+        ];
+        let o = bin().args(&args).output().unwrap();
+        assert!(o.stdout.is_empty(), "{}: output before the refusal", c.name);
+        expect(c, &args, None);
+    }
+    run_expect(&["check", ran.join("best.toml").to_str().unwrap()], 0);
+}
+
+/// The produced metrics of one run have exactly the declared shapes (an empty array may be an
+/// event list), and every declared metric is produced.
+fn assert_schema(name: &str, declared: &Schema, metrics: &serde_json::Value) {
+    let produced = Schema::of_metrics(metrics);
+    for (n, shape) in &produced.entries {
+        let d = declared.get(n);
+        let empty_array = rehabtune::tune::objective::lookup(metrics, n)
+            .and_then(|v| v.as_array())
+            .is_some_and(|a| a.is_empty());
+        assert!(
+            d == Some(*shape) || (empty_array && d == Some(Shape::Events)),
+            "{name}: produced metric `{n}` is {shape}, declared {d:?}"
+        );
+    }
+    for (n, _) in &declared.entries {
+        assert!(
+            produced.get(n).is_some(),
+            "{name}: declared metric `{n}` is not produced"
+        );
+    }
+}
+
+#[test]
+fn the_schemas_are_what_the_systems_produce() {
+    use rehabtune::tune::system_by_name;
+    for (name, preset) in [
+        ("synthetic", None),
+        ("gait", Some(toml::Value::Integer(3))),
+        ("bws", Some(toml::Value::String("squat".into()))),
+        ("full", Some(toml::Value::Integer(1))),
+    ] {
+        let system = system_by_name(name).unwrap();
+        let mut config = system.base(preset.as_ref()).unwrap();
+        config.gait.duration = 8.0;
+        let metrics = system.run(&config).unwrap();
+        assert_eq!(metrics["status"], "ok", "{name}: {metrics}");
+        assert_schema(name, &system.schema(), &metrics);
+    }
+}

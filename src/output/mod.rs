@@ -57,3 +57,47 @@ pub fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> 
     text.push('\n');
     write_text(path, &text)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_writes_replace_whole_or_not_at_all() {
+        let dir = std::env::temp_dir().join(format!("rehabtune-atomic-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("a.json");
+        write_json(&path, &serde_json::json!({"x": f64::NAN, "y": 1.0})).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\"x\": null"), "{text}");
+        // A failing writer leaves the previous file and no temporary file.
+        let failed = write_atomic(&path, |f| {
+            use std::io::Write;
+            f.write_all(b"partial")?;
+            anyhow::bail!("disk full")
+        });
+        assert!(failed.is_err());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("a.json")]);
+        // Tables: NaN and infinity are written as null.
+        let t = Table::new()
+            .f64("a", vec![1.0, f64::NAN, f64::INFINITY])
+            .with(
+                "b",
+                Column::OptF64(vec![Some(f64::NEG_INFINITY), None, Some(2.0)]),
+            );
+        let p = dir.join("t.parquet");
+        t.write_parquet(&p).unwrap();
+        use polars::prelude::{ParquetReader, SerReader};
+        let df = ParquetReader::new(std::fs::File::open(&p).unwrap())
+            .finish()
+            .unwrap();
+        assert_eq!(df.column("a").unwrap().null_count(), 2);
+        assert_eq!(df.column("b").unwrap().null_count(), 2);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

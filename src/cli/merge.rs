@@ -18,7 +18,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use super::study::{draw_figures, pool, print_best, write_sensitivity, UsageError};
+use super::study::{check_out, draw_figures, pool, print_best, write_sensitivity, UsageError};
 use crate::tune::budget::StopReason;
 use crate::tune::log::{self, Header, Record, LOG_FILE};
 use crate::tune::solver::sampling;
@@ -240,6 +240,7 @@ fn merge_restarts(study: &Study, inputs: Vec<Input>) -> Result<(Vec<Record>, u32
 
 /// Run `rehabtune merge`.
 pub fn run(a: MergeArgs) -> Result<i32> {
+    check_out(&a.out)?;
     let occupied =
         a.out.exists() && std::fs::read_dir(&a.out).map_or(true, |mut d| d.next().is_some());
     if occupied {

@@ -11,7 +11,8 @@
 //! - [`full`]: the two together, the adapted gait driving the body-weight support.
 //!
 //! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
-//! [`config`]. Results leave through [`output`] and are drawn by [`plot`]; models never depend on either.
+//! [`config`]. Results leave through [`output`], are drawn by [`plot`] and gathered into one HTML page
+//! per study or `reproduce` run by [`report`]; models never depend on any of them.
 
 pub mod bws;
 pub mod cli;
@@ -21,5 +22,6 @@ pub mod full;
 pub mod gait;
 pub mod output;
 pub mod plot;
+pub mod report;
 pub mod reproduce;
 pub mod tune;

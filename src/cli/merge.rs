@@ -85,6 +85,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         &a.out,
         json!({"merged_from": a.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>()}),
     )?;
+    crate::report::write_after_run(&a.out);
     println!(
         "{} evaluations merged into {}",
         records.len(),

@@ -13,6 +13,7 @@ pub mod full;
 pub mod gait;
 pub mod merge;
 pub mod plot;
+pub mod report;
 pub mod reproduce;
 pub mod study;
 
@@ -46,6 +47,8 @@ enum Command {
     Simulate(SimulateCommand),
     /// Redraw every figure of a run or study folder (or a folder of them) from its tables.
     Plot(plot::PlotArgs),
+    /// Write `report.html` for a study, `reproduce` folder or run (or every one below a folder).
+    Report(report::ReportArgs),
     /// Time the simulations (release build, one core); without a target, every system.
     Bench {
         #[command(subcommand)]
@@ -146,6 +149,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Simulate(SimulateCommand::Gait(a)) => gait::simulate(&a),
         Command::Plot(a) => plot::plot(&a),
+        Command::Report(a) => report::run(&a),
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Simulate(SimulateCommand::Full(a)) => full::simulate(&a),
         Command::Bench { target } => match target {

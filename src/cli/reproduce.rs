@@ -1,5 +1,6 @@
 //! `rehabtune reproduce`: every experiment of both papers with the defaults, their tables, and
-//! `summary.json` / `summary.md` with each claim of `MODEL.md` §4 checked.
+//! `summary.json` / `summary.md` with each claim of `MODEL.md` §4 checked, and `report.html`
+//! (the claims, every figure, the run times).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -24,7 +25,10 @@ pub struct ReproduceArgs {
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     let t0 = Instant::now();
     let experiments = reproduce::experiments();
-    let outcomes = reproduce::run_all(&experiments, true)?;
+    let (outcomes, seconds): (Vec<Outcome>, Vec<f64>) =
+        reproduce::run_all_timed(&experiments, true)?
+            .into_iter()
+            .unzip();
     for (e, o) in experiments.iter().zip(&outcomes) {
         write_experiment(&args.out.join(&e.name), o)?;
     }
@@ -33,6 +37,20 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     if !args.no_plots {
         let drawn = crate::plot::plot_tree(&args.out)?;
         println!("drew {} figures", drawn.len());
+    }
+    let times = crate::report::reproduce::RunTimes {
+        total: t0.elapsed().as_secs_f64(),
+        experiments: experiments
+            .iter()
+            .map(|e| e.name.clone())
+            .zip(seconds)
+            .collect(),
+    };
+    match crate::report::reproduce::page(&args.out, Some(&times))
+        .and_then(|html| crate::report::save(&args.out, &html))
+    {
+        Ok(p) => println!("report {}", p.display()),
+        Err(e) => eprintln!("warning: report not written: {e:#}"),
     }
     print!("{}", summary_markdown(&claims));
     let passed = claims.iter().filter(|c| c.pass).count();

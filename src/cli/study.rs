@@ -73,6 +73,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 
 /// Run `rehabtune study`.
 pub fn run(a: StudyArgs) -> Result<i32> {
+    let t0 = std::time::Instant::now();
     let study = Study::load(&a.file)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     if shard.is_some() && !study.is_sampling() {
@@ -138,7 +139,8 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &records,
         stop,
         &out,
-        json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
+        json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
+               "threads": pool.current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()}),
     )?;
     if shard.is_none() && !a.no_sensitivity {
         if let Some(b) = report::best(&records) {
@@ -163,6 +165,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
             eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
         }
     }
+    crate::report::write_after_run(&out);
     match report::best(&records) {
         Some(b) => {
             let params: Vec<String> = study

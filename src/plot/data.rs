@@ -45,6 +45,18 @@ impl Frame {
         self.df.column(name).is_ok()
     }
 
+    /// Is column `name` of a floating-point type?
+    pub fn is_float(&self, name: &str) -> bool {
+        self.df.column(name).is_ok_and(|c| c.dtype().is_float())
+    }
+
+    /// Is column `name` of a numeric (integer or float) type?
+    pub fn is_numeric(&self, name: &str) -> bool {
+        self.df
+            .column(name)
+            .is_ok_and(|c| c.dtype().is_primitive_numeric())
+    }
+
     /// Column `name` as floats (integers and booleans converted, missing values as NaN).
     pub fn f64(&self, name: &str) -> anyhow::Result<Vec<f64>> {
         let col = self

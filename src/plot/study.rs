@@ -96,7 +96,7 @@ struct StudyData {
 }
 
 /// The study text: from `best.toml`, else from the first line of the evaluation log.
-fn study_text(dir: &Path) -> Option<String> {
+pub fn study_text(dir: &Path) -> Option<String> {
     if let Ok(t) = std::fs::read_to_string(dir.join("best.toml")) {
         if let Ok(v) = t.parse::<toml::Table>() {
             if let Some(s) = v.get("study_text").and_then(|s| s.as_str()) {

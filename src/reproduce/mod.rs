@@ -70,13 +70,26 @@ pub fn experiments() -> Vec<Experiment> {
 
 /// Run experiments in parallel (rayon); results in the order given.
 pub fn run_all(experiments: &[Experiment], record: bool) -> anyhow::Result<Vec<Outcome>> {
+    Ok(run_all_timed(experiments, record)?
+        .into_iter()
+        .map(|(o, _)| o)
+        .collect())
+}
+
+/// [`run_all`], with each experiment's wall time (s).
+pub fn run_all_timed(
+    experiments: &[Experiment],
+    record: bool,
+) -> anyhow::Result<Vec<(Outcome, f64)>> {
     experiments
         .par_iter()
         .map(|e| {
-            Ok(match &e.setup {
+            let t0 = std::time::Instant::now();
+            let o = match &e.setup {
                 Setup::Gait(c) => Outcome::Gait(gait::simulate(c, record)?),
                 Setup::Bws(c) => Outcome::Bws(bws::simulate(c, record)?),
-            })
+            };
+            Ok((o, t0.elapsed().as_secs_f64()))
         })
         .collect()
 }

@@ -1,0 +1,21 @@
+//! `rehabtune report DIR`: write `report.html` for the study, `reproduce` folder or run in a
+//! folder, or for every one below it, from the files on disk.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+/// Arguments of `report`.
+#[derive(Debug, Clone, Args)]
+pub struct ReportArgs {
+    /// A study, `reproduce` or run folder, or a folder of them (searched recursively).
+    pub dir: PathBuf,
+}
+
+/// Run `report`.
+pub fn run(args: &ReportArgs) -> anyhow::Result<i32> {
+    for f in crate::report::report_tree(&args.dir)? {
+        println!("wrote {}", f.display());
+    }
+    Ok(0)
+}

@@ -1,0 +1,380 @@
+//! The study page: the answer first (the best gains against the start point, each scored by the
+//! study's objectives, and the commands that re-check and resume it), what ran, every
+//! evaluation, the figures and the sensitivity of the best point.
+
+use std::path::Path;
+
+use anyhow::Context;
+use serde_json::Value;
+
+use super::evaluations::{self, ConstraintCol, Spec};
+use super::html::{esc, facts, num, table, Page};
+use crate::plot::data::{read_json, Frame};
+use crate::tune::eval::Evaluator;
+use crate::tune::Study;
+
+/// A scored point: objectives, status and message.
+struct Scored {
+    objectives: Vec<f64>,
+    status: String,
+    message: String,
+    /// Where the score comes from.
+    source: String,
+}
+
+/// The page of the study in `dir`.
+pub fn page(dir: &Path) -> anyhow::Result<String> {
+    let text = crate::plot::study::study_text(dir).with_context(|| {
+        format!(
+            "{}: no study text (best.toml or evaluations.jsonl)",
+            dir.display()
+        )
+    })?;
+    let summary = read_json(&dir.join("summary.json")).unwrap_or(Value::Null);
+    let file = summary["study_file"]
+        .as_str()
+        .unwrap_or("study.toml")
+        .to_string();
+    let study = Study::from_text(Path::new(&file), &text)
+        .with_context(|| format!("{}: the stored study text", dir.display()))?;
+    let doc: toml::Table = text.parse().unwrap_or_default();
+    let params: Vec<String> = study.space.params.iter().map(|p| p.key.clone()).collect();
+    let objectives: Vec<String> = study.objectives.iter().map(|o| o.name.clone()).collect();
+    let constraints: Vec<ConstraintCol> = study
+        .constraints
+        .iter()
+        .map(|c| ConstraintCol {
+            label: c.label(),
+            metric: c.metric.clone(),
+            min: c.min,
+            max: c.max,
+        })
+        .collect();
+    let best_id = summary["best"]["id"].as_u64();
+    let data = evaluations::data(
+        dir,
+        &Spec {
+            params: &params,
+            objectives: &objectives,
+            constraints: &constraints,
+            best: best_id,
+        },
+    )?;
+    let name = dir
+        .file_name()
+        .map_or("study".into(), |n| n.to_string_lossy().into_owned());
+    let mut page = Page::new(&format!("Study {name}"));
+    let description = doc.get("description").and_then(|d| d.as_str());
+    page.para(&format!(
+        "{}{} on the {} system; study file {}.",
+        description.map_or(String::new(), |d| format!("{d}: ")),
+        study.solver.name,
+        study.system.name(),
+        study.path.display()
+    ));
+    page.raw(
+        "<nav><a href=\"#answer\">answer</a> · <a href=\"#ran\">what ran</a> · \
+              <a href=\"#evaluations\">evaluations</a> · <a href=\"#figures\">figures</a> · \
+              <a href=\"#sensitivity\">sensitivity</a></nav>\n",
+    );
+    answer(&mut page, dir, &study, &summary, &data);
+    what_ran(&mut page, &study, &doc, &summary, &data);
+    page.section("evaluations", "Evaluations");
+    page.raw(&evaluations::html(&data));
+    page.section("figures", "Figures");
+    page.raw(&super::figures_html(dir));
+    page.section("sensitivity", "Sensitivity of the best point");
+    page.raw(&sensitivity(dir, &params, &objectives));
+    Ok(page.finish())
+}
+
+/// The start point: the study's `start` values (the middle of the range where none is given),
+/// scored from the logged evaluation there, else by one unlogged evaluation.
+fn start_score(study: &Study, start: &[f64], data: &Value) -> Scored {
+    let cols = data["columns"].as_array().cloned().unwrap_or_default();
+    let at = |n: &str| cols.iter().position(|c| c["name"] == n);
+    let pcols: Vec<Option<usize>> = study.space.params.iter().map(|p| at(&p.key)).collect();
+    let ocols: Vec<Option<usize>> = study.objectives.iter().map(|o| at(&o.name)).collect();
+    let rows = data["rows"].as_array().cloned().unwrap_or_default();
+    let hit = rows.iter().find(|r| {
+        pcols.iter().zip(start).all(|(c, v)| {
+            c.and_then(|c| r[c].as_f64())
+                .is_some_and(|x| x.to_bits() == v.to_bits())
+        })
+    });
+    if let Some(r) = hit {
+        let s = at("status").and_then(|c| r[c].as_str()).unwrap_or("ok");
+        return Scored {
+            objectives: ocols
+                .iter()
+                .map(|c| c.and_then(|c| r[c].as_f64()).unwrap_or(f64::NAN))
+                .collect(),
+            status: s.to_string(),
+            message: at("message")
+                .and_then(|c| r[c].as_str())
+                .unwrap_or("")
+                .to_string(),
+            source: format!("the study's evaluation #{}", r[0]),
+        };
+    }
+    let rec = Evaluator::unlogged(study).evaluate(0, start);
+    Scored {
+        objectives: rec.objectives,
+        status: rec.status,
+        message: rec.message.unwrap_or_default(),
+        source: "one evaluation made for this page (not a study evaluation)".into(),
+    }
+}
+
+fn answer(page: &mut Page, dir: &Path, study: &Study, summary: &Value, data: &Value) {
+    page.section("answer", "The answer");
+    let best = &summary["best"];
+    let Some(best_id) = best["id"].as_u64() else {
+        page.para(
+            "No feasible evaluation: every evaluation failed, diverged or was infeasible \
+                   (see the status counts and messages below).",
+        );
+        return;
+    };
+    let start: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
+    let s = start_score(study, &start, data);
+    let mut rows = Vec::new();
+    for (p, v0) in study.space.params.iter().zip(&start) {
+        let b = best["parameters"][&p.key].as_f64().unwrap_or(f64::NAN);
+        let origin = if p.start.is_some() {
+            "study start"
+        } else {
+            "middle of range"
+        };
+        rows.push(vec![
+            format!("<code>{}</code>", esc(&p.key)),
+            format!("{} <small>({origin})</small>", num(*v0)),
+            format!("<b>{}</b>", num(b)),
+            num(b - v0),
+            format!("[{}, {}]", num(p.lower), num(p.upper)),
+        ]);
+    }
+    let head = |h: &[&str]| h.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    page.raw(&format!("<p>Best: evaluation <b>#{best_id}</b>.</p>\n"));
+    page.raw(&table(
+        "answer",
+        &head(&["parameter", "start", "best", "change", "range"]),
+        &rows,
+    ));
+    let mut rows = Vec::new();
+    for (i, o) in study.objectives.iter().enumerate() {
+        let b = best["objectives"][&o.name].as_f64().unwrap_or(f64::NAN);
+        let a = s.objectives.get(i).copied().unwrap_or(f64::NAN);
+        let gain = if s.status == "ok" {
+            let rel = if a != 0.0 {
+                format!(" ({:.1} %)", 100.0 * (a - b) / a.abs())
+            } else {
+                String::new()
+            };
+            format!("{}{}", num(a - b), esc(&rel))
+        } else {
+            format!("start is {} (scored as the penalty)", esc(&s.status))
+        };
+        rows.push(vec![
+            format!("<code>{}</code>", esc(&o.name)),
+            num(a),
+            format!("<b>{}</b>", num(b)),
+            gain,
+        ]);
+    }
+    page.raw(&table(
+        "answer",
+        &head(&["objective (minimised)", "start", "best", "improvement"]),
+        &rows,
+    ));
+    let mut note = format!("Start point scored from {}; status {}", s.source, s.status);
+    if !s.message.is_empty() {
+        note.push_str(&format!(": {}", s.message));
+    }
+    page.para(&format!("{note}."));
+    let d = dir.display().to_string();
+    let shard = summary["run"]["shard"]
+        .as_array()
+        .map(|a| format!(" --shard {}/{}", a[0], a[1]))
+        .unwrap_or_default();
+    page.raw("<p>Re-check the best gains (exit 0 only within their tolerance), and resume the study:</p>\n");
+    page.pre(&format!(
+        "rehabtune check {d}/best.toml\nrehabtune study {} --out {d} --resume{shard}",
+        study.path.display()
+    ));
+}
+
+/// A TOML value as short text.
+fn toml_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::Table(t) => t
+            .iter()
+            .map(|(k, v)| format!("{k} = {}", toml_text(v)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        other => other.to_string(),
+    }
+}
+
+fn what_ran(page: &mut Page, study: &Study, doc: &toml::Table, summary: &Value, data: &Value) {
+    page.section("ran", "What ran");
+    let t = |k: &str| doc.get(k).map(toml_text);
+    let n = data["rows"].as_array().map_or(0, Vec::len);
+    let mut f: Vec<(String, String)> = vec![
+        ("system".into(), esc(study.system.name())),
+        (
+            "preset".into(),
+            esc(&t("preset").unwrap_or_else(|| "defaults".into())),
+        ),
+        (
+            "solver and settings".into(),
+            esc(&t("solver").unwrap_or_default()),
+        ),
+        (
+            "budget".into(),
+            esc(&t("budget").unwrap_or_else(|| "none: the solver's plan or convergence".into())),
+        ),
+        (
+            "stop reason".into(),
+            esc(summary["stop_reason"].as_str().unwrap_or("not recorded")),
+        ),
+        ("seed".into(), study.seed.to_string()),
+        ("penalty".into(), num(study.penalty)),
+    ];
+    if let Some(p) = t("population") {
+        f.push((
+            "population".into(),
+            esc(&format!("{} patients; {p}", study.patients.len())),
+        ));
+    }
+    f.push(("evaluations".into(), n.to_string()));
+    let mut counts: Vec<String> = Vec::new();
+    if let Some(c) = summary["status_counts"].as_object() {
+        counts = c.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    }
+    f.push(("counts by status".into(), esc(&counts.join(" · "))));
+    let run = &summary["run"];
+    if let Some(obj) = run.as_object() {
+        for (k, v) in obj {
+            if k == "wall_time" || v.is_null() {
+                continue;
+            }
+            let v = match v {
+                Value::String(s) => s.clone(),
+                Value::Array(a) if k == "shard" && a.len() == 2 => format!("{} of {}", a[0], a[1]),
+                other => other.to_string(),
+            };
+            f.push((k.replace('_', " "), esc(&v)));
+        }
+    }
+    if run.get("threads").is_none_or(|v| v.is_null()) {
+        f.push(("threads".into(), "not recorded".into()));
+    }
+    match run["wall_time"].as_f64() {
+        Some(w) => {
+            let new = n as f64 - run["resumed_from"].as_f64().unwrap_or(0.0);
+            f.push(("wall time (evaluations)".into(), format!("{} s", num(w))));
+            f.push(("evaluations per second".into(), num(new / w)));
+        }
+        None => f.push(("wall time".into(), "not recorded".into())),
+    }
+    if let Some(w) = summary["wall_time_total"].as_f64() {
+        f.push((
+            "evaluation time, summed".into(),
+            format!(
+                "{} s ({} s per evaluation)",
+                num(w),
+                num(w / n.max(1) as f64)
+            ),
+        ));
+    }
+    f.push((
+        "study file".into(),
+        format!(
+            "<code>{}</code> (hash {})",
+            esc(&study.path.display().to_string()),
+            esc(&study.hash)
+        ),
+    ));
+    page.raw(&facts(&f));
+    page.raw("<details><summary>The study file's text</summary>\n");
+    page.pre(&study.text);
+    page.raw("</details>\n");
+}
+
+/// The sensitivity results as a table: the one-at-a-time points around the best, and the
+/// Monte-Carlo cloud summarised.
+fn sensitivity(dir: &Path, params: &[String], objectives: &[String]) -> String {
+    let path = dir.join("sensitivity.parquet");
+    if !path.is_file() {
+        return "<p>No sensitivity analysis in this folder (a shard, a merge, or \
+                <code>--no-sensitivity</code>).</p>\n"
+            .into();
+    }
+    let read = || -> anyhow::Result<String> {
+        let t = Frame::read(&path)?;
+        let kind = t.str("kind")?;
+        let par = t.str("parameter")?;
+        let off = t.f64("offset")?;
+        let status = t.str("status")?;
+        let obj: Vec<Vec<f64>> = objectives
+            .iter()
+            .map(|o| t.f64(o))
+            .collect::<anyhow::Result<_>>()?;
+        let vals: Vec<Vec<f64>> = params
+            .iter()
+            .map(|p| t.f64(p))
+            .collect::<anyhow::Result<_>>()?;
+        let b = kind.iter().position(|k| k == "best");
+        let mut header: Vec<String> = ["point", "parameter", "offset (of range)", "value"]
+            .map(String::from)
+            .to_vec();
+        header.extend(objectives.iter().cloned());
+        header.push(format!("Δ {} vs best", objectives[0]));
+        header.push("status".into());
+        let mut rows = Vec::new();
+        let mut cloud = Vec::new();
+        for i in 0..t.height() {
+            if kind[i] == "cloud" {
+                cloud.push(i);
+                continue;
+            }
+            let pv = params
+                .iter()
+                .position(|p| *p == par[i])
+                .map_or(f64::NAN, |p| vals[p][i]);
+            let mut r = vec![
+                esc(&kind[i]),
+                format!("<code>{}</code>", esc(&par[i])),
+                format!("{:+.1} %", 100.0 * off[i]),
+                num(pv),
+            ];
+            r.extend(obj.iter().map(|o| num(o[i])));
+            r.push(b.map_or(String::new(), |b| num(obj[0][i] - obj[0][b])));
+            r.push(esc(&status[i]));
+            rows.push(r);
+        }
+        let mut s = table("sensitivity", &header, &rows);
+        if !cloud.is_empty() {
+            let mut v: Vec<f64> = cloud
+                .iter()
+                .filter(|&&i| status[i] == "ok")
+                .map(|&i| obj[0][i])
+                .collect();
+            v.sort_by(f64::total_cmp);
+            let ok = v.len();
+            let q = |f: f64| {
+                v.get(((ok as f64 - 1.0) * f).round() as usize)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            };
+            s.push_str(&format!(
+                "<p>Monte-Carlo cloud: {} points, every parameter within the same ±offset; {ok} ok; \
+                 {} min {}, median {}, max {}.</p>\n",
+                cloud.len(), esc(&objectives[0]), num(q(0.0)), num(q(0.5)), num(q(1.0))
+            ));
+        }
+        Ok(s)
+    };
+    read().unwrap_or_else(|e| format!("<p class=\"warn\">{}</p>\n", esc(&format!("{e:#}"))))
+}

@@ -12,8 +12,15 @@ pub struct ReportArgs {
     pub dir: PathBuf,
 }
 
-/// Run `report`.
+/// Run `report`; a path that is not a folder is bad input (exit 2).
 pub fn run(args: &ReportArgs) -> anyhow::Result<i32> {
+    if !args.dir.is_dir() {
+        return Err(super::study::UsageError(format!(
+            "{}: not a folder (give a study, `reproduce` or run folder, or a folder of them)",
+            args.dir.display()
+        ))
+        .into());
+    }
     for f in crate::report::report_tree(&args.dir)? {
         println!("wrote {}", f.display());
     }

@@ -92,8 +92,15 @@ pub fn data(dir: &Path, spec: &Spec) -> anyhow::Result<Value> {
     for (name, group, title) in &cols {
         let group: &str = group;
         let numeric = ev.is_numeric(name);
+        let integer = numeric && !ev.is_float(name);
         let v: Vec<Value> = if numeric {
-            ev.f64(name)?.into_iter().map(Value::from).collect()
+            ev.f64(name)?
+                .into_iter()
+                .map(|x| match integer && x.is_finite() {
+                    true => Value::from(x as i64),
+                    false => Value::from(x),
+                })
+                .collect()
         } else {
             ev.str(name)?.into_iter().map(Value::from).collect()
         };

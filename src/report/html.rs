@@ -271,4 +271,31 @@ mod tests {
         assert_eq!(num(1.5e-7), "<span title=\"0.00000015\">1.500e-7</span>");
         assert!(num(f64::NAN).contains('—'));
     }
+
+    #[test]
+    fn figures_inline_plain_drawings_only() {
+        let dir = std::env::temp_dir().join(format!("rehabtune-html-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let plain = dir.join("plain.svg");
+        std::fs::write(
+            &plain,
+            "<svg width=\"10\" height=\"10\" xmlns=\"http://www.w3.org/2000/svg\">\n\
+             <text x=\"1\" y=\"1\">A &amp; B</text>\n<text>one = 1</text><rect fill=\"none\"/></svg>",
+        )
+        .unwrap();
+        let f = figure(&plain, "the caption").unwrap();
+        assert!(f.contains("role=\"img\" aria-label=\"A &amp; B. the caption\""));
+        assert!(f.contains("<title>A &amp; B. the caption</title>"));
+        assert!(f.contains("<figcaption><b>A &amp; B</b> — the caption</figcaption>"));
+        for bad in [
+            "<svg><script>alert(1)</script></svg>",
+            "<svg><rect onload=\"alert(1)\"/></svg>",
+            "<svg><image href=\"https://example.com/x.png\"/></svg>",
+        ] {
+            let p = dir.join("bad.svg");
+            std::fs::write(&p, bad).unwrap();
+            assert!(figure(&p, "c").is_err(), "{bad}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

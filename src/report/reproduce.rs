@@ -147,3 +147,20 @@ pub fn page(dir: &Path, times: Option<&RunTimes>) -> anyhow::Result<String> {
     }
     Ok(page.finish())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_times_survive_a_rewrite_of_the_page() {
+        let t = RunTimes {
+            total: 3.25,
+            experiments: vec![("gait-c1".into(), 0.5), ("bws-walk".into(), 1.0 / 3.0)],
+        };
+        let mut p = Page::new("x");
+        p.json(TIMES_ID, &t.to_json());
+        assert_eq!(RunTimes::from_page(&p.finish()), Some(t));
+        assert_eq!(RunTimes::from_page("<html></html>"), None);
+    }
+}

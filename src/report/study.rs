@@ -369,7 +369,7 @@ fn sensitivity(dir: &Path, params: &[String], objectives: &[String]) -> String {
                     .unwrap_or(f64::NAN)
             };
             s.push_str(&format!(
-                "<p>Monte-Carlo cloud: {} points, every parameter within the same ±offset; {ok} ok; \
+                "<p>Monte-Carlo cloud: {} points, every parameter moved at random within the ± offset above; {ok} ok; \
                  {} min {}, median {}, max {}.</p>\n",
                 cloud.len(), esc(&objectives[0]), num(q(0.0)), num(q(0.5)), num(q(1.0))
             ));

@@ -39,7 +39,8 @@
     th.title = c.title;
     var b = document.createElement("button");
     b.type = "button";
-    b.textContent = c.name;
+    // Dotted configuration keys by their last two segments (the full key on hover).
+    b.textContent = c.group === "param" ? c.name.split(".").slice(-2).join(".") : c.name;
     b.dataset.col = String(i);
     b.addEventListener("click", function () { sortBy(i); });
     th.appendChild(b);

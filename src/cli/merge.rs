@@ -364,6 +364,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
     if !a.no_plots {
         draw_figures(&a.out);
     }
+    crate::report::write_after_run(&a.out);
     let how = match header.restarts {
         Some(n) => format!("{stop:?}, {n} restarts"),
         None => format!("{stop:?}"),

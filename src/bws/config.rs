@@ -637,7 +637,12 @@ impl Validate for BwsConfig {
             let p = &self.patient;
             c.range("mass", p.mass, Range::POSITIVE);
             c.range("gravity", p.gravity, Range::POSITIVE);
-            c.range("z0", p.z0, Range::Open(0.0, self.gantry.height));
+            let h = self.gantry.height;
+            c.joint(
+                &[("z0", p.z0), ("/bws.gantry.height", h)],
+                Range::Open(0.0, h).contains(p.z0),
+                &format!("(0, gantry.height) = (0, {h})"),
+            );
         });
         c.scope("gantry", |c| {
             let g = &self.gantry;
@@ -790,10 +795,15 @@ impl Validate for BwsConfig {
             c.range("pretension", s.pretension, Range::Closed(0.0, 1e4));
             c.scope("squat", |c| {
                 let q = &s.squat;
-                c.range(
-                    "depth",
-                    q.depth,
-                    Range::Open(-self.gantry.height, self.patient.z0),
+                let (h, z0) = (self.gantry.height, self.patient.z0);
+                c.joint(
+                    &[
+                        ("depth", q.depth),
+                        ("/bws.patient.z0", z0),
+                        ("/bws.gantry.height", h),
+                    ],
+                    Range::Open(-h, z0).contains(q.depth),
+                    &format!("(-gantry.height, patient.z0) = ({}, {z0})", -h),
                 );
                 c.range("down", q.down, Range::POSITIVE);
                 c.range("hold", q.hold, Range::NON_NEGATIVE);

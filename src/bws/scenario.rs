@@ -37,12 +37,12 @@ pub const MAX_STEPS: f64 = 1e8;
 #[derive(Debug, thiserror::Error)]
 pub enum CsvError {
     /// The file could not be read.
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {reason}")]
     Io {
         /// The file.
         path: String,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// A line is malformed.
     #[error("{path}:{line}: {message}")]
@@ -121,12 +121,15 @@ impl Tabulated {
         }
     }
 
-    /// Read `t, x_p, z_p` rows (comma-separated; a non-numeric first line is a header).
-    pub fn read(path: &str) -> Result<Self, CsvError> {
-        let text = std::fs::read_to_string(Path::new(path)).map_err(|source| CsvError::Io {
+    /// Read `t, x_p, z_p` rows (comma-separated; `#` comments; a non-numeric first row is a
+    /// header). Every z_p must lie in `z_range` (open: the pelvis height between the floor and
+    /// the gantry, the range of `bws.patient.z0`).
+    pub fn read(path: &str, z_range: (f64, f64)) -> Result<Self, CsvError> {
+        let text = std::fs::read_to_string(Path::new(path)).map_err(|reason| CsvError::Io {
             path: path.to_string(),
-            source,
+            reason,
         })?;
+        let mut header_allowed = true;
         let (mut t, mut x, mut z) = (Vec::new(), Vec::new(), Vec::new());
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
@@ -142,7 +145,10 @@ impl Tabulated {
             };
             let nums = match nums {
                 Ok(v) => v,
-                Err(_) if t.is_empty() && i == 0 => continue, // header
+                Err(_) if header_allowed => {
+                    header_allowed = false;
+                    continue; // header
+                }
                 Err(_) => return Err(err(format!("not three numbers: {line:?}"))),
             };
             if nums.len() != 3 {
@@ -151,8 +157,16 @@ impl Tabulated {
                     nums.len()
                 )));
             }
+            header_allowed = false;
             if !nums.iter().all(|v| v.is_finite()) {
                 return Err(err("non-finite value".into()));
+            }
+            if !(nums[2] > z_range.0 && nums[2] < z_range.1) {
+                return Err(err(format!(
+                    "z_p = {} m; allowed: ({}, {}) (above the floor, below the gantry: \
+                     bws.gantry.height)",
+                    nums[2], z_range.0, z_range.1
+                )));
             }
             if let Some(&last) = t.last() {
                 if nums[0] <= last {
@@ -351,7 +365,9 @@ impl Scenario {
             ScenarioKind::Step => Motion::Rest,
             ScenarioKind::Squat => Motion::Squat(s.squat),
             ScenarioKind::Walk => Motion::Walk(s.walk),
-            ScenarioKind::Csv => Motion::Tabulated(Tabulated::read(&s.csv.path)?),
+            ScenarioKind::Csv => {
+                Motion::Tabulated(Tabulated::read(&s.csv.path, (0.0, cfg.gantry.height))?)
+            }
         };
         let duration = match &motion {
             Motion::Tabulated(tab) => s.pretension + tab.end().max(0.0),

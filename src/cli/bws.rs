@@ -120,6 +120,7 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
         crate::bws::recorded_bytes(&cfg, scenario.duration),
     )
     .map_err(super::study::UsageError)?;
+    super::study::create_out(&dir)?;
     let run = simulate_bws(&cfg, true)?;
     series_table(&run).write_parquet(&dir.join("timeseries.parquet"))?;
     write_json(&dir.join("metrics.json"), &run.to_json())?;

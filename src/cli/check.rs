@@ -25,6 +25,19 @@ fn get<'a>(doc: &'a toml::Table, key: &str, path: &Path) -> Result<&'a toml::Val
         .ok_or_else(|| UsageError(format!("{}: missing `{key}`", path.display())))
 }
 
+/// The top-level keys of a `best.toml` (as [`crate::tune::report::best_toml`] writes them).
+const BEST_KEYS: &[&str] = &[
+    "study_file",
+    "study_hash",
+    "system",
+    "id",
+    "restart",
+    "tolerance",
+    "study_text",
+    "parameters",
+    "objectives",
+];
+
 /// A `best.toml` read and validated, ready to re-evaluate.
 struct Stored {
     path: PathBuf,
@@ -41,6 +54,15 @@ fn load(path: &Path) -> Result<Stored> {
     let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         UsageError(format!("{}: {}", path.display(), e.to_string().trim_end()))
     })?;
+    // Every key is one `study` writes: a misspelt or stray one would be silently ignored.
+    if let Some(k) = doc.keys().find(|k| !BEST_KEYS.contains(&k.as_str())) {
+        return Err(UsageError(format!(
+            "{}: unknown key `{k}`; a best.toml has: {}",
+            path.display(),
+            BEST_KEYS.join(", ")
+        ))
+        .into());
+    }
     let study_text = get(&doc, "study_text", path)?
         .as_str()
         .ok_or_else(|| UsageError(format!("{}: `study_text` is not a string", path.display())))?;
@@ -58,7 +80,8 @@ fn load(path: &Path) -> Result<Stored> {
         ))
         .into());
     }
-    let study = Study::from_text(Path::new(study_file), study_text)?;
+    let study = Study::from_text(Path::new(study_file), study_text)
+        .map_err(|e| UsageError(format!("{}: study_text: {e}", path.display())))?;
     let stored_hash = get(&doc, "study_hash", path)?.as_str().unwrap_or("");
     if stored_hash != study.hash {
         return Err(UsageError(format!(
@@ -70,6 +93,23 @@ fn load(path: &Path) -> Result<Stored> {
     let params = get(&doc, "parameters", path)?
         .as_table()
         .ok_or_else(|| UsageError(format!("{}: `parameters` is not a table", path.display())))?;
+    if let Some(k) = params
+        .keys()
+        .find(|k| !study.space.params.iter().any(|p| &p.key == *k))
+    {
+        return Err(UsageError(format!(
+            "{}: key `parameters.{k}`: not a parameter of the study (its parameters: {})",
+            path.display(),
+            study
+                .space
+                .params
+                .iter()
+                .map(|p| p.key.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))
+        .into());
+    }
     let mut values = Vec::new();
     for p in &study.space.params {
         let v = params

@@ -30,14 +30,15 @@ against the system's metrics before the run (exit 2 for an unknown metric or a r
 does not fit)."
 )]
 pub struct EvalArgs {
-    /// `gait`, `bws` or `synthetic` (not needed with `--study`).
+    /// `gait`, `bws`, `full` or `synthetic` (not with `--study`: the study names its system).
     #[arg(long)]
     pub system: Option<String>,
     /// Preset: a gait condition (1, 2, 3) or a BWS scenario (step, squat, walk).
     #[arg(long)]
     pub preset: Option<String>,
-    /// Score with this study's objectives, constraints and population.
-    #[arg(long)]
+    /// Score with this study's objectives, constraints and population (its system and preset;
+    /// `--system`, `--preset` and `--objective` are refused with it).
+    #[arg(long, conflicts_with_all = ["system", "preset", "objective"])]
     pub study: Option<PathBuf>,
     /// Objective term `METRIC[:REDUCE[:FROM[:TO]]]`, e.g. `rrmse_hip:mean:8:15` (summed).
     #[arg(long)]
@@ -49,6 +50,12 @@ pub struct EvalArgs {
 fn parse_term(s: &str) -> Result<Term, UsageError> {
     let bad = |m: String| UsageError(format!("--objective {s}: {m}"));
     let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() > 4 {
+        return Err(bad(format!(
+            "{} parts; expected METRIC[:REDUCE[:FROM[:TO]]]",
+            parts.len()
+        )));
+    }
     let reduce = match parts.get(1) {
         None => Reduce::Value,
         Some(r) => serde_json::from_value::<Reduce>(json!(r)).map_err(|e| bad(e.to_string()))?,
@@ -115,7 +122,8 @@ pub fn run(a: EvalArgs) -> Result<i32> {
                 }
             }
         }
-        base.build()?;
+        let built = base.build()?;
+        study.system.preflight(&built).map_err(UsageError)?;
         study.base = base;
         let budget = BudgetSpec::default().start(1);
         let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
@@ -152,6 +160,21 @@ pub fn run(a: EvalArgs) -> Result<i32> {
         schema
             .check_term(system.name(), t)
             .map_err(|e| UsageError(format!("--objective {s}: {}", e.message)))?;
+    }
+    // A key the system does not read would change nothing: refused as a study's would be.
+    for s in &a.config.set {
+        let Some((key, _)) = s.split_once('=') else {
+            continue; // refused below, as a malformed assignment
+        };
+        let key = key.trim();
+        if !crate::tune::system::reads_key(system.keys(), key) {
+            return Err(UsageError(format!(
+                "--set {s}: `{key}` is not read by the {} system (its keys: {})",
+                system.name(),
+                system.keys().join(", ")
+            ))
+            .into());
+        }
     }
     let preset = a.preset.as_deref().map(preset_value);
     let base = system.base(preset.as_ref()).map_err(UsageError)?;

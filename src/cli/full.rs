@@ -149,6 +149,9 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
         gait_bytes.saturating_add(bws_bytes),
     )
     .map_err(super::study::UsageError)?;
+    // A desired-trajectory CSV is read before the output folder is made.
+    crate::gait::desired_trajectories(&cfg.gait.desired)?;
+    super::study::create_out(&dir)?;
     let run = full::simulate(&cfg, true)?;
     write_outputs(&dir, &run)?;
     if !args.no_plots {

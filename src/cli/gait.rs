@@ -61,6 +61,9 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         gait::recorded_bytes(&cfg.gait),
     )
     .map_err(super::study::UsageError)?;
+    // A desired-trajectory CSV is read before the output folder is made.
+    crate::gait::desired_trajectories(&cfg.gait.desired)?;
+    super::study::create_out(&out)?;
     let run = gait::simulate(&cfg.gait, true)?;
     write_outputs(&out, &run)?;
     if !args.no_plots {

@@ -18,7 +18,9 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use super::study::{check_out, draw_figures, pool, print_best, write_sensitivity, UsageError};
+use super::study::{
+    check_out, create_out, draw_figures, pool, print_best, write_sensitivity, UsageError,
+};
 use crate::tune::budget::StopReason;
 use crate::tune::log::{self, Header, Record, LOG_FILE};
 use crate::tune::solver::sampling;
@@ -345,6 +347,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         return Ok(1);
     };
     let pool = pool(a.threads)?;
+    create_out(&a.out)?;
     // The merged folder is a study folder like any other: its log holds every evaluation, in
     // (restart, id) order, under the study's header (no shard).
     log::write_all(&a.out.join(LOG_FILE), &header, &records)?;

@@ -14,6 +14,13 @@ pub struct PlotArgs {
 
 /// Run `plot`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<i32> {
+    if !args.dir.is_dir() {
+        return Err(super::study::UsageError(format!(
+            "{}: not a folder (give a run or study folder, or a folder of them)",
+            args.dir.display()
+        ))
+        .into());
+    }
     let files = crate::plot::plot_tree(&args.dir)?;
     for f in &files {
         println!("wrote {}", f.display());

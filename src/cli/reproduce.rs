@@ -24,7 +24,7 @@ pub struct ReproduceArgs {
 /// Run `reproduce`; exit 0 only if every claim passes.
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     let t0 = Instant::now();
-    super::study::check_out(&args.out)?;
+    super::study::create_out(&args.out)?;
     let experiments = reproduce::experiments();
     let (outcomes, seconds): (Vec<Outcome>, Vec<f64>) =
         reproduce::run_all_timed(&experiments, true)?

@@ -68,6 +68,19 @@ pub fn check_out(out: &Path) -> Result<(), UsageError> {
     Ok(())
 }
 
+/// Create the output folder once everything else is accepted, before anything runs: a folder
+/// that cannot be created (read-only or virtual file system, no permission) is bad input, named
+/// with the reason, rather than a lost run.
+pub fn create_out(out: &Path) -> Result<(), UsageError> {
+    check_out(out)?;
+    std::fs::create_dir_all(out).map_err(|e| {
+        UsageError(format!(
+            "--out {}: cannot create the folder: {e}",
+            out.display()
+        ))
+    })
+}
+
 /// Parse `K/N` with 1 ≤ K ≤ N.
 pub fn parse_shard(s: &str) -> Result<(u32, u32), UsageError> {
     let bad = || {
@@ -131,32 +144,42 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         restarts: None,
     };
     let (writer, cache) = if a.resume {
-        let (h, records, w) =
-            log::open_resume(&log_path).map_err(|e| UsageError(format!("--resume: {e:#}")))?;
-        if h.study_hash != study.hash || h.study_text != study.text {
-            return Err(UsageError(format!(
-                "--resume: {} was written by a different version of the study file \
-                 (hash {} there, {} now); refusing to mix them",
-                log_path.display(),
-                h.study_hash,
-                study.hash
-            ))
-            .into());
-        }
-        if h.shard != header.shard {
-            return Err(UsageError(format!(
-                "--resume: the log is of shard {:?}, not {:?}",
-                h.shard, header.shard
-            ))
-            .into());
-        }
+        let accept = |h: &Header| -> Result<()> {
+            if h.study_hash != study.hash || h.study_text != study.text {
+                return Err(UsageError(format!(
+                    "{} was written by a different version of the study file \
+                     (hash {} there, {} now); refusing to mix them",
+                    log_path.display(),
+                    h.study_hash,
+                    study.hash
+                ))
+                .into());
+            }
+            if h.shard != header.shard {
+                let name = |s: Option<[u32; 2]>| {
+                    s.map_or("the unsharded study".to_string(), |[k, n]| {
+                        format!("shard {k}/{n}")
+                    })
+                };
+                return Err(UsageError(format!(
+                    "{} is the log of {}, not of {}",
+                    log_path.display(),
+                    name(h.shard),
+                    name(header.shard)
+                ))
+                .into());
+            }
+            Ok(())
+        };
+        let (_, records, w) = log::open_resume(&log_path, accept)
+            .map_err(|e| UsageError(format!("--resume: {e:#}")))?;
         (w, records)
     } else {
         let w = LogWriter::create(&log_path, &header).map_err(|e| UsageError(format!("{e:#}")))?;
         (w, Vec::new())
     };
     let resumed = cache.len();
-    let budget = study.budget.start(u64::MAX);
+    let budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
     let progress = Progress::new(!a.quiet, solver::planned(&study, shard));
     let ev = Evaluator::new(&study, Some(writer), cache, budget, progress);
     let stop = pool.install(|| solver::run(&ev, shard))?;

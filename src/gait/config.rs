@@ -589,11 +589,11 @@ fn check_fourier(c: &mut Checker, f: &FourierDeg, used: bool) {
         format!("{:?}", f.a),
         "a trajectory that varies: some a_k or b_k not 0 (the RRMSE divides by its range)",
     );
-    c.require(
-        "b",
+    // Decided by both lists: the error blames the one set last.
+    c.joint(
+        &[("b", f.b.len() as f64), ("a", f.a.len() as f64)],
         f.a.len() == f.b.len(),
-        format!("{} coefficients", f.b.len()),
-        &format!("as many sine as cosine coefficients ({})", f.a.len()),
+        "as many sine coefficients b as cosine coefficients a (the values are their counts)",
     );
     for (i, v) in f.a.iter().chain(f.b.iter()).chain([&f.a0]).enumerate() {
         c.require(

@@ -1,7 +1,9 @@
 //! The budget: the same stopping rules for every solver.
 //!
 //! - `max_evaluations`: at most this many evaluations in the study (cached evaluations replayed on
-//!   `--resume` count; a batch that would overrun is cut to the remainder);
+//!   `--resume` count; a batch that would overrun is cut to the remainder); without it a study
+//!   stops at [`MAX_EVALUATIONS`], so a solver that never converges (particle swarm, annealing)
+//!   cannot run forever;
 //! - `target`: stop once an evaluation's (first) objective is ≤ target — checked after each batch
 //!   (one evaluation for Nelder–Mead and annealing, a swarm generation, a sampling batch), in
 //!   evaluation-id order, so where a study stops does not depend on the thread count;
@@ -19,6 +21,9 @@ use serde::{Deserialize, Serialize};
 /// anything is allocated (a study keeps every record in memory and in its log). Larger searches
 /// are split into several studies.
 pub const MAX_EVALUATIONS: u64 = 1_000_000;
+
+/// The longest `wall_clock`, s (about 30 years: longer is no limit, and a mistake).
+pub const MAX_WALL_CLOCK: f64 = 1e9;
 
 /// The `[budget]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
@@ -45,10 +50,10 @@ impl BudgetSpec {
             }
         }
         if let Some(w) = self.wall_clock {
-            if !(w > 0.0 && w.is_finite()) {
+            if !(w > 0.0 && w <= MAX_WALL_CLOCK) {
                 e.push((
                     "wall_clock",
-                    format!("wall_clock = {w}; allowed: seconds > 0"),
+                    format!("wall_clock = {w:e} s; allowed: (0, {MAX_WALL_CLOCK:e}] s"),
                 ));
             }
         }
@@ -69,7 +74,8 @@ impl BudgetSpec {
             target: self.target,
             deadline: self
                 .wall_clock
-                .map(|s| Instant::now() + Duration::from_secs_f64(s)),
+                .and_then(|s| Duration::try_from_secs_f64(s).ok())
+                .and_then(|d| Instant::now().checked_add(d)),
         }
     }
 }

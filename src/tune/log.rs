@@ -108,7 +108,8 @@ impl LogWriter {
     /// Create a new log (refusing to overwrite one) and write its header.
     pub fn create(path: &Path, header: &Header) -> Result<Self> {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("--out {}: cannot create the folder", dir.display()))?;
         }
         let mut file = OpenOptions::new()
             .write(true)
@@ -184,22 +185,28 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Record>, usize)> {
     }
     let mut good_len = first.len();
     let mut records = Vec::new();
-    for line in lines {
+    for (i, line) in lines.enumerate() {
         if !line.ends_with('\n') {
             break; // torn write at a kill: dropped
         }
         match serde_json::from_str::<Record>(line.trim_end()) {
             Ok(r) => records.push(r),
-            Err(e) => bail!("{}: corrupt record: {e}", path.display()),
+            // Line i + 2 of the file: the header is line 1.
+            Err(e) => bail!("{}:{}: corrupt record: {e}", path.display(), i + 2),
         }
         good_len += line.len();
     }
     Ok((header, records, good_len))
 }
 
-/// Open an existing log for `--resume`: read it, cut a torn last line, and append from there.
-pub fn open_resume(path: &Path) -> Result<(Header, Vec<Record>, LogWriter)> {
+/// Open an existing log for `--resume`: read it, let `accept` refuse its header (a log of
+/// another study or shard is left untouched), then cut a torn last line and append from there.
+pub fn open_resume(
+    path: &Path,
+    accept: impl FnOnce(&Header) -> Result<()>,
+) -> Result<(Header, Vec<Record>, LogWriter)> {
     let (header, records, good_len) = read(path)?;
+    accept(&header)?;
     let file = OpenOptions::new()
         .write(true)
         .open(path)

@@ -30,6 +30,13 @@ pub const NORMATIVE_CSV: &str = include_str!("../../data/gait_normative.csv");
 /// each of them.
 pub const MAX_PATIENTS: u64 = 10_000;
 
+/// The largest `trajectory_sd`, in multiples of the normative SD.
+pub const MAX_TRAJECTORY_SD: f64 = 10.0;
+
+/// The most harmonics of the random trajectory perturbation z(φ): below the Nyquist limit of the
+/// normative curve's 100 samples per cycle.
+pub const MAX_TRAJECTORY_HARMONICS: i64 = 49;
+
 /// How patients are aggregated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -112,9 +119,36 @@ fn leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
 pub type Patient = Vec<(String, toml::Value)>;
 
 impl PopulationSpec {
+    /// The dotted keys every `[[population.case]]` sets, as (case index, key).
+    pub fn case_keys(&self) -> Vec<(usize, String)> {
+        let mut out = Vec::new();
+        for (k, c) in self.case.iter().enumerate() {
+            let mut q = Vec::new();
+            leaves(c, "", &mut q);
+            out.extend(q.into_iter().map(|(key, _)| (k, key)));
+        }
+        out
+    }
+
     /// Problems, as (field, message).
     pub fn check(&self) -> Vec<(String, String)> {
         let mut e = Vec::new();
+        if let Some(sd) = self.trajectory_sd {
+            if !(sd > 0.0 && sd <= MAX_TRAJECTORY_SD) {
+                e.push((
+                    "trajectory_sd".into(),
+                    format!("trajectory_sd = {sd}; allowed: (0, {MAX_TRAJECTORY_SD}] (multiples of the normative SD)"),
+                ));
+            }
+        }
+        if let Some(h) = self.trajectory_harmonics {
+            if !(0..=MAX_TRAJECTORY_HARMONICS).contains(&h) {
+                e.push((
+                    "trajectory_harmonics".into(),
+                    format!("trajectory_harmonics = {h}; allowed: an integer in [0, {MAX_TRAJECTORY_HARMONICS}] (the normative curve has 100 samples a cycle)"),
+                ));
+            }
+        }
         if self.size < 1 || self.size as u64 > MAX_PATIENTS {
             e.push((
                 "size".into(),

@@ -207,6 +207,20 @@ pub fn find_line(text: &str, table: &str, n: usize, key: &str) -> Option<usize> 
     None
 }
 
+/// The line (1-based) of the `n`-th `[[table]]` header (`population.case`), or of `[table]`.
+fn find_case_line(text: &str, table: &str, n: usize) -> Option<usize> {
+    let header = format!("[[{table}]]");
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim() == header)
+        .nth(n)
+        .or_else(|| {
+            let single = format!("[{table}]");
+            text.lines().enumerate().find(|(_, l)| l.trim() == single)
+        })
+        .map(|(i, _)| i + 1)
+}
+
 impl Study {
     /// Read and validate a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -438,6 +452,15 @@ impl Study {
                     "an objective needs at least one [[objective.term]]".into(),
                 ));
             }
+            if o.name.trim().is_empty() {
+                return Err(err(
+                    "objective",
+                    i,
+                    "name",
+                    format!("objective[{i}].name"),
+                    "an objective needs a name (its column in the tables)".into(),
+                ));
+            }
             if file.objective[..i].iter().any(|q| q.name == o.name)
                 || o.name == "status"
                 || o.name == "id"
@@ -476,22 +499,28 @@ impl Study {
 
         // Solver settings.
         let s = &file.solver;
+        // Sizes that are allocated or evaluated per step are bounded like the plan.
+        let max = MAX_EVALUATIONS as i64;
         let positive_int = [
-            ("samples", s.samples),
-            ("batch", s.batch),
-            ("particles", s.particles),
-            ("lambda", s.lambda),
-            ("max_iters", s.max_iters),
+            ("samples", s.samples, None),
+            ("batch", s.batch, Some(max)),
+            ("particles", s.particles, Some(max)),
+            ("lambda", s.lambda, Some(max)),
+            ("max_iters", s.max_iters, None),
         ];
-        for (k, v) in positive_int {
+        for (k, v, hi) in positive_int {
             if let Some(v) = v {
-                if v < 1 {
+                if v < 1 || hi.is_some_and(|h| v > h) {
+                    let allowed = match hi {
+                        Some(h) => format!("an integer in [1, {h}]"),
+                        None => "an integer >= 1".into(),
+                    };
                     return Err(err(
                         "solver",
                         0,
                         k,
                         format!("solver.{k}"),
-                        format!("{k} = {v}; allowed: an integer >= 1"),
+                        format!("{k} = {v}; allowed: {allowed}"),
                     ));
                 }
             }
@@ -558,13 +587,13 @@ impl Study {
             .as_ref()
             .and_then(|c| c.tolerance)
             .unwrap_or(1e-9);
-        if tolerance.is_nan() || tolerance < 0.0 {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
             return Err(err(
                 "check",
                 0,
                 "tolerance",
                 "check.tolerance".into(),
-                "tolerance must be >= 0".into(),
+                format!("tolerance = {tolerance}; allowed: a finite number >= 0"),
             ));
         }
 
@@ -575,21 +604,55 @@ impl Study {
             if let Some((k, m)) = pop.check().into_iter().next() {
                 return Err(err("population", 0, &k, format!("population.{k}"), m));
             }
-            for (k, v) in pop.vary.iter().enumerate() {
-                if !reads_key(system.keys(), &v.key) {
-                    return Err(err(
-                        "population.vary",
-                        k,
-                        "key",
-                        format!("population.vary[{k}].key"),
-                        format!(
-                            "`{}` is not read by the {} system (its keys: {})",
-                            v.key,
-                            system.name(),
-                            system.keys().join(", ")
-                        ),
-                    ));
+            // Every key a patient sets must be read by the system and must not be a study
+            // parameter (the parameter's value would replace the patient's: nothing varies).
+            let keys = pop
+                .vary
+                .iter()
+                .enumerate()
+                .map(|(k, v)| ("population.vary", k, "key", v.key.clone()))
+                .chain(
+                    pop.case_keys()
+                        .into_iter()
+                        .map(|(k, key)| ("population.case", k, "", key)),
+                );
+            for (table, k, field, key) in keys {
+                let at = if field.is_empty() {
+                    format!("{table}[{k}].{key}")
+                } else {
+                    format!("{table}[{k}].{field}")
+                };
+                let line_key = if field.is_empty() {
+                    key.as_str()
+                } else {
+                    field
+                };
+                let refuse = |message: String| err(table, k, line_key, at.clone(), message);
+                if !reads_key(system.keys(), &key) {
+                    return Err(refuse(format!(
+                        "`{key}` is not read by the {} system (its keys: {})",
+                        system.name(),
+                        system.keys().join(", ")
+                    )));
                 }
+                if space.params.iter().any(|p| p.key == key) {
+                    return Err(refuse(format!(
+                        "`{key}` is a study parameter: its value in each evaluation replaces \
+                         the patient's, so this varies nothing"
+                    )));
+                }
+            }
+            if pop.trajectory && !reads_key(system.keys(), "gait.desired.fourier.hip.a0") {
+                return Err(err(
+                    "population",
+                    0,
+                    "trajectory",
+                    "population.trajectory".into(),
+                    format!(
+                        "the {} system has no desired gait trajectory to perturb",
+                        system.name()
+                    ),
+                ));
             }
             let n = (pop.size.max(1) as u64).saturating_mul(pop.case.len().max(1) as u64);
             if n > super::population::MAX_PATIENTS {
@@ -609,23 +672,42 @@ impl Study {
             patients = pop
                 .sample(&base_built, seed)
                 .map_err(|m| err("population", 0, "", "population".into(), m))?;
+            // Each patient's configuration is refused as the base one would be, files it names
+            // (a CSV motion, a desired-trajectory CSV) included, before the first evaluation.
+            let cases = pop.case.len().max(1);
             for (i, p) in patients.iter().enumerate() {
-                let mut l = base.clone();
-                for (k, v) in p {
-                    l.set_value(k, v.clone(), Origin::Preset(format!("patient {i}")))
-                        .map_err(|e| {
-                            err("population", 0, "", "population".into(), e.to_string())
-                        })?;
-                }
-                l.build().map_err(|e| {
-                    err(
-                        "population",
-                        0,
-                        "",
-                        "population".into(),
-                        format!("patient {i} is refused by the configuration: {e}"),
+                let (who, table, k) = if pop.case.is_empty() {
+                    (format!("patient {i}"), "population", 0)
+                } else {
+                    let c = i % cases;
+                    (
+                        format!("patient {} in population.case[{c}]", i / cases),
+                        "population.case",
+                        c,
                     )
-                })?;
+                };
+                let refuse = |e: String| {
+                    let key = if pop.case.is_empty() {
+                        "population".to_string()
+                    } else {
+                        format!("population.case[{k}]")
+                    };
+                    StudyError {
+                        file: path.to_path_buf(),
+                        line: find_case_line(text, table, k),
+                        key: Some(key),
+                        message: format!("{who} is refused by the configuration: {e}"),
+                    }
+                };
+                let mut l = base.clone();
+                for (key, v) in p {
+                    l.set_value(key, v.clone(), Origin::Preset(who.clone()))
+                        .map_err(|e| refuse(e.to_string()))?;
+                }
+                l.build()
+                    .map_err(|e| e.to_string())
+                    .and_then(|c| system.preflight(&c))
+                    .map_err(refuse)?;
             }
         }
 

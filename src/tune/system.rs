@@ -115,6 +115,7 @@ mod adapters {
         }
 
         fn preflight(&self, config: &Config) -> Result<(), String> {
+            crate::gait::desired_trajectories(&config.gait.desired).map_err(|e| e.to_string())?;
             // The coupling always records the gait's time series.
             crate::core::memory::fits(
                 &format!(
@@ -201,6 +202,13 @@ mod adapters {
 
         fn run(&self, config: &Config) -> anyhow::Result<Metrics> {
             Ok(crate::gait::simulate(&config.gait, false)?.metrics_json())
+        }
+
+        fn preflight(&self, config: &Config) -> Result<(), String> {
+            // Reads (and fits) a desired-trajectory CSV, if the configuration names one.
+            crate::gait::desired_trajectories(&config.gait.desired)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
         }
 
         fn schema(&self) -> Schema {

@@ -217,7 +217,84 @@ fn study_files() {
             synthetic(XY, "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 1000000000000\n"),
             &["budget.max_evaluations", "[1, 1000000]"],
         ),
-        // Files a configuration names, read before the first evaluation.
+        case(
+            "objective_without_name",
+            grid().replace("name = \"f\"", "name = \"\""),
+            &["objective[0].name", "needs a name"],
+        ),
+        case(
+            "tolerance_infinite",
+            format!("{}[check]\ntolerance = inf\n", grid()),
+            &["check.tolerance", "tolerance = inf", "finite"],
+        ),
+        // Sizes a solver allocates or evaluates per step, and a deadline past any clock.
+        case(
+            "pso_particles_1e9",
+            synthetic(XY, "[solver]\nname = \"pso\"\nparticles = 1000000000\n"),
+            &["solver.particles", "[1, 1000000]"],
+        ),
+        case(
+            "cmaes_lambda_1e9",
+            synthetic(XY, "[solver]\nname = \"cmaes\"\nlambda = 1000000000\n"),
+            &["solver.lambda", "[1, 1000000]"],
+        ),
+        case(
+            "wall_clock_1e300",
+            format!("{}[budget]\nwall_clock = 1e300\n", grid()),
+            &["budget.wall_clock", "1e300", "(0, 1e9]"],
+        ),
+        // Populations: every key a patient sets is one the system reads and not a parameter.
+        case(
+            "case_key_of_another_system",
+            format!("{}[population]\n[[population.case]]\nbws.scenario.kind = \"walk\"\n", grid()),
+            &["population.case[0].bws.scenario.kind", "not read by the synthetic system"],
+        ),
+        case(
+            "vary_a_parameter",
+            format!(
+                "{}[population]\nsize = 2\n[[population.vary]]\nkey = \"gait.waveform.gains.hip.k_s\"\nscale = [0.5, 1.5]\n",
+                grid()
+            ),
+            &["population.vary[0].key", "is a study parameter", "varies nothing"],
+        ),
+        case(
+            "case_sets_a_parameter",
+            format!(
+                "{}[population]\n[[population.case]]\ngait.waveform.gains.knee.k_s = 0.5\n",
+                grid()
+            ),
+            &["population.case[0].gait.waveform.gains.knee.k_s", "is a study parameter"],
+        ),
+        case(
+            "trajectory_without_gait",
+            format!("{}[population]\nsize = 2\ntrajectory = true\n", grid()),
+            &["population.trajectory", "no desired gait trajectory"],
+        ),
+        case(
+            "trajectory_sd_negative",
+            format!("{}[population]\ntrajectory_sd = -1.0\n", grid()),
+            &["population.trajectory_sd", "-1", "(0, 10]"],
+        ),
+        case(
+            "trajectory_harmonics_1e9",
+            format!("{}[population]\ntrajectory_harmonics = 1000000000\n", grid()),
+            &["population.trajectory_harmonics", "[0, 49]"],
+        ),
+        // Files a configuration names, read before the first evaluation: the base's and
+        // every patient's.
+        case(
+            "csv_motion_in_population_case",
+            "system = \"bws\"\npreset = \"step\"\n[[parameter]]\nkey = \"bws.rope_force.k_p\"\nlower = 0.1\nupper = 1\npoints = 2\n[[objective]]\nname = \"e\"\n[[objective.term]]\nmetric = \"force_error_max\"\n[solver]\nname = \"grid\"\n[population]\n[[population.case]]\nbws.scenario.kind = \"walk\"\n[[population.case]]\nbws.scenario.kind = \"csv\"\nbws.scenario.csv.path = \"/nonexistent/case.csv\"\n",
+            &["population.case[1]", "/nonexistent/case.csv", "cannot read"],
+        ),
+        case(
+            "desired_csv_in_population_case",
+            format!(
+                "{}[population]\n[[population.case]]\ngait.desired.source = \"csv\"\ngait.desired.csv = \"/nonexistent/normative.csv\"\n",
+                grid_100_pow_6().replace("points = 100", "points = 1")
+            ),
+            &["population.case[0]", "/nonexistent/normative.csv", "cannot read"],
+        ),
         case(
             "missing_csv_motion",
             "system = \"bws\"\n[config]\nbws.scenario.kind = \"csv\"\nbws.scenario.csv.path = \"/nonexistent/motion.csv\"\n[[parameter]]\nkey = \"bws.rope_force.k_p\"\nlower = 0.1\nupper = 1\npoints = 2\n[[objective]]\nname = \"e\"\n[[objective.term]]\nmetric = \"force_error_max\"\n[solver]\nname = \"grid\"\n",
@@ -338,58 +415,296 @@ fn study_errors_name_the_line() {
     let out = run_expect(&["study", file.to_str().unwrap(), "--quiet"], 2);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains(&format!("line.toml:{line}:")), "{err}");
+    // A refused patient names the header line of its [[population.case]].
+    let text = format!(
+        "{}[population]\n[[population.case]]\ngait.period.n_win = 2\n[[population.case]]\ngait.period.n_win = 0\n",
+        grid()
+    );
+    let line = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| *l == "[[population.case]]")
+        .nth(1)
+        .unwrap()
+        .0
+        + 1;
+    let file = write(&dir, "case.toml", &text);
+    let out = run_expect(&["study", file.to_str().unwrap(), "--quiet"], 2);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("case.toml:{line}: key `population.case[1]`")),
+        "{err}"
+    );
+    assert!(err.contains("patient 0 in population.case[1]"), "{err}");
+}
+
+/// The command of a configuration row: `simulate gait --condition 1`, `simulate full
+/// --condition 1` or `simulate bws --scenario SCENARIO`.
+fn simulate(system: &str) -> Vec<String> {
+    match system {
+        "gait" | "full" => vec![s("simulate"), s(system), s("--condition"), s("1")],
+        scenario => vec![s("simulate"), s("bws"), s("--scenario"), s(scenario)],
+    }
 }
 
 #[test]
 fn configurations_and_set() {
-    let cases = vec![
+    let dir = tmp("bad-config");
+    let file = |name: &str, text: &str| write(&dir, name, text).display().to_string();
+    let syntax = file("syntax.toml", "[gait]\ndt = 0.001\nduration = = 3\n");
+    let unknown = file("unknown.toml", "[gait.leg]\nbody_mas = 70\n");
+    let range = file("range.toml", "[gait.period]\nn_win = 0\n");
+    // (system or BWS scenario, case): each line of the input is one option and its value.
+    let cases: Vec<(&str, Case)> = vec![
         // The step limit blames the key that was set, with its source.
-        case(
-            "gait_duration",
-            "gait.duration=1e9",
-            &[
+        (
+            "gait",
+            case(
+                "gait_duration",
                 "--set gait.duration=1e9",
-                "key `gait.duration`",
-                "1e8 steps",
-                "gait.dt = 0.001",
-            ],
+                &[
+                    "--set gait.duration=1e9: key `gait.duration`",
+                    "1e8 steps",
+                    "gait.dt = 0.001",
+                ],
+            ),
         ),
-        case(
-            "gait_dt",
-            "gait.dt=1e-9",
-            &["--set gait.dt=1e-9", "key `gait.dt`", "1e8 steps"],
+        (
+            "gait",
+            case(
+                "gait_dt",
+                "--set gait.dt=1e-9",
+                &["--set gait.dt=1e-9", "key `gait.dt`", "1e8 steps"],
+            ),
         ),
-        case(
-            "degenerate_trajectory",
-            "gait.desired.fourier.knee.a=[0.0, 0.0]",
-            &["gait.desired.fourier.knee.a", "a trajectory that varies"],
+        (
+            "walk",
+            case(
+                "bws_walk_duration",
+                "--set bws.scenario.walk.duration=1e4",
+                &[
+                    "--set bws.scenario.walk.duration=1e4",
+                    "key `bws.scenario.walk.duration`",
+                    "1e8 steps",
+                ],
+            ),
         ),
-        case(
-            "recording_too_large",
-            "gait.duration=100000",
-            &["recording gait.duration = 100000 s", "GB", "the limit is"],
+        // Every check two keys decide together blames the one set last.
+        (
+            "gait",
+            case(
+                "fourier_counts",
+                "--set gait.desired.fourier.hip.a=[1.0, 2.0]",
+                &[
+                    "--set gait.desired.fourier.hip.a=[1.0, 2.0]: key `gait.desired.fourier.hip.a`",
+                    "(with gait.desired.fourier.hip.b = 4)",
+                ],
+            ),
         ),
-        case(
-            "nan_gain",
-            "gait.waveform.gains.hip.k_s=nan",
-            &["gait.waveform.gains.hip.k_s", "NaN", "(0, 1]"],
+        (
+            "step",
+            case(
+                "pelvis_above_the_gantry",
+                "--set bws.gantry.height=0.9",
+                &[
+                    "--set bws.gantry.height=0.9: key `bws.gantry.height`",
+                    "(0, gantry.height) = (0, 0.9)",
+                    "(with bws.patient.z0 = 1)",
+                ],
+            ),
+        ),
+        (
+            "squat",
+            case(
+                "squat_below_the_pelvis",
+                "--set bws.patient.z0=0.4",
+                &[
+                    "--set bws.patient.z0=0.4: key `bws.patient.z0`",
+                    "(-gantry.height, patient.z0) = (-2, 0.4)",
+                    "bws.scenario.squat.depth = 0.5",
+                ],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "degenerate_trajectory",
+                "--set gait.desired.fourier.knee.b=[0.0, 0.0]\n--set gait.desired.fourier.knee.a=[0.0, 0.0]",
+                &["gait.desired.fourier.knee.a", "a trajectory that varies"],
+            ),
+        ),
+        // A file the configuration names is read before the output folder is made.
+        (
+            "gait",
+            case(
+                "desired_csv_missing",
+                "--set gait.desired.source=\"csv\"\n--set gait.desired.csv=\"/nonexistent/normative.csv\"",
+                &["/nonexistent/normative.csv", "key `gait.desired.csv`", "cannot read"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "recording_too_large",
+                "--set gait.duration=100000",
+                &["recording gait.duration = 100000 s", "GB", "the limit is"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "nan_gain",
+                "--set gait.waveform.gains.hip.k_s=nan",
+                &["gait.waveform.gains.hip.k_s", "NaN", "(0, 1]"],
+            ),
+        ),
+        (
+            "full",
+            case(
+                "full_stance_blend_nan",
+                "--set full.stance_blend=nan",
+                &["--set full.stance_blend=nan", "key `full.stance_blend`", "[0, 0.2]"],
+            ),
+        ),
+        // Folded in from the former tests/config_errors.rs: ranges, names and types.
+        (
+            "gait",
+            case(
+                "gain_above_one",
+                "--set gait.waveform.gains.hip.k_s=1.5",
+                &["gait.waveform.gains.hip.k_s", "1.5", "(0, 1]"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "gain_zero",
+                "--set gait.waveform.gains.knee.k_a=0",
+                &["gait.waveform.gains.knee.k_a", "(0, 1]"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "one_kernel",
+                "--set gait.oscillator.kernels=1",
+                &["gait.oscillator.kernels", "1", "[2, 10000]"],
+            ),
+        ),
+        (
+            "gait",
+            case("dt_zero", "--set gait.dt=0", &["gait.dt", "(0, 0.005]"]),
+        ),
+        (
+            "gait",
+            case("dt_negative", "--set gait.dt=-0.001", &["gait.dt", "-0.001"]),
+        ),
+        (
+            "gait",
+            case(
+                "dt_too_large",
+                "--set gait.dt=0.006",
+                &["gait.dt", "0.006", "(0, 0.005]"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "negative_mass",
+                "--set gait.leg.body_mass=-70",
+                &["gait.leg.body_mass", "-70", "> 0"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "zero_period",
+                "--set gait.desired_period=0",
+                &["gait.desired_period", "> 0"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "negative_initial_period",
+                "--set gait.initial_period=-1.5",
+                &["gait.initial_period", "-1.5"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "unknown_key",
+                "--set gait.oscillator.kernel=100",
+                &["gait.oscillator.kernel", "unknown field"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "wrong_type",
+                "--set gait.dt=fast",
+                &["gait.dt", "invalid type", "fast"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "unknown_variant",
+                "--set gait.period.source=ankle",
+                &["gait.period.source", "ankle"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "no_equals",
+                "--set gait.dt",
+                &["gait.dt", "dotted.key=value"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "file_syntax",
+                format!("--config {syntax}"),
+                &["syntax.toml", "line 3"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "file_unknown_key",
+                format!("--config {unknown}"),
+                &["unknown.toml", "gait.leg.body_mas"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "file_range",
+                format!("--config {range}"),
+                &["range.toml", "gait.period.n_win"],
+            ),
+        ),
+        (
+            "gait",
+            case(
+                "file_missing",
+                "--config /nonexistent/cfg.toml",
+                &["/nonexistent/cfg.toml"],
+            ),
         ),
     ];
-    let dir = tmp("bad-config");
-    for c in &cases {
+    for (system, c) in &cases {
         let out = dir.join(c.name);
-        let mut args: Vec<String> = ["simulate", "gait", "--condition", "1", "--no-plots"]
-            .map(String::from)
-            .to_vec();
-        if c.name == "degenerate_trajectory" {
-            args.extend([s("--set"), s("gait.desired.fourier.knee.b=[0.0, 0.0]")]);
+        let mut args = simulate(system);
+        args.push(s("--no-plots"));
+        for line in c.input.lines() {
+            let (option, value) = line.split_once(' ').unwrap_or((line, ""));
+            args.extend([s(option), s(value)]);
         }
-        args.extend([
-            s("--set"),
-            c.input.clone(),
-            s("--out"),
-            out.display().to_string(),
-        ]);
+        args.extend([s("--out"), out.display().to_string()]);
         expect(c, &args, Some(&out));
         if c.name == "gait_duration" {
             let o = bin().args(&args).output().unwrap();
@@ -397,28 +712,6 @@ fn configurations_and_set() {
             assert!(!err.contains("preset condition"), "{err}");
         }
     }
-    // The BWS walking duration likewise.
-    let c = case(
-        "bws_walk_duration",
-        "bws.scenario.walk.duration=1e4",
-        &[
-            "--set bws.scenario.walk.duration=1e4",
-            "key `bws.scenario.walk.duration`",
-            "1e8 steps",
-        ],
-    );
-    let out = dir.join(c.name);
-    let args = [
-        s("simulate"),
-        s("bws"),
-        s("--scenario"),
-        s("walk"),
-        s("--set"),
-        c.input.clone(),
-        s("--out"),
-        out.display().to_string(),
-    ];
-    expect(&c, &args, Some(&out));
 }
 
 #[test]
@@ -454,10 +747,31 @@ fn csv_motions() {
             "0,0\n1,0\n",
             &["two_columns.csv:1", "expected 3 columns"],
         ),
+        // The pelvis height lies where `bws.patient.z0` may: above the floor, below the gantry.
+        case(
+            "below_the_floor",
+            "t,x_p,z_p\n0,0,1.0\n1,0,-0.2\n",
+            &["below_the_floor.csv:3", "z_p = -0.2 m", "(0, 2)"],
+        ),
+        case(
+            "above_the_gantry",
+            "0,0,1.0\n1,0,2.5\n",
+            &["above_the_gantry.csv:2", "z_p = 2.5 m", "bws.gantry.height"],
+        ),
+        // A header is the first row that is not a comment; a second one is not.
+        case(
+            "two_headers",
+            "# recorded 2026\nt,x_p,z_p\nt,x_p,z_p\n0,0,1.0\n1,0,1.0\n",
+            &["two_headers.csv:3", "not three numbers"],
+        ),
+        case("missing", "", &["/nonexistent/motion.csv: cannot read"]),
     ];
     let dir = tmp("bad-csv");
     for c in &cases {
-        let file = write(&dir, &format!("{}.csv", c.name), &c.input);
+        let file = match c.name {
+            "missing" => PathBuf::from("/nonexistent/motion.csv"),
+            _ => write(&dir, &format!("{}.csv", c.name), &c.input),
+        };
         let out = dir.join(c.name);
         let args = [
             s("simulate"),
@@ -472,7 +786,31 @@ fn csv_motions() {
             out.display().to_string(),
         ];
         expect(c, &args, Some(&out));
+        let o = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.matches("os error").count() <= 1,
+            "the reason twice: {err}"
+        );
     }
+    // A header after comment lines is still a header.
+    let file = write(
+        &dir,
+        "commented.csv",
+        "# recorded 2026\nt,x_p,z_p\n0,0,1.0\n1,0,1.0\n",
+    );
+    run_expect(
+        &[
+            "eval",
+            "--system",
+            "bws",
+            "--set",
+            "bws.scenario.kind=\"csv\"",
+            "--set",
+            &format!("bws.scenario.csv.path=\"{}\"", file.display()),
+        ],
+        0,
+    );
 }
 
 fn small_study(dir: &Path) -> PathBuf {
@@ -526,11 +864,24 @@ fn command_lines() {
             vec![],
             None,
         ),
+        (
+            case(
+                "out_cannot_be_created",
+                "--out /proc/…",
+                &[
+                    "--out /proc/rehabtune-bad-input/study",
+                    "cannot create the folder",
+                ],
+            ),
+            vec![],
+            None,
+        ),
     ];
     for (c, extra, out) in &cases {
         let target = match c.name {
             "out_is_a_file" => file.clone(),
             "out_under_a_file" => format!("{file}/x"),
+            "out_cannot_be_created" => s("/proc/rehabtune-bad-input/study"),
             _ => out.as_ref().unwrap().display().to_string(),
         };
         let mut args = vec![s("study"), study.clone(), s("--out"), target, s("--quiet")];
@@ -555,6 +906,30 @@ fn command_lines() {
         ],
         0,
     );
+    // Other commands refuse an --out that cannot be created before they run, and a plot of
+    // what is not a folder.
+    let c = case(
+        "simulate_out_cannot_be_created",
+        "",
+        &[
+            "--out /proc/rehabtune-bad-input/run",
+            "cannot create the folder",
+        ],
+    );
+    expect(
+        &c,
+        &[
+            s("simulate"),
+            s("bws"),
+            s("--scenario"),
+            s("step"),
+            s("--out"),
+            s("/proc/rehabtune-bad-input/run"),
+        ],
+        None,
+    );
+    let c = case("plot_not_a_folder", "", &["a-file", "not a folder"]);
+    expect(&c, &[s("plot"), file.clone()], None);
     // Other commands refuse an --out under a file too.
     let c = case("simulate_out_file", "", &["a-file", "is a file"]);
     expect(
@@ -587,30 +962,102 @@ fn damaged_study_folders() {
         ],
         0,
     );
-    let garbage = dir.join("garbage");
-    std::fs::create_dir_all(&garbage).unwrap();
-    std::fs::write(garbage.join("evaluations.jsonl"), "garbage\n").unwrap();
+    let log = std::fs::read_to_string(ran.join("evaluations.jsonl")).unwrap();
+    // A folder holding `log` as its evaluation log.
+    let folder = |name: &str, log: &str| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("evaluations.jsonl"), log).unwrap();
+        d
+    };
+    let garbage = folder("garbage", "garbage\n");
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let cases = vec![
+    let mut lines: Vec<&str> = log.split_inclusive('\n').collect();
+    lines.insert(2, "garbage\n");
+    let corrupt = folder("corrupt", &lines.concat());
+    // The log of another version of the study, ending in a torn line: refused untouched.
+    let other_text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace("seed = 11", "seed = 12");
+    let other_study = write(&dir, "other.toml", &other_text);
+    let other = dir.join("other");
+    run_expect(
+        &[
+            "study",
+            other_study.to_str().unwrap(),
+            "--out",
+            other.to_str().unwrap(),
+            "--quiet",
+            "--no-plots",
+        ],
+        0,
+    );
+    let torn = format!(
+        "{}{{\"id\":9,\"par",
+        std::fs::read_to_string(other.join("evaluations.jsonl")).unwrap()
+    );
+    let other = folder("other", &torn);
+    let resume = || vec![s("--resume")];
+    let cases: Vec<(Case, &PathBuf, Vec<String>)> = vec![
         (
             case("resume_without_log", "", &["--resume", "evaluations.jsonl"]),
             &empty,
-            true,
+            resume(),
         ),
         (
             case("resume_garbage_log", "", &["--resume", "not a study log"]),
             &garbage,
-            true,
+            resume(),
+        ),
+        (
+            case(
+                "resume_corrupt_record",
+                "",
+                &["corrupt/evaluations.jsonl:3: corrupt record"],
+            ),
+            &corrupt,
+            resume(),
+        ),
+        (
+            case(
+                "resume_another_version",
+                "",
+                &[
+                    "different version of the study file",
+                    "refusing to mix them",
+                ],
+            ),
+            &other,
+            resume(),
+        ),
+        (
+            case(
+                "resume_as_a_shard",
+                "",
+                &["is the log of the unsharded study, not of shard 1/2"],
+            ),
+            &ran,
+            vec![s("--resume"), s("--shard"), s("1/2")],
         ),
         (
             case("run_twice", "", &["a study already ran here"]),
             &ran,
-            false,
+            vec![],
         ),
     ];
-    for (c, folder, resume) in &cases {
-        let before = std::fs::read_dir(folder).unwrap().count();
+    // Every file of a folder, with its contents.
+    let contents = |d: &Path| -> Vec<(PathBuf, Vec<u8>)> {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .map(|p| (p.clone(), std::fs::read(&p).unwrap_or_default()))
+            .collect();
+        v.sort();
+        v
+    };
+    for (c, folder, extra) in &cases {
+        let before = contents(folder);
         let mut args = vec![
             s("study"),
             study.clone(),
@@ -618,27 +1065,40 @@ fn damaged_study_folders() {
             folder.display().to_string(),
             s("--quiet"),
         ];
-        if *resume {
-            args.push(s("--resume"));
-        }
+        args.extend(extra.iter().cloned());
         expect(c, &args, None);
-        assert_eq!(
-            std::fs::read_dir(folder).unwrap().count(),
-            before,
-            "{}",
-            c.name
-        );
+        assert!(contents(folder) == before, "{}: the folder changed", c.name);
     }
-    assert_eq!(
-        std::fs::read_to_string(garbage.join("evaluations.jsonl")).unwrap(),
-        "garbage\n"
+    // A merge whose --out cannot be created is refused before it writes.
+    let c = case(
+        "merge_out_cannot_be_created",
+        "",
+        &[
+            "--out /proc/rehabtune-bad-input/merged",
+            "cannot create the folder",
+        ],
     );
+    let args = [
+        s("merge"),
+        ran.display().to_string(),
+        s("--out"),
+        s("/proc/rehabtune-bad-input/merged"),
+        s("--no-plots"),
+    ];
+    expect(&c, &args, None);
 }
 
 #[test]
 fn eval() {
     let dir = tmp("bad-eval");
     let study = small_study(&dir).display().to_string();
+    let bws_study = write(
+        &dir,
+        "bws.toml",
+        "system = \"bws\"\npreset = \"step\"\n[[parameter]]\nkey = \"bws.rope_force.k_p\"\nlower = 0.1\nupper = 1\npoints = 2\n[[objective]]\nname = \"e\"\n[[objective.term]]\nmetric = \"force_error_max\"\n[solver]\nname = \"grid\"\n",
+    )
+    .display()
+    .to_string();
     let cases: Vec<(Case, Vec<&str>)> = vec![
         (
             case(
@@ -703,6 +1163,55 @@ fn eval() {
             ],
         ),
         (case("no_system", "", &["--system or --study"]), vec![]),
+        (
+            case(
+                "objective_five_parts",
+                "",
+                &[
+                    "--objective err:mean:1:2:3",
+                    "expected METRIC[:REDUCE[:FROM[:TO]]]",
+                ],
+            ),
+            vec!["--system", "synthetic", "--objective", "err:mean:1:2:3"],
+        ),
+        (
+            case("study_and_system", "", &["--system", "cannot be used with"]),
+            vec!["--study", &study, "--system", "gait"],
+        ),
+        (
+            case(
+                "study_and_objective",
+                "",
+                &["--objective", "cannot be used with"],
+            ),
+            vec!["--study", &study, "--objective", "err"],
+        ),
+        (
+            case(
+                "set_key_of_another_system",
+                "",
+                &[
+                    "--set bws.desired_force=300",
+                    "not read by the synthetic system",
+                ],
+            ),
+            vec!["--system", "synthetic", "--set", "bws.desired_force=300"],
+        ),
+        (
+            case(
+                "study_set_missing_csv",
+                "",
+                &["/nonexistent/motion.csv", "cannot read"],
+            ),
+            vec![
+                "--study",
+                &bws_study,
+                "--set",
+                "bws.scenario.kind=\"csv\"",
+                "--set",
+                "bws.scenario.csv.path=\"/nonexistent/motion.csv\"",
+            ],
+        ),
     ];
     for (c, extra) in &cases {
         let mut args = vec![s("eval")];
@@ -797,6 +1306,24 @@ fn check() {
             "missing_parameters",
             best.replace(&param, ""),
             &["missing number"],
+        ),
+        case(
+            "stray_parameter",
+            best.replace(&param, &format!("{param}\n\"gait.period.n_win\" = 3")),
+            &[
+                "parameters.gait.period.n_win",
+                "not a parameter of the study",
+            ],
+        ),
+        case(
+            "unknown_key",
+            best.replace(&tol_line, &format!("{tol_line}\ntolerence = 1.0")),
+            &["unknown key `tolerence`", "tolerance"],
+        ),
+        case(
+            "study_text_refused",
+            best.replace("name = \"grid\"", "name = \"gridx\""),
+            &["study_text", "unknown solver `gridx`"],
         ),
     ];
     for c in &cases {

@@ -1,5 +1,7 @@
-//! Bad configurations are refused before anything runs: exit status 2, a message naming the
-//! source, the key, the value and the allowed range, and no output written.
+//! Configuration layering around bad values: `--set` overrides a bad file value and every
+//! violation is listed; a good configuration runs and writes its tables; `config` prints a
+//! complete reloadable default. The refused values themselves (ranges, unknown keys, types,
+//! bad files) are rows of the configuration table in `tests/bad_input.rs`.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -26,123 +28,6 @@ fn simulate(name: &str, extra: &[&str]) -> (i32, String, PathBuf) {
         String::from_utf8_lossy(&o.stderr).into_owned(),
         out,
     )
-}
-
-fn refused(name: &str, set: &str, must_contain: &[&str]) {
-    let (code, err, out) = simulate(name, &["--set", set]);
-    assert_eq!(code, 2, "--set {set}: exit {code}, stderr: {err}");
-    for s in must_contain {
-        assert!(err.contains(s), "--set {set}: message lacks `{s}`: {err}");
-    }
-    assert!(
-        !out.exists(),
-        "nothing may be written for a refused configuration"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-}
-
-#[test]
-fn gains_outside_zero_one() {
-    refused(
-        "ks_hi",
-        "gait.waveform.gains.hip.k_s=1.5",
-        &["gait.waveform.gains.hip.k_s", "1.5", "(0, 1]"],
-    );
-    refused(
-        "ka_zero",
-        "gait.waveform.gains.knee.k_a=0",
-        &["gait.waveform.gains.knee.k_a", "(0, 1]"],
-    );
-}
-
-#[test]
-fn too_few_kernels() {
-    refused(
-        "n1",
-        "gait.oscillator.kernels=1",
-        &["gait.oscillator.kernels", "1", "[2, 10000]"],
-    );
-}
-
-#[test]
-fn time_step_out_of_range() {
-    refused("dt0", "gait.dt=0", &["gait.dt", "(0, 0.005]"]);
-    refused("dtneg", "gait.dt=-0.001", &["gait.dt", "-0.001"]);
-    refused(
-        "dtbig",
-        "gait.dt=0.006",
-        &["gait.dt", "0.006", "(0, 0.005]"],
-    );
-}
-
-#[test]
-fn non_positive_mass_and_period() {
-    refused(
-        "mass",
-        "gait.leg.body_mass=-70",
-        &["gait.leg.body_mass", "-70", "> 0"],
-    );
-    refused(
-        "period",
-        "gait.desired_period=0",
-        &["gait.desired_period", "> 0"],
-    );
-    refused(
-        "t0",
-        "gait.initial_period=-1.5",
-        &["gait.initial_period", "-1.5"],
-    );
-}
-
-#[test]
-fn unknown_key_and_wrong_type() {
-    refused(
-        "unknown",
-        "gait.oscillator.kernel=100",
-        &["gait.oscillator.kernel", "unknown field"],
-    );
-    refused("type", "gait.dt=fast", &["gait.dt", "invalid type", "fast"]);
-    refused(
-        "enum",
-        "gait.period.source=ankle",
-        &["gait.period.source", "ankle"],
-    );
-    refused("noeq", "gait.dt", &["gait.dt", "dotted.key=value"]);
-}
-
-#[test]
-fn bad_files_name_the_file() {
-    let dir = scratch("files");
-    let syntax = dir.join("syntax.toml");
-    std::fs::write(&syntax, "[gait]\ndt = 0.001\nduration = = 3\n").unwrap();
-    let (code, err, _) = simulate("syntax", &["--config", syntax.to_str().unwrap()]);
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("syntax.toml") && err.contains("line 3"),
-        "{err}"
-    );
-
-    let unknown = dir.join("unknown.toml");
-    std::fs::write(&unknown, "[gait.leg]\nbody_mas = 70\n").unwrap();
-    let (code, err, _) = simulate("unk", &["--config", unknown.to_str().unwrap()]);
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("unknown.toml") && err.contains("gait.leg.body_mas"),
-        "{err}"
-    );
-
-    let range = dir.join("range.toml");
-    std::fs::write(&range, "[gait.period]\nn_win = 0\n").unwrap();
-    let (code, err, _) = simulate("range", &["--config", range.to_str().unwrap()]);
-    assert_eq!(code, 2);
-    assert!(
-        err.contains("range.toml") && err.contains("gait.period.n_win"),
-        "{err}"
-    );
-
-    let (code, err, _) = simulate("missing", &["--config", "/nonexistent/cfg.toml"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("/nonexistent/cfg.toml"), "{err}");
 }
 
 #[test]

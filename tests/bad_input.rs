@@ -1069,6 +1069,50 @@ fn damaged_study_folders() {
         expect(c, &args, None);
         assert!(contents(folder) == before, "{}: the folder changed", c.name);
     }
+    // A log edited behind the study's back (a record at a point the study does not ask for) is
+    // bad input, for a sampling study and for Nelder–Mead, whose initial simplex argmin
+    // evaluates with `unwrap` (this panicked).
+    let nm = write(
+        &dir,
+        "nm.toml",
+        &synthetic(
+            XY,
+            "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 10\n",
+        ),
+    );
+    for (name, file) in [("edited_grid", PathBuf::from(&study)), ("edited_nm", nm)] {
+        let out = dir.join(name);
+        let args = |resume: bool| {
+            let mut v = vec![
+                s("study"),
+                file.display().to_string(),
+                s("--out"),
+                out.display().to_string(),
+                s("--quiet"),
+                s("--no-plots"),
+                s("--no-sensitivity"),
+            ];
+            if resume {
+                v.push(s("--resume"));
+            }
+            v
+        };
+        let a: Vec<String> = args(false);
+        run_expect(&a.iter().map(String::as_str).collect::<Vec<_>>(), 0);
+        let log_path = out.join("evaluations.jsonl");
+        let log = std::fs::read_to_string(&log_path).unwrap();
+        let mut lines: Vec<String> = log.lines().map(String::from).collect();
+        let mut r: serde_json::Value = serde_json::from_str(&lines[2]).unwrap();
+        r["params"][0] = serde_json::json!(0.123);
+        lines[2] = r.to_string();
+        std::fs::write(&log_path, lines.join("\n") + "\n").unwrap();
+        let c = case(
+            name,
+            "",
+            &["--resume", "the log belongs to another study or version"],
+        );
+        expect(&c, &args(true), None);
+    }
     // A merge whose --out cannot be created is refused before it writes.
     let c = case(
         "merge_out_cannot_be_created",

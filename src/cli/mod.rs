@@ -40,7 +40,7 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Re-evaluate stored best gains; exit 0 only if within their tolerance.
     Check(check::CheckArgs),
-    /// Run every experiment of both papers and check the claims of MODEL.md §4.
+    /// Run every experiment of both papers and check the claims of docs/model.md §4.
     Reproduce(reproduce::ReproduceArgs),
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]
@@ -126,6 +126,7 @@ pub fn main() -> i32 {
                 || e.downcast_ref::<crate::tune::StudyError>().is_some()
                 || e.downcast_ref::<study::UsageError>().is_some()
                 || e.downcast_ref::<crate::bws::CsvError>().is_some()
+                || e.downcast_ref::<crate::tune::log::LogMismatch>().is_some()
             {
                 2
             } else {

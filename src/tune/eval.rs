@@ -327,13 +327,14 @@ impl<'s> Evaluator<'s> {
                             .iter()
                             .zip(values)
                             .all(|(a, b)| a.to_bits() == b.to_bits());
-                    anyhow::ensure!(
-                        same,
-                        "the log's evaluation {id} was at {:?}, the study now asks for {:?}: \
-                         the log belongs to another study or version",
-                        r.params,
-                        values
-                    );
+                    if !same {
+                        return Err(super::log::LogMismatch(format!(
+                            "the log's evaluation {id} was at {:?}, the study now asks for \
+                             {:?}: the log belongs to another study or version",
+                            r.params, values
+                        ))
+                        .into());
+                    }
                     return Ok(r.clone());
                 }
                 let r = self.evaluate(*id, values);

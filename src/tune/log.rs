@@ -41,6 +41,12 @@ pub struct Header {
     pub restarts: Option<u32>,
 }
 
+/// A resumed log's record that the study would not have asked for: the log was edited or comes
+/// from another version of the code (bad input, exit status 2).
+#[derive(Debug, thiserror::Error)]
+#[error("--resume: {0}")]
+pub struct LogMismatch(pub String);
+
 /// The format tag of the header.
 pub const FORMAT: &str = "rehabtune-study-log/1";
 

@@ -33,6 +33,9 @@ pub struct TuneProblem<'a, 's> {
     /// Cost calls that must not be refused for a reached target or time limit (Nelder–Mead
     /// evaluates its initial simplex with `unwrap`).
     grace: Mutex<usize>,
+    /// A hard error (a log that cannot be written, a resumed log that disagrees with the study)
+    /// met during the grace calls, returned at the first call after them.
+    failed: Mutex<Option<Error>>,
     /// Annealing: step in the unit cube at the initial temperature `t0`, and its random state.
     step: f64,
     t0: f64,
@@ -46,6 +49,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             ev,
             bounds_weight: study.solver.bounds_weight.unwrap_or(1e3),
             grace: Mutex::new(grace),
+            failed: Mutex::new(None),
             step: study.solver.initial_step.unwrap_or(ANNEALING_STEP),
             t0: 1.0,
             rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00a2_2ea1)),
@@ -59,6 +63,11 @@ impl<'a, 's> TuneProblem<'a, 's> {
             *g = g.saturating_sub(points.len());
             f
         };
+        if !force {
+            if let Some(e) = self.failed.lock().unwrap().take() {
+                return Err(e);
+            }
+        }
         let clamped: Vec<Vec<f64>> = points
             .iter()
             .map(|p| {
@@ -67,7 +76,17 @@ impl<'a, 's> TuneProblem<'a, 's> {
                     .collect()
             })
             .collect();
-        let obj = self.ev.solver_batch(&clamped, force)?;
+        let obj = match self.ev.solver_batch(&clamped, force) {
+            Ok(obj) => obj,
+            // argmin's Nelder–Mead unwraps the costs of its initial simplex: an error there
+            // would be a panic. It is kept, the points cost +inf, and the study ends with it
+            // at the next call.
+            Err(e) if force => {
+                self.failed.lock().unwrap().get_or_insert(e);
+                vec![f64::INFINITY; points.len()]
+            }
+            Err(e) => return Err(e),
+        };
         Ok(points
             .iter()
             .zip(&clamped)

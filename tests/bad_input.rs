@@ -218,6 +218,30 @@ fn study_files() {
             &["budget.max_evaluations", "[1, 1000000]"],
         ),
         case(
+            "from_beyond_the_run",
+            grid_100_pow_6()
+                .replace("points = 100", "points = 1")
+                .replace("reduce = \"last\"", "reduce = \"mean\"\nfrom = 16"),
+            &[
+                "objective[0].term[0].from",
+                "`rrmse_hip` has at most 15 entries",
+                "gait.duration = 30 s / gait.desired_period = 2 s",
+            ],
+        ),
+        case(
+            "upper_infinite",
+            grid().replace("upper = 1.0\npoints = 10\nstart = 0.8", "upper = inf\npoints = 10"),
+            &["parameter[0].upper", "upper = inf", "finite"],
+        ),
+        case(
+            "vary_range_reversed",
+            format!(
+                "{}[population]\nsize = 2\n[[population.vary]]\nkey = \"gait.period.n_win\"\nrange = [6.0, 2.0]\n",
+                grid()
+            ),
+            &["population.vary[0]", "need finite a <= b"],
+        ),
+        case(
             "objective_without_name",
             grid().replace("name = \"f\"", "name = \"\""),
             &["objective[0].name", "needs a name"],
@@ -1207,6 +1231,25 @@ fn eval() {
             ],
         ),
         (case("no_system", "", &["--system or --study"]), vec![]),
+        (
+            case(
+                "objective_from_beyond_the_run",
+                "",
+                &[
+                    "--objective rrmse_hip:mean:3",
+                    "at most 2 entries",
+                    "from <= 2",
+                ],
+            ),
+            vec![
+                "--system",
+                "gait",
+                "--set",
+                "gait.duration=4",
+                "--objective",
+                "rrmse_hip:mean:3",
+            ],
+        ),
         (
             case(
                 "objective_five_parts",

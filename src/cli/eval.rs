@@ -181,6 +181,19 @@ pub fn run(a: EvalArgs) -> Result<i32> {
     let origin = Origin::Preset(a.preset.clone().unwrap_or_else(|| "defaults".into()));
     let config = a.config.build(&base, origin)?;
     system.preflight(&config).map_err(UsageError)?;
+    for (s, t) in a.objective.iter().zip(&terms) {
+        if let (Some(from), Some((bound, why))) = (t.from, system.series_bound(&config, &t.metric))
+        {
+            if from > bound as i64 {
+                return Err(UsageError(format!(
+                    "--objective {s}: from = {from}, but `{}` has at most {bound} entries \
+                     ({why}); allowed: from <= {bound}",
+                    t.metric
+                ))
+                .into());
+            }
+        }
+    }
     let t0 = std::time::Instant::now();
     let metrics = system.run(&config)?;
     let mut out = json!({"system": system.name(), "metrics": metrics, "wall_time": t0.elapsed().as_secs_f64()});

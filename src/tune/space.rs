@@ -58,7 +58,15 @@ impl Parameter {
     pub fn check(&self) -> Vec<(&'static str, String)> {
         let mut e = Vec::new();
         if !(self.lower.is_finite() && self.upper.is_finite()) {
-            e.push(("lower", "bounds must be finite numbers".to_string()));
+            let (field, v) = if self.lower.is_finite() {
+                ("upper", self.upper)
+            } else {
+                ("lower", self.lower)
+            };
+            e.push((
+                field,
+                format!("{field} = {v}; bounds must be finite numbers"),
+            ));
         } else if self.lower >= self.upper {
             e.push((
                 "lower",

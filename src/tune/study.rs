@@ -207,6 +207,76 @@ pub fn find_line(text: &str, table: &str, n: usize, key: &str) -> Option<usize> 
     None
 }
 
+/// The terms (of objectives and constraints) with a `from`, and the longest array each metric
+/// can have in any evaluation, where the system bounds it ([`System::series_bound`]).
+struct SeriesBounds {
+    /// (table, occurrence, key, metric, from).
+    terms: Vec<(&'static str, usize, String, String, i64)>,
+    /// Metric → (bound, what it follows from), the largest seen.
+    bounds: std::collections::BTreeMap<String, (usize, String)>,
+}
+
+impl SeriesBounds {
+    fn new(objectives: &[Objective], constraints: &[Constraint]) -> Self {
+        let mut terms = Vec::new();
+        let mut occurrence = 0;
+        for (i, o) in objectives.iter().enumerate() {
+            for (j, t) in o.terms.iter().enumerate() {
+                if let Some(f) = t.from {
+                    let key = format!("objective[{i}].term[{j}].from");
+                    terms.push(("objective.term", occurrence, key, t.metric.clone(), f));
+                }
+                occurrence += 1;
+            }
+        }
+        for (i, c) in constraints.iter().enumerate() {
+            if let Some(f) = c.from {
+                let key = format!("constraint[{i}].from");
+                terms.push(("constraint", i, key, c.metric.clone(), f));
+            }
+        }
+        SeriesBounds {
+            terms,
+            bounds: Default::default(),
+        }
+    }
+
+    /// Take the bounds of one configuration an evaluation may run.
+    fn see(&mut self, system: &dyn System, config: &Config) {
+        for (_, _, _, metric, _) in &self.terms {
+            if let Some((n, why)) = system.series_bound(config, metric) {
+                let e = self
+                    .bounds
+                    .entry(metric.clone())
+                    .or_insert((0, String::new()));
+                if n > e.0 || e.1.is_empty() {
+                    *e = (n, why);
+                }
+            }
+        }
+    }
+
+    /// The first term whose range is empty in every evaluation: (table, occurrence, field,
+    /// key, message).
+    fn empty_range(&self) -> Option<(&'static str, usize, &'static str, String, String)> {
+        self.terms.iter().find_map(|(table, n, key, metric, from)| {
+            let (bound, why) = self.bounds.get(metric)?;
+            (*from > *bound as i64).then(|| {
+                (
+                    *table,
+                    *n,
+                    "from",
+                    key.clone(),
+                    format!(
+                        "from = {from}, but `{metric}` has at most {bound} entries in any \
+                         evaluation of this study ({why}); allowed: from <= {bound}"
+                    ),
+                )
+            })
+        })
+    }
+}
+
 /// The line (1-based) of the `n`-th `[[table]]` header (`population.case`), or of `[table]`.
 fn find_case_line(text: &str, table: &str, n: usize) -> Option<usize> {
     let header = format!("[[{table}]]");
@@ -319,6 +389,11 @@ impl Study {
                 message,
             })?;
 
+        // The longest per-cycle arrays any evaluation can produce, over the base, every
+        // parameter value checked below and every patient.
+        let mut windows = SeriesBounds::new(&file.objective, &file.constraint);
+        windows.see(&*system, &base_built);
+
         // Parameters.
         if file.parameter.is_empty() {
             return Err(err(
@@ -379,7 +454,8 @@ impl Study {
                 )
                 .and_then(|l| l.build())
                 .map_err(|e| e.to_string())
-                .and_then(|c| system.preflight(&c))
+                .and_then(|c| system.preflight(&c).map(|()| c))
+                .map(|c| windows.see(&*system, &c))
                 .map_err(|e| {
                     err(
                         "parameter",
@@ -602,7 +678,23 @@ impl Study {
         let mut patients = Vec::new();
         if let Some(pop) = &file.population {
             if let Some((k, m)) = pop.check().into_iter().next() {
-                return Err(err("population", 0, &k, format!("population.{k}"), m));
+                // `vary[i]`: the line of the i-th [[population.vary]]'s range or scale.
+                let vary = k
+                    .strip_prefix("vary[")
+                    .and_then(|r| r.strip_suffix(']'))
+                    .and_then(|i| i.parse::<usize>().ok());
+                let line = match vary {
+                    Some(i) => find_line(text, "population.vary", i, "range")
+                        .or_else(|| find_line(text, "population.vary", i, "scale"))
+                        .or_else(|| find_case_line(text, "population.vary", i)),
+                    None => find_line(text, "population", 0, &k),
+                };
+                return Err(StudyError {
+                    file: path.to_path_buf(),
+                    line,
+                    key: Some(format!("population.{k}")),
+                    message: m,
+                });
             }
             // Every key a patient sets must be read by the system and must not be a study
             // parameter (the parameter's value would replace the patient's: nothing varies).
@@ -706,9 +798,13 @@ impl Study {
                 }
                 l.build()
                     .map_err(|e| e.to_string())
-                    .and_then(|c| system.preflight(&c))
+                    .and_then(|c| system.preflight(&c).map(|()| c))
+                    .map(|c| windows.see(&*system, &c))
                     .map_err(refuse)?;
             }
+        }
+        if let Some((table, n, field, key, message)) = windows.empty_range() {
+            return Err(err(table, n, field, key, message));
         }
 
         Ok(Study {

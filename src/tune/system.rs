@@ -42,6 +42,28 @@ pub trait System: Send + Sync {
     fn preflight(&self, _config: &Config) -> std::result::Result<(), String> {
         Ok(())
     }
+
+    /// An upper bound on the length of the per-cycle array `metric` in a run of `config`, with
+    /// the values it follows from, where the configuration decides it: a term whose `from`
+    /// exceeds it has an empty range in every evaluation and is refused before the study.
+    fn series_bound(&self, _config: &Config, _metric: &str) -> Option<(usize, String)> {
+        None
+    }
+}
+
+/// The desired-period windows of a gait run (rrmse_*, window_start): window k covers
+/// [(k−1)·T_d, k·T_d) of the run, so there are at most ⌈duration / T_d⌉.
+fn gait_windows(config: &Config, metric: &str) -> Option<(usize, String)> {
+    let g = &config.gait;
+    matches!(metric, "rrmse_hip" | "rrmse_knee" | "window_start").then(|| {
+        (
+            (g.duration / g.desired_period).ceil() as usize,
+            format!(
+                "gait.duration = {} s / gait.desired_period = {} s",
+                g.duration, g.desired_period
+            ),
+        )
+    })
 }
 
 /// Does `key` belong to a system reading `keys`?
@@ -112,6 +134,10 @@ mod adapters {
 
         fn keys(&self) -> &'static [&'static str] {
             &["gait.", "bws.", "full."]
+        }
+
+        fn series_bound(&self, config: &Config, metric: &str) -> Option<(usize, String)> {
+            super::gait_windows(config, metric.strip_prefix("gait.")?)
         }
 
         fn preflight(&self, config: &Config) -> Result<(), String> {
@@ -217,6 +243,10 @@ mod adapters {
 
         fn keys(&self) -> &'static [&'static str] {
             &["gait."]
+        }
+
+        fn series_bound(&self, config: &Config, metric: &str) -> Option<(usize, String)> {
+            super::gait_windows(config, metric)
         }
     }
 }

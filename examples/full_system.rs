@@ -4,9 +4,9 @@
 //!
 //! `cargo run --release --example full_system`
 
-use rehabtune::config::Config;
 use rehabtune::full;
 use rehabtune::gait::Condition;
+use rehabtune::Config;
 
 fn main() -> anyhow::Result<()> {
     for (label, k_i, k_d) in [

@@ -10,8 +10,9 @@
 //!
 //! - [`full`]: the two together, the adapted gait driving the body-weight support.
 //!
-//! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
-//! [`config`]. Results leave through [`output`] and are drawn by [`plot`]; models never depend on either.
+//! Both are built on the fixed-step hybrid simulation core in [`core`] and configured by one tree,
+//! [`Config`] (`gait.*`, `bws.*`, `full.*`), layered and checked by the machinery of [`config`].
+//! Results leave through [`output`] and are drawn by [`plot`]; models never depend on either.
 
 pub mod bws;
 pub mod cli;
@@ -23,3 +24,5 @@ pub mod output;
 pub mod plot;
 pub mod reproduce;
 pub mod tune;
+
+pub use full::Config;

@@ -6,7 +6,8 @@ use std::process::Command;
 
 use rehabtune::bws::config::{Bounds, Switching};
 use rehabtune::bws::{BwsConfig, ScenarioKind};
-use rehabtune::config::{Config, ConfigError, Layers, Origin, Validate};
+use rehabtune::config::{ConfigError, Layers, Origin, Validate};
+use rehabtune::Config;
 
 fn build(sets: &[&str]) -> Result<Config, ConfigError> {
     let mut l = Layers::new(&Config::default(), Origin::Default);

@@ -202,16 +202,13 @@ fn config_prints_a_complete_reloadable_default() {
     std::fs::write(&f, &text).unwrap();
     let layers = {
         let mut l = rehabtune::config::Layers::new(
-            &rehabtune::config::Config::default(),
+            &rehabtune::Config::default(),
             rehabtune::config::Origin::Default,
         );
         l.file(&f).unwrap();
         l
     };
-    assert_eq!(
-        layers.build().unwrap(),
-        rehabtune::config::Config::default()
-    );
+    assert_eq!(layers.build().unwrap(), rehabtune::Config::default());
     for key in [
         "k_s",
         "n_win",

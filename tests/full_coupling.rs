@@ -3,10 +3,11 @@
 //! `full.*` configuration checks.
 
 use rehabtune::bws::scenario::{Motion, Sampled, Scenario};
-use rehabtune::config::{Config, ConfigError, Layers, Origin};
+use rehabtune::config::{ConfigError, Layers, Origin};
 use rehabtune::full::coupling::{pelvis_of_gait, periodic_maxima, smooth_max, stride_length};
 use rehabtune::gait::leg::Leg;
 use rehabtune::gait::{desired_trajectories, GaitConfig};
+use rehabtune::Config;
 
 fn leg_and_desired() -> (Leg, [rehabtune::gait::trajectory::Fourier; 2]) {
     let cfg = GaitConfig::default();

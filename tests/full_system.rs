@@ -17,9 +17,9 @@
 //! the walking gains, 30.3 N with λ1 = 120, k_r1 = 50 as well; stronger integrators (K_iF = 240)
 //! limit-cycle.
 
-use rehabtune::config::Config;
 use rehabtune::full::{self, FullRun};
 use rehabtune::gait::{self, Condition};
+use rehabtune::Config;
 
 /// The rope-force gains that hold ±2.5 N on the coupled gait (see the module doc).
 fn walking_gains(cfg: &mut Config) {

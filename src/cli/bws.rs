@@ -8,8 +8,9 @@ use clap::{Args, ValueEnum};
 
 use super::ConfigArgs;
 use crate::bws::{simulate as simulate_bws, BwsConfig, BwsRun, ScenarioKind, Status};
-use crate::config::{Config, ConfigError, Origin};
+use crate::config::{ConfigError, Origin};
 use crate::output::{write_json, Table};
+use crate::Config;
 
 /// The scenario presets of [B] §4.1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -14,7 +14,7 @@ use serde_json::json;
 
 use super::study::UsageError;
 use super::ConfigArgs;
-use crate::config::{Layers, Origin};
+use crate::config::Origin;
 use crate::tune::budget::BudgetSpec;
 use crate::tune::eval::{Evaluator, Progress};
 use crate::tune::objective::{Reduce, Term};
@@ -77,7 +77,7 @@ pub fn run(a: EvalArgs) -> Result<i32> {
     if let Some(path) = &a.study {
         let mut study = Study::load(path)?;
         let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
-        let mut base: Layers = study.base.clone();
+        let mut base = study.base.clone();
         if let Some(f) = &a.config.config {
             base.file(f)?;
         }

@@ -7,10 +7,11 @@ use std::time::Instant;
 use clap::Args;
 
 use super::ConfigArgs;
-use crate::config::{Config, ConfigError, Origin};
+use crate::config::{ConfigError, Origin};
 use crate::full::{self, FullRun, FullSeries};
 use crate::gait::{self, Condition};
 use crate::output::{write_json, Column, Table};
+use crate::Config;
 
 /// Arguments of `rehabtune simulate full`.
 #[derive(Debug, Clone, Args)]

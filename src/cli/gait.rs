@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::ConfigArgs;
-use crate::config::{Config, Origin};
+use crate::config::Origin;
 use crate::gait::{self, Condition, GaitRun};
 use crate::output::{write_json, Column, Table};
+use crate::Config;
 
 /// Arguments of `simulate gait`.
 #[derive(Debug, Clone, Args)]

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use crate::config::{Config, ConfigError, Layers, Origin};
+use crate::config::{ConfigError, Layers, Origin};
+use crate::Config;
 
 pub mod bws;
 pub mod check;

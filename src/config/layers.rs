@@ -1,9 +1,14 @@
-//! Layered configuration: defaults → preset → `--config FILE` → `--set key=value`.
+//! Layered configuration: defaults → preset → `--config FILE` → `--set key=value`, for any
+//! configuration tree that serialises to a TOML table and knows its ranges ([`Validate`]).
 
 use std::fmt;
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-use super::{Config, Validate, Violation};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::{Validate, Violation};
 
 /// Where a configuration value came from, for error messages.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,23 +88,26 @@ fn format_violations(v: &[(Origin, Violation)]) -> String {
         .join("\n")
 }
 
-/// A configuration being assembled from layers.
+/// A configuration of type `C` being assembled from layers.
 #[derive(Debug, Clone)]
-pub struct Layers {
+pub struct Layers<C> {
     tree: toml::Table,
     /// (dotted key, origin) for every leaf a layer set, in order.
     set_by: Vec<(String, Origin)>,
     base_origin: Origin,
+    /// The tree's type, built by [`Layers::build`] (the layers hold only TOML).
+    tree_type: PhantomData<fn() -> C>,
 }
 
-impl Layers {
+impl<C: Serialize + DeserializeOwned + Validate> Layers<C> {
     /// Start from a complete configuration (the defaults, possibly with a preset applied).
-    pub fn new(base: &Config, origin: Origin) -> Self {
+    pub fn new(base: &C, origin: Origin) -> Self {
         let tree = toml::Table::try_from(base).expect("configuration serialises to a table");
         Layers {
             tree,
             set_by: Vec::new(),
             base_origin: origin,
+            tree_type: PhantomData,
         }
     }
 
@@ -205,9 +213,9 @@ impl Layers {
     }
 
     /// Deserialise and validate.
-    pub fn build(&self) -> Result<Config, ConfigError> {
+    pub fn build(&self) -> Result<C, ConfigError> {
         let value = toml::Value::Table(self.tree.clone());
-        let config: Config = serde_path_to_error::deserialize(value).map_err(|e| {
+        let config: C = serde_path_to_error::deserialize(value).map_err(|e| {
             let path = e.path().to_string();
             // The deserialiser's own message, without its "in `path`" trailer.
             let inner = e.inner().to_string();

@@ -1,9 +1,45 @@
-//! Settings of the gait → body-weight-support coupling (`full.*`): how the simulated gait
-//! becomes the patient motion x_p, z_p of the BWS (issue 7).
+//! The whole configuration tree ([`Config`]: `gait.*`, `bws.*`, `full.*`, re-exported as
+//! `rehabtune::Config`) and the settings of the gait → body-weight-support coupling (`full.*`):
+//! how the simulated gait becomes the patient motion x_p, z_p of the BWS (issue 7).
+//!
+//! The tree lives here, with the full system, because the full system is the one that reads all
+//! of it; a gait-only or BWS-only run reads its own section. The layering and checking machinery
+//! is [`crate::config`], which knows nothing of the tree.
 
 use serde::{Deserialize, Serialize};
 
+use crate::bws::config::BwsConfig;
 use crate::config::{Checker, Range, Validate};
+use crate::gait::config::GaitConfig;
+
+/// The whole configuration: the gait system under `gait.*`, the body-weight support under
+/// `bws.*`, their coupling in the full system under `full.*`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Gait-trajectory adaptation [G].
+    pub gait: GaitConfig,
+    /// Active body-weight support [B].
+    pub bws: BwsConfig,
+    /// The gait → BWS coupling of the full system (issue 7).
+    #[serde(default)]
+    pub full: FullConfig,
+}
+
+impl Validate for Config {
+    fn validate(&self, c: &mut Checker) {
+        c.scope("gait", |c| self.gait.validate(c));
+        c.scope("bws", |c| self.bws.validate(c));
+        c.scope("full", |c| self.full.validate(c));
+    }
+}
+
+impl Config {
+    /// The configuration as a TOML document.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("configuration serialises")
+    }
+}
 
 /// The coupling's settings. Every value is a † default of rehabtune (neither paper couples the
 /// two systems).

@@ -19,13 +19,12 @@ use std::f64::consts::TAU;
 
 use serde_json::json;
 
-pub use config::FullConfig;
+pub use config::{Config, FullConfig};
 pub use coupling::Coupling;
 
 use crate::bws::scenario::{Motion, Scenario};
 use crate::bws::simulation::simulate_scenario;
 use crate::bws::{BwsRun, Status};
-use crate::config::Config;
 use crate::gait::{self, GaitRun};
 
 /// The coupling's own figures (the `coupling` object of `metrics.json`).

@@ -21,7 +21,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
-use crate::config::Config;
+use crate::Config;
 
 /// The normative data of the project (CC BY-SA 4.0, attribution in the file header).
 pub const NORMATIVE_CSV: &str = include_str!("../../data/gait_normative.csv");

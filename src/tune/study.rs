@@ -42,7 +42,8 @@ use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
 use super::space::{Parameter, Space};
 use super::system::{system_by_name, system_names, System};
-use crate::config::{Config, Layers, Origin};
+use crate::config::{Layers, Origin};
+use crate::Config;
 
 /// A refused study file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -140,7 +141,7 @@ pub struct Study {
     /// The system.
     pub system: Box<dyn System>,
     /// The base configuration as layers (preset + `[config]`).
-    pub base: Layers,
+    pub base: Layers<Config>,
     /// The base configuration, built.
     pub base_config: Config,
     /// The parameters.

@@ -11,7 +11,7 @@
 use anyhow::Result;
 use serde_json::{json, Value};
 
-use crate::config::Config;
+use crate::Config;
 
 /// Named metrics of one run, as the system's `metrics.json` object.
 pub type Metrics = Value;
@@ -48,7 +48,7 @@ pub fn system_names() -> Vec<&'static str> {
 /// Adapters of the real models.
 mod adapters {
     use super::{Metrics, System};
-    use crate::config::Config;
+    use crate::Config;
 
     pub const NAMES: &[&str] = &["gait", "bws", "full"];
 

@@ -144,3 +144,12 @@ pub trait Validate {
         c.violations
     }
 }
+
+/// A section whose allowed ranges depend on values elsewhere in the tree `T` it sits in (a start
+/// height below the gantry's, a step bounded by the scenario's duration). The tree's own
+/// [`Validate`] calls it with itself.
+pub trait ValidateIn<T> {
+    /// Record every out-of-range value in `c`; bounds that depend on other sections are read
+    /// from `tree`.
+    fn validate_in(&self, tree: &T, c: &mut Checker);
+}

@@ -12,5 +12,5 @@
 mod check;
 mod layers;
 
-pub use check::{Checker, Range, Validate, Violation};
+pub use check::{Checker, Range, Validate, ValidateIn, Violation};
 pub use layers::{ConfigError, Layers, Origin};

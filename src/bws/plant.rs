@@ -145,6 +145,15 @@ impl Outputs {
     }
 }
 
+impl Default for Plant {
+    /// The plant of the default configuration, the rope just taut at the default start height
+    /// (L_h0 = H − z_p0), as the default step scenario starts.
+    fn default() -> Self {
+        let c = BwsConfig::default();
+        Plant::new(&c, c.gantry.height - c.patient.z0)
+    }
+}
+
 impl Plant {
     /// From the configuration; `hang0` is the hanging length at t = 0 (just-taut rope).
     pub fn new(c: &BwsConfig, hang0: f64) -> Self {

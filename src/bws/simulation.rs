@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use super::config::{Bounds, BwsConfig};
+use super::config::BwsConfig;
 use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
@@ -287,43 +287,9 @@ pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, recor
     let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
 
     let (f_d, ratio_out) = clamp_desired_force(cfg);
-    let sw = cfg.control.switching;
-    let bounds: Bounds = cfg.control.bounds;
-    let ra = &cfg.rope_angle;
-    let rope_angle = RopeAngleController {
-        lambda: ra.lambda,
-        k_r: ra.k_r,
-        phi: ra.phi,
-        delta_f_rmax: cfg.control.delta_f_rmax,
-        f_hmax: ra.f_hmax,
-        epsilon: plant.epsilon,
-        radius: plant.radius,
-        c_m3: plant.c_m3,
-        feedforward: ra.feedforward,
-        switching: sw,
-    };
-    let rope_force = RopeForceController::new(
-        cfg.rope_force,
-        plant.k_s1,
-        plant.sigma,
-        plant.alpha,
-        plant.beta,
-        plant.m_r,
-        plant.c_m1,
-        bounds,
-        sw,
-    );
-    let plate_position = PlatePositionController::new(
-        plant.x_r0,
-        cfg.position_control,
-        cfg.control.delta_f_rmax,
-        plant.k_r,
-        plant.winch_gain,
-        plant.j_m2,
-        plant.c_m2,
-        bounds,
-        sw,
-    );
+    let rope_angle = RopeAngleController::new(&cfg.rope_angle, &cfg.control, &plant);
+    let rope_force = RopeForceController::new(&cfg.rope_force, &cfg.control, &plant);
+    let plate_position = PlatePositionController::new(&cfg.position_control, &cfg.control, &plant);
     let mut metrics = Accumulator::new(
         scenario.pretension,
         scenario.duration,

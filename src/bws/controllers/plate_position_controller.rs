@@ -12,8 +12,9 @@
 //! ρ2 = (r/(j2η2))(F_rmax + f_vmax).
 
 use super::switching;
-use crate::bws::config::{Bounds, PositionControlConfig, Switching};
+use crate::bws::config::{Bounds, ControlConfig, PositionControlConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
+use crate::bws::plant::Plant;
 
 /// Gains, model constants and the state of the plate-2 position loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,29 +45,20 @@ pub struct PlatePositionController {
 }
 
 impl PlatePositionController {
-    /// The controller of `gains` for a winch with these constants, at rest.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        setpoint: f64,
-        gains: PositionControlConfig,
-        delta_f_rmax: f64,
-        rope_ratio: f64,
-        winch_gain: f64,
-        j_m2: f64,
-        c_m2: f64,
-        bounds: Bounds,
-        switching: Switching,
-    ) -> Self {
+    /// The loop of `gains` with the shared settings of `control` (ΔF_rmax, bounds, switching
+    /// function) for the winch of `plant` (k_r, r/(j2η2), J_m2, c_m2), holding plate 2 at its
+    /// just-taut position x_r0 = s0 + x_l0, at rest.
+    pub fn new(gains: &PositionControlConfig, control: &ControlConfig, plant: &Plant) -> Self {
         PlatePositionController {
-            setpoint,
-            gains,
-            delta_f_rmax,
-            rope_ratio,
-            winch_gain,
-            j_m2,
-            c_m2,
-            bounds,
-            switching,
+            setpoint: plant.x_r0,
+            gains: *gains,
+            delta_f_rmax: control.delta_f_rmax,
+            rope_ratio: plant.k_r,
+            winch_gain: plant.winch_gain,
+            j_m2: plant.j_m2,
+            c_m2: plant.c_m2,
+            bounds: control.bounds,
+            switching: control.switching,
             filter: ReferenceFilter::new(gains.filter_omega),
             integral: 0.0,
         }
@@ -74,19 +66,10 @@ impl PlatePositionController {
 }
 
 impl Default for PlatePositionController {
-    /// The `MODEL.md` defaults with the default winch.
+    /// The loop of the default configuration on the default plant, at rest.
     fn default() -> Self {
-        PlatePositionController::new(
-            0.20,
-            PositionControlConfig::default(),
-            20.0,
-            0.03 / 10.0,
-            0.03 / (10.0 * 0.9),
-            1.2e-4,
-            1e-3,
-            Bounds::Compensated,
-            Switching::BoundaryLayer,
-        )
+        let c = crate::bws::BwsConfig::default();
+        PlatePositionController::new(&c.position_control, &c.control, &Plant::default())
     }
 }
 

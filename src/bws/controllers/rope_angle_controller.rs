@@ -6,48 +6,46 @@
 //! ρ3 = |φ (F_r + ΔF_rmax) sin θ_x| + |φ f_hmax|, φ = R.
 
 use super::switching;
-use crate::bws::config::Switching;
+use crate::bws::config::{ControlConfig, RopeAngleConfig, Switching};
+use crate::bws::plant::Plant;
 
-/// Gains and model constants of the rope-angle loop.
+/// Gains (the configuration section `bws.rope_angle`) and model constants of the rope-angle loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RopeAngleController {
-    /// λ3, 1/s.
-    pub lambda: f64,
-    /// k_r3, N·m·s/m.
-    pub k_r: f64,
-    /// Φ3, m/s.
-    pub phi: f64,
+    /// λ3, k_r3, Φ3, f_hmax and the ε ẍ_p feed-forward switch.
+    pub gains: RopeAngleConfig,
     /// ΔF_rmax, N.
     pub delta_f_rmax: f64,
-    /// f_hmax, N.
-    pub f_hmax: f64,
     /// ε = J_m3/R + M R, kg·m.
     pub epsilon: f64,
     /// R (= φ), m.
     pub radius: f64,
     /// c_m3, N·m·s/rad.
     pub c_m3: f64,
-    /// ε ẍ_p feed-forward on.
-    pub feedforward: bool,
     /// Switching function.
     pub switching: Switching,
 }
 
-impl Default for RopeAngleController {
-    /// The `MODEL.md` defaults with the default gantry (ε = 0.4075 kg·m, R = 0.02 m).
-    fn default() -> Self {
+impl RopeAngleController {
+    /// The loop of `gains` with the shared settings of `control` (ΔF_rmax, switching function)
+    /// for the gantry of `plant` (ε, R, c_m3).
+    pub fn new(gains: &RopeAngleConfig, control: &ControlConfig, plant: &Plant) -> Self {
         RopeAngleController {
-            lambda: 20.0,
-            k_r: 40.0,
-            phi: 0.01,
-            delta_f_rmax: 20.0,
-            f_hmax: 30.0,
-            epsilon: 1.5e-4 / 0.02 + 20.0 * 0.02,
-            radius: 0.02,
-            c_m3: 1e-3,
-            feedforward: true,
-            switching: Switching::BoundaryLayer,
+            gains: *gains,
+            delta_f_rmax: control.delta_f_rmax,
+            epsilon: plant.epsilon,
+            radius: plant.radius,
+            c_m3: plant.c_m3,
+            switching: control.switching,
         }
+    }
+}
+
+impl Default for RopeAngleController {
+    /// The loop of the default configuration on the default plant.
+    fn default() -> Self {
+        let c = crate::bws::BwsConfig::default();
+        RopeAngleController::new(&c.rope_angle, &c.control, &Plant::default())
     }
 }
 
@@ -79,19 +77,19 @@ impl RopeAngleController {
     pub fn update(&mut self, _dt: f64, m: &RopeAngleMeasurement) -> f64 {
         let e = m.x_p - m.x; // (A1) e_x
         let ed = m.xd_p - m.xd;
-        let r3 = ed + self.lambda * e; // (A2) r3 = ė_x + λ3 e_x
+        let r3 = ed + self.gains.lambda * e; // (A2) r3 = ė_x + λ3 e_x
         let rho = (self.radius * (m.f_r + self.delta_f_rmax) * m.sin_theta).abs()
-            + (self.radius * self.f_hmax).abs(); // (A8) ρ3
-        let ff = if self.feedforward {
+            + (self.radius * self.gains.f_hmax).abs(); // (A8) ρ3
+        let ff = if self.gains.feedforward {
             self.epsilon * m.xdd_p
         } else {
             0.0
         };
         // (A7) τ_m3 = ε ẍ_p + λ3 ε ė_x + (c_m3/R) ẋ + ρ3 sw(r3) + k_r3 r3
-        ff + self.lambda * self.epsilon * ed
+        ff + self.gains.lambda * self.epsilon * ed
             + (self.c_m3 / self.radius) * m.xd
-            + rho * switching(self.switching, r3, self.phi)
-            + self.k_r * r3
+            + rho * switching(self.switching, r3, self.gains.phi)
+            + self.gains.k_r * r3
     }
 }
 
@@ -118,7 +116,7 @@ mod tests {
             (tau - (c.epsilon * 2.0 + 0.05 * 0.7)).abs() < 1e-12,
             "τ {tau}"
         );
-        c.feedforward = false;
+        c.gains.feedforward = false;
         let tau = c.update(2e-4, &m);
         assert!((tau - 0.05 * 0.7).abs() < 1e-12);
     }

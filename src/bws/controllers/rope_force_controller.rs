@@ -13,8 +13,9 @@
 //! uses ρ1 = (2σ/m_r + 2α) F_smax + σ f_rmax/m_r + α f_lmax.
 
 use super::switching;
-use crate::bws::config::{Bounds, RopeForceConfig, Switching};
+use crate::bws::config::{Bounds, ControlConfig, RopeForceConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
+use crate::bws::plant::Plant;
 
 /// Gains (the configuration section `bws.rope_force`), model constants and the state of the
 /// force loop.
@@ -49,29 +50,19 @@ pub struct RopeForceController {
 }
 
 impl RopeForceController {
-    /// The controller of `gains` for a series-elastic unit with these constants, at rest.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        gains: RopeForceConfig,
-        k_s1: f64,
-        sigma: f64,
-        alpha: f64,
-        beta: f64,
-        m_r: f64,
-        c_m1: f64,
-        bounds: Bounds,
-        switching: Switching,
-    ) -> Self {
+    /// The loop of `gains` with the shared settings of `control` (bounds, switching function)
+    /// for the series-elastic unit of `plant` (K_s1, σ, α, β, m_r, c_m1), at rest.
+    pub fn new(gains: &RopeForceConfig, control: &ControlConfig, plant: &Plant) -> Self {
         RopeForceController {
-            gains,
-            k_s1,
-            sigma,
-            alpha,
-            beta,
-            m_r,
-            c_m1,
-            bounds,
-            switching,
+            gains: *gains,
+            k_s1: plant.k_s1,
+            sigma: plant.sigma,
+            alpha: plant.alpha,
+            beta: plant.beta,
+            m_r: plant.m_r,
+            c_m1: plant.c_m1,
+            bounds: control.bounds,
+            switching: control.switching,
             filter: ReferenceFilter::new(gains.filter_omega),
             integral: 0.0,
             derivative: 0.0,
@@ -81,22 +72,10 @@ impl RopeForceController {
 }
 
 impl Default for RopeForceController {
-    /// The `MODEL.md` defaults with the default series-elastic unit.
+    /// The loop of the default configuration on the default plant, at rest.
     fn default() -> Self {
-        let lead = 0.010;
-        let alpha = lead / (std::f64::consts::TAU * 0.9);
-        let beta = std::f64::consts::TAU / lead;
-        RopeForceController::new(
-            RopeForceConfig::default(),
-            10_000.0,
-            alpha * 1.0 + 4e-5 * beta,
-            alpha,
-            beta,
-            1.0,
-            1e-3,
-            Bounds::Compensated,
-            Switching::BoundaryLayer,
-        )
+        let c = crate::bws::BwsConfig::default();
+        RopeForceController::new(&c.rope_force, &c.control, &Plant::default())
     }
 }
 

@@ -2,8 +2,9 @@
 
 use std::f64::consts::TAU;
 
+use rehabtune::gait::config::JointLimits;
 use rehabtune::gait::config::{FitMethod, GaitConfig};
-use rehabtune::gait::constrained::{ConstrainedFit, Limits, SteadyStateMap};
+use rehabtune::gait::constrained::{ConstrainedFit, SteadyStateMap};
 use rehabtune::gait::fitting::fit_least_squares;
 use rehabtune::gait::oscillator::{free_run, target_forcing, Kernels};
 use rehabtune::gait::{simulate, Condition, GaitModel};
@@ -63,11 +64,11 @@ fn with_no_active_constraint_the_fit_is_least_squares() {
     let (k, phi, f) = knee_target(&cfg);
     let map = SteadyStateMap::new(&k, &cfg.oscillator, 200);
     let ls = fit_least_squares(&k, &phi, &f).unwrap();
-    let loose = Limits {
+    let loose = JointLimits {
         y_min: -3.0,
         y_max: 3.0,
         v_max: 100.0,
-        delta: 1e3,
+        trust_region: 1e3,
     };
     // the full QP (every row, solved by clarabel) and constraint generation, smoothness off
     let fit = ConstrainedFit {
@@ -99,11 +100,11 @@ fn constraint_generation_finds_the_full_qp_optimum() {
     let cfg = GaitConfig::default();
     let (k, phi, f) = knee_target(&cfg);
     let map = SteadyStateMap::new(&k, &cfg.oscillator, 200);
-    let lim = Limits {
+    let lim = JointLimits {
         y_min: 0.1,
         y_max: 0.9,
         v_max: 4.0,
-        delta: f64::INFINITY,
+        trust_region: f64::INFINITY,
     };
     let fit = ConstrainedFit {
         kernels: &k,

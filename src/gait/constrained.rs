@@ -23,7 +23,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 
-use super::config::OscillatorConfig;
+use super::config::{JointLimits, OscillatorConfig};
 use super::fitting::{normal_equations, FitError};
 use super::oscillator::Kernels;
 
@@ -149,29 +149,6 @@ impl SteadyStateMap {
     }
 }
 
-/// A clinician's limits on one joint; an infinite value is no limit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// Lowest joint angle, rad.
-    pub y_min: f64,
-    /// Highest joint angle, rad.
-    pub y_max: f64,
-    /// Highest |ẏ| = |Ω y′|, rad/s.
-    pub v_max: f64,
-    /// Largest change of any weight per cycle (trust region).
-    pub delta: f64,
-}
-
-impl Limits {
-    /// No limit at all.
-    pub const NONE: Limits = Limits {
-        y_min: f64::NEG_INFINITY,
-        y_max: f64::INFINITY,
-        v_max: f64::INFINITY,
-        delta: f64::INFINITY,
-    };
-}
-
 /// One inequality row a·w ≤ b.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 enum Row {
@@ -194,7 +171,7 @@ pub struct ConstrainedFit<'a> {
     /// Weights → periodic steady state on the constraint grid.
     pub map: &'a SteadyStateMap,
     /// The joint's limits.
-    pub limits: &'a Limits,
+    pub limits: &'a JointLimits,
     /// Ω, rad/s: |Ω y′| ≤ v_max.
     pub omega: f64,
     /// The weights of the previous cycle; enables the trust region.
@@ -216,8 +193,8 @@ impl ConstrainedFit<'_> {
 
     fn trust(&self) -> Option<(&[f64], f64)> {
         self.w_prev
-            .filter(|_| self.limits.delta.is_finite())
-            .map(|w| (w, self.limits.delta))
+            .filter(|_| self.limits.trust_region.is_finite())
+            .map(|w| (w, self.limits.trust_region))
     }
 
     fn rows(&self) -> RowSet<'_> {
@@ -315,7 +292,7 @@ impl ConstrainedFit<'_> {
 /// Every limit of one fit as rows a·w ≤ b.
 struct RowSet<'a> {
     map: &'a SteadyStateMap,
-    limits: &'a Limits,
+    limits: &'a JointLimits,
     omega: f64,
     trust: Option<(&'a [f64], f64)>,
 }
@@ -441,7 +418,7 @@ fn add_smoothness(h: &mut DMatrix<f64>, lambda: f64) {
 }
 
 /// Rows violated by more than `tol` at weights w.
-fn violated(map: &SteadyStateMap, l: &Limits, omega: f64, w: &[f64], tol: f64) -> Vec<Row> {
+fn violated(map: &SteadyStateMap, l: &JointLimits, omega: f64, w: &[f64], tol: f64) -> Vec<Row> {
     let (y, yp) = map.steady_state(w);
     let mut out = Vec::new();
     for k in 0..y.len() {

@@ -11,8 +11,8 @@ use std::sync::{Arc, OnceLock};
 use crate::core::{self, HybridSystem, Outcome, State, StepControl};
 
 use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
-use super::config::{FitMethod, GaitConfig, PhaseSource, SpasmConfig};
-use super::constrained::{ConstrainedFit, Limits, SteadyStateMap};
+use super::config::{FitMethod, GaitConfig, JointLimits, PhaseSource, SpasmConfig};
+use super::constrained::{ConstrainedFit, SteadyStateMap};
 use super::fitting::{fit_eq8, fit_least_squares, FitError};
 use super::leg::{Leg, Trig};
 use super::metrics::{GaitMetrics, WindowAccumulator};
@@ -111,7 +111,7 @@ pub struct GaitModel {
     k_h: [f64; 2],
     b_h: [f64; 2],
     /// The constrained fit's limits per joint.
-    pub limits: [Limits; 2],
+    pub limits: [JointLimits; 2],
     steady_map: OnceLock<Arc<SteadyStateMap>>,
     spasm: Option<Spasm>,
 }
@@ -138,12 +138,7 @@ impl GaitModel {
             b_r: [cfg.robot.hip.damping, cfg.robot.knee.damping],
             k_h: [cfg.human.hip.stiffness, cfg.human.knee.stiffness],
             b_h: [cfg.human.hip.damping, cfg.human.knee.damping],
-            limits: [cfg.constraints.limits.hip, cfg.constraints.limits.knee].map(|l| Limits {
-                y_min: l.y_min,
-                y_max: l.y_max,
-                v_max: l.v_max,
-                delta: l.trust_region,
-            }),
+            limits: [cfg.constraints.limits.hip, cfg.constraints.limits.knee],
             steady_map: OnceLock::new(),
             spasm,
             cfg: cfg.clone(),

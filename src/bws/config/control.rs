@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::BwsConfig;
+use super::{BwsConfig, ScenarioKind};
 use crate::config::{Checker, Range, Validate, ValidateIn};
 
 /// The switching function sw(r) of the sliding-mode laws (`MODEL.md` §3).
@@ -87,11 +87,30 @@ impl ValidateIn<BwsConfig> for ControlConfig {
                 self.rate,
                 "a rate whose period 1/rate is a whole number (>= 1) of control.plant_step",
             );
-            c.require(
-                "plant_step",
+            // The step limit is decided jointly by the step and the scenario's durations: the
+            // error blames whichever of them a layer set last.
+            let s = &bws.scenario;
+            let mut fields = vec![
+                ("plant_step", self.plant_step),
+                ("/bws.scenario.pretension", s.pretension),
+            ];
+            match s.kind {
+                ScenarioKind::Walk => fields.push(("/bws.scenario.walk.duration", s.walk.duration)),
+                ScenarioKind::Squat => fields.extend([
+                    ("/bws.scenario.squat.down", s.squat.down),
+                    ("/bws.scenario.squat.hold", s.squat.hold),
+                    ("/bws.scenario.squat.up", s.squat.up),
+                    ("/bws.scenario.squat.hold_end", s.squat.hold_end),
+                ]),
+                ScenarioKind::Step | ScenarioKind::Csv => {}
+            }
+            c.joint(
+                &fields,
                 bws.duration() / self.plant_step <= 1e8,
-                self.plant_step,
-                "at most 1e8 steps over the duration",
+                &format!(
+                    "at most 1e8 steps: duration {} s / plant_step <= 1e8",
+                    bws.duration()
+                ),
             );
         }
         c.range("delta_f_rmax", self.delta_f_rmax, Range::NON_NEGATIVE);

@@ -161,11 +161,10 @@ impl Validate for GaitConfig {
         c.range("duration", self.duration, Range::POSITIVE);
         c.range("dt", self.dt, Range::OpenClosed(0.0, 0.005));
         if self.dt > 0.0 && self.duration > 0.0 {
-            c.require(
-                "dt",
+            c.joint(
+                &[("duration", self.duration), ("dt", self.dt)],
                 self.duration / self.dt <= 1e8,
-                self.dt,
-                "at most 1e8 steps over the duration",
+                "at most 1e8 steps: duration / dt <= 1e8",
             );
         }
         c.range("desired_period", self.desired_period, Range::POSITIVE);

@@ -92,7 +92,21 @@ impl Default for DesiredConfig {
 
 impl Validate for DesiredConfig {
     fn validate(&self, c: &mut Checker) {
-        c.scope("fourier", |c| self.fourier.validate(c));
+        c.scope("fourier", |c| {
+            let used = self.source == DesiredSource::Fourier;
+            for (joint, f) in [("hip", &self.fourier.hip), ("knee", &self.fourier.knee)] {
+                c.scope(joint, |c| {
+                    // A constant y_d has no range: its RRMSE (G20) divides by max y_d − min y_d = 0.
+                    c.require(
+                        "a",
+                        !used || f.a.iter().chain(f.b.iter()).any(|v| *v != 0.0),
+                        format!("{:?}", f.a),
+                        "a trajectory that varies: some a_k or b_k not 0 (the RRMSE divides by its range)",
+                    );
+                    f.validate(c);
+                });
+            }
+        });
         c.int("csv_order", self.csv_order as i64, 1, Some(40));
     }
 }

@@ -43,7 +43,8 @@ use super::population::{Patient, PopulationSpec};
 use super::schema::check_study;
 use super::space::{Parameter, Space};
 use super::system::{reads_key, system_by_name, system_names, System};
-use crate::config::{Config, Layers, Origin};
+use crate::config::{Layers, Origin};
+use crate::Config;
 
 /// A refused study file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,7 +142,7 @@ pub struct Study {
     /// The system.
     pub system: Box<dyn System>,
     /// The base configuration as layers (preset + `[config]`).
-    pub base: Layers,
+    pub base: Layers<Config>,
     /// The base configuration, built.
     pub base_config: Config,
     /// The parameters.

@@ -12,7 +12,7 @@ use anyhow::Result;
 use serde_json::{json, Value};
 
 use super::schema::{self, Schema};
-use crate::config::Config;
+use crate::Config;
 
 /// Named metrics of one run, as the system's `metrics.json` object.
 pub type Metrics = Value;
@@ -73,7 +73,7 @@ pub fn system_names() -> Vec<&'static str> {
 /// Adapters of the real models.
 mod adapters {
     use super::{schema, Metrics, Schema, System};
-    use crate::config::Config;
+    use crate::Config;
 
     pub const NAMES: &[&str] = &["gait", "bws", "full"];
 

@@ -64,6 +64,61 @@ fn unknown_solver() {
 }
 
 #[test]
+fn setting_of_another_solver() {
+    // `sigma` is CMA-ES's: refused under Nelder–Mead with Nelder–Mead's own settings listed.
+    let nm = synthetic(
+        XY,
+        "[solver]\nname = \"nelder-mead\"\nsigma = 0.3\n[budget]\nmax_evaluations = 20\n",
+    );
+    refused_at(
+        "foreign_setting",
+        &nm,
+        "sigma",
+        &[
+            "solver.sigma",
+            "unknown field `sigma`",
+            "initial_step",
+            "sd_tolerance",
+            "nelder-mead",
+        ],
+    );
+    refused_at(
+        "grid_samples",
+        &grid().replace("name = \"grid\"", "name = \"grid\"\nsamples = 10"),
+        "samples = 10",
+        &["solver.samples", "unknown field `samples`", "batch"],
+    );
+}
+
+#[test]
+fn solver_setting_out_of_range_or_of_the_wrong_type() {
+    refused_at(
+        "zero_batch",
+        &grid().replace("name = \"grid\"", "name = \"grid\"\nbatch = 0"),
+        "batch = 0",
+        &["solver.batch", "allowed: an integer >= 1"],
+    );
+    let cmaes = |setting: &str| {
+        synthetic(
+            XY,
+            &format!("[solver]\nname = \"cmaes\"\n{setting}\n[budget]\nmax_evaluations = 20\n"),
+        )
+    };
+    refused_at(
+        "sigma_string",
+        &cmaes("sigma = \"wide\""),
+        "wide",
+        &["solver.sigma", "invalid type: string"],
+    );
+    refused_at(
+        "negative_lambda",
+        &cmaes("lambda = -4"),
+        "lambda",
+        &["solver.lambda", "-4"],
+    );
+}
+
+#[test]
 fn unknown_key_in_the_study_file() {
     refused_at(
         "unknown_key",

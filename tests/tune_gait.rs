@@ -7,7 +7,7 @@ mod tune_common;
 use std::path::Path;
 
 use rehabtune::tune::eval::{Evaluator, Progress};
-use rehabtune::tune::log::Record;
+use rehabtune::tune::log::{EvalStatus, Record};
 use rehabtune::tune::{report, solver, Study};
 
 fn run(text: &str) -> Vec<Record> {
@@ -55,7 +55,7 @@ reduce = "mean"
 fn nelder_mead_from_the_paper_gains_beats_a_5x5_grid_on_condition_1() {
     let grid = run(&condition_1("[solver]\nname = \"grid\"\n"));
     assert_eq!(grid.len(), 25);
-    assert!(grid.iter().all(|r| r.status == "ok"));
+    assert!(grid.iter().all(|r| r.status == EvalStatus::Ok));
     let g = report::best(&grid).unwrap();
     let nm = run(&condition_1(
         "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 80\n",
@@ -115,7 +115,13 @@ fn shipped_studies_validate_and_their_start_points_run() {
         );
         let start: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
         let r = ev.evaluate(0, &start);
-        assert_eq!(r.status, "ok", "{}: {:?}", path.display(), r.message);
+        assert_eq!(
+            r.status,
+            EvalStatus::Ok,
+            "{}: {:?}",
+            path.display(),
+            r.message
+        );
         assert!(r.objectives[0].is_finite() && r.objectives[0] < study.penalty);
         if study.population.is_some() {
             assert!(study.patients.len() >= 2, "{}", path.display());

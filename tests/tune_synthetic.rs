@@ -7,7 +7,7 @@ use std::path::Path;
 
 use rehabtune::tune::budget::StopReason;
 use rehabtune::tune::eval::{Evaluator, Progress};
-use rehabtune::tune::log::Record;
+use rehabtune::tune::log::{EvalStatus, Record};
 use rehabtune::tune::{report, solver, Study};
 use tune_common::*;
 
@@ -44,7 +44,10 @@ fn grid_finds_the_known_optimum_and_records_the_diverging_region() {
     assert_eq!(b.params[2], 4.0);
     assert!(b.objectives[0] < 1e-20);
     // x = y = 1.0 lies in the diverging region: recorded as failed runs with the penalty.
-    let diverged: Vec<&Record> = records.iter().filter(|r| r.status == "diverged").collect();
+    let diverged: Vec<&Record> = records
+        .iter()
+        .filter(|r| r.status == EvalStatus::Diverged)
+        .collect();
     assert_eq!(diverged.len(), 8, "one per n at x = y = 1");
     for r in diverged {
         assert!(r.params[0] > 0.9 && r.params[1] > 0.9);
@@ -164,11 +167,14 @@ fn constraints_make_evaluations_infeasible() {
     );
     let (records, _) = run(&text, 2);
     for r in &records {
-        if r.status == "ok" {
+        if r.status == EvalStatus::Ok {
             assert!(r.metrics["f"].unwrap() <= 0.1);
         }
     }
-    let inf = records.iter().filter(|r| r.status == "infeasible").count();
+    let inf = records
+        .iter()
+        .filter(|r| r.status == EvalStatus::Infeasible)
+        .count();
     assert!(inf > 10, "{inf}");
 }
 
@@ -179,7 +185,10 @@ fn a_panicking_model_fails_one_evaluation_not_the_study() {
     let (records, stop) = run(&text, 2);
     assert_eq!(stop, StopReason::Completed);
     assert_eq!(records.len(), 200);
-    let failed: Vec<&Record> = records.iter().filter(|r| r.status == "failed").collect();
+    let failed: Vec<&Record> = records
+        .iter()
+        .filter(|r| r.status == EvalStatus::Failed)
+        .collect();
     assert_eq!(failed.len(), 100);
     assert!(failed.iter().all(|r| r.params[2] == 150.0));
     assert!(failed[0].message.as_deref().unwrap().contains("panicked"));

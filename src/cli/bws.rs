@@ -4,40 +4,20 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 
 use super::ConfigArgs;
-use crate::bws::{simulate as simulate_bws, BwsConfig, BwsRun, ScenarioKind, Status};
+use crate::bws::{simulate as simulate_bws, BwsConfig, BwsRun, Status};
 use crate::config::{Config, ConfigError, Origin};
 use crate::output::{write_json, Table};
-
-/// The scenario presets of [B] §4.1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ScenarioArg {
-    /// Pretension step 0 → F_d (5 s).
-    Step,
-    /// Squat by ramps (12 s).
-    Squat,
-    /// Walking (25 s).
-    Walk,
-}
-
-impl ScenarioArg {
-    fn kind(self) -> ScenarioKind {
-        match self {
-            ScenarioArg::Step => ScenarioKind::Step,
-            ScenarioArg::Squat => ScenarioKind::Squat,
-            ScenarioArg::Walk => ScenarioKind::Walk,
-        }
-    }
-}
+use crate::tune::preset::BwsPreset;
 
 /// Arguments of `rehabtune simulate bws`.
 #[derive(Debug, Clone, Args)]
 pub struct BwsArgs {
     /// Scenario preset (default: `bws.scenario.kind` of the configuration).
     #[arg(long, value_enum)]
-    pub scenario: Option<ScenarioArg>,
+    pub scenario: Option<BwsPreset>,
     /// Brake the winch (plate-2 position control off).
     #[arg(long)]
     pub no_position_control: bool,
@@ -65,15 +45,15 @@ pub struct BenchArgs {
 
 /// Build the configuration: defaults → presets → `--config` → `--set`.
 fn build(
-    scenario: Option<ScenarioArg>,
+    scenario: Option<BwsPreset>,
     no_pc: bool,
     args: &ConfigArgs,
 ) -> Result<BwsConfig, ConfigError> {
     let mut base = Config::default();
     let mut names = Vec::new();
     if let Some(s) = scenario {
-        base.bws.apply_scenario(s.kind());
-        names.push(format!("--scenario {}", s.kind().name()));
+        s.apply(&mut base);
+        names.push(format!("--scenario {}", s.name()));
     }
     if no_pc {
         base.bws.position_control.enabled = false;
@@ -191,7 +171,7 @@ pub fn summary(run: &BwsRun) -> String {
 
 /// `rehabtune bench bws`: time the walking scenario (recording off).
 pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
-    let cfg = build(Some(ScenarioArg::Walk), false, &args.config)?;
+    let cfg = build(Some(BwsPreset::Walk), false, &args.config)?;
     let repeat = args.repeat.max(1);
     let mut times = Vec::with_capacity(repeat);
     let mut last = None;

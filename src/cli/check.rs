@@ -10,6 +10,7 @@ use clap::Args;
 use super::study::UsageError;
 use crate::tune::budget::BudgetSpec;
 use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::log::EvalStatus;
 use crate::tune::Study;
 
 /// Arguments of `rehabtune check`.
@@ -77,7 +78,7 @@ fn check_one(path: &Path) -> Result<bool> {
         Progress::new(false, 0),
     );
     let r = ev.evaluate(0, &values);
-    let mut ok = r.status == "ok";
+    let mut ok = r.status == EvalStatus::Ok;
     if !ok {
         println!(
             "{}: FAIL: status {} ({})",

@@ -17,6 +17,7 @@ use super::ConfigArgs;
 use crate::config::{Layers, Origin};
 use crate::tune::budget::BudgetSpec;
 use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::log::EvalStatus;
 use crate::tune::objective::{Reduce, Term};
 use crate::tune::{system_by_name, Study};
 
@@ -112,7 +113,7 @@ pub fn run(a: EvalArgs) -> Result<i32> {
             "wall_time": r.wall_time,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(if r.status == "failed" { 1 } else { 0 });
+        return Ok(if r.status == EvalStatus::Failed { 1 } else { 0 });
     }
     let name = a
         .system

@@ -9,15 +9,16 @@ use clap::Args;
 use super::ConfigArgs;
 use crate::config::{Config, ConfigError, Origin};
 use crate::full::{self, FullRun, FullSeries};
-use crate::gait::{self, Condition};
+use crate::gait;
 use crate::output::{write_json, Column, Table};
+use crate::tune::preset::GaitPreset;
 
 /// Arguments of `rehabtune simulate full`.
 #[derive(Debug, Clone, Args)]
 pub struct FullArgs {
     /// [G] §3.2 condition of the gait: 1 (waveform), 2 (period) or 3 (both).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
-    pub condition: u8,
+    #[arg(long, value_enum)]
+    pub condition: GaitPreset,
     /// Brake the BWS winch (plate-2 position control off).
     #[arg(long)]
     pub no_position_control: bool,
@@ -45,11 +46,14 @@ pub struct BenchArgs {
 
 /// Build the configuration: defaults → condition (and `--no-position-control`) → `--config` →
 /// `--set`.
-pub fn full_config(condition: u8, no_pc: bool, args: &ConfigArgs) -> Result<Config, ConfigError> {
-    let cond = Condition::from_number(condition).expect("clap checks the range");
+pub fn full_config(
+    condition: GaitPreset,
+    no_pc: bool,
+    args: &ConfigArgs,
+) -> Result<Config, ConfigError> {
     let mut base = Config::default();
-    cond.apply(&mut base.gait);
-    let mut name = format!("condition {condition}");
+    condition.apply(&mut base);
+    let mut name = format!("condition {}", condition.number());
     if no_pc {
         base.bws.position_control.enabled = false;
         name += " --no-position-control";
@@ -136,7 +140,10 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
         } else {
             "-nopc"
         };
-        PathBuf::from(format!("results/runs/full-c{}{pc}", args.condition))
+        PathBuf::from(format!(
+            "results/runs/full-c{}{pc}",
+            args.condition.number()
+        ))
     });
     write_outputs(&dir, &run)?;
     if !args.no_plots {
@@ -158,7 +165,7 @@ fn median(times: &mut [f64]) -> f64 {
 /// `rehabtune bench full`: the coupled condition-3 run (40 s of gait after the BWS
 /// pretension) against the gait-only run and the BWS-only run of the same motion.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
-    let cfg = full_config(3, false, &args.config)?;
+    let cfg = full_config(GaitPreset(gait::Condition::Three), false, &args.config)?;
     let repeat = args.repeat.max(1);
     // the motion of the BWS-only run: the coupling of one gait run, built once outside the timing
     let g = gait::simulate(&cfg.gait, true)?;

@@ -8,13 +8,14 @@ use super::ConfigArgs;
 use crate::config::{Config, Origin};
 use crate::gait::{self, Condition, GaitRun};
 use crate::output::{write_json, Column, Table};
+use crate::tune::preset::GaitPreset;
 
 /// Arguments of `simulate gait`.
 #[derive(Debug, Clone, Args)]
 pub struct GaitArgs {
     /// [G] §3.2 condition: 1 (waveform), 2 (period) or 3 (both).
-    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=3))]
-    pub condition: u8,
+    #[arg(long, value_enum)]
+    pub condition: GaitPreset,
     /// Add the spasm preset (`gait.spasm.enabled = true`; see `gait.spasm.*`).
     #[arg(long)]
     pub spasm: bool,
@@ -30,16 +31,16 @@ pub struct GaitArgs {
 
 /// The configuration of a condition with the file and `--set` layers applied.
 pub fn gait_config(
-    condition: u8,
+    condition: GaitPreset,
     spasm: bool,
     args: &ConfigArgs,
 ) -> Result<Config, crate::config::ConfigError> {
-    let cond = Condition::from_number(condition).expect("clap checks the range");
     let mut base = Config::default();
-    cond.apply(&mut base.gait);
+    condition.apply(&mut base);
     base.gait.spasm.enabled |= spasm;
     let name = format!(
-        "condition {condition}{}",
+        "condition {}{}",
+        condition.number(),
         if spasm { " + spasm" } else { "" }
     );
     args.build(&base, Origin::Preset(name))
@@ -51,7 +52,10 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
     let run = gait::simulate(&cfg.gait, true)?;
     let out = args.out.clone().unwrap_or_else(|| {
         let spasm = if args.spasm { "-spasm" } else { "" };
-        PathBuf::from(format!("results/runs/gait-c{}{spasm}", args.condition))
+        PathBuf::from(format!(
+            "results/runs/gait-c{}{spasm}",
+            args.condition.number()
+        ))
     });
     write_outputs(&out, &run)?;
     if !args.no_plots {

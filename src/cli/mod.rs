@@ -2,9 +2,11 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::builder::PossibleValue;
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::config::{Config, ConfigError, Layers, Origin};
+use crate::tune::preset::{BwsPreset, GaitPreset};
 
 pub mod bws;
 pub mod check;
@@ -86,6 +88,28 @@ enum ConfigSystem {
     /// The gait → BWS coupling (`full.*`).
     Full,
     All,
+}
+
+/// `--condition 1|2|3`: the gait's presets.
+impl ValueEnum for GaitPreset {
+    fn value_variants<'a>() -> &'a [Self] {
+        &GaitPreset::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(["1", "2", "3"][usize::from(self.number() - 1)]).help(self.help()))
+    }
+}
+
+/// `--scenario step|squat|walk`: the BWS presets.
+impl ValueEnum for BwsPreset {
+    fn value_variants<'a>() -> &'a [Self] {
+        &BwsPreset::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.name()).help(self.help()))
+    }
 }
 
 /// `--config FILE` and repeated `--set key=value`, applied in that order over a preset.

@@ -75,10 +75,10 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 pub fn run(a: StudyArgs) -> Result<i32> {
     let study = Study::load(&a.file)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
-    if shard.is_some() && !study.is_sampling() {
+    if shard.is_some() && !study.solver.is_sampling() {
         return Err(UsageError(format!(
             "--shard needs a sampling solver (grid, random, lhs), not `{}`",
-            study.solver.name
+            study.solver.name()
         ))
         .into());
     }

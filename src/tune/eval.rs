@@ -16,17 +16,10 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use super::budget::{Budget, StopReason, Stopped};
-use super::log::{LogWriter, Record};
+use super::log::{EvalStatus, LogWriter, Record};
 use super::population::Patient;
 use super::study::Study;
 use crate::config::Origin;
-
-/// Status of an evaluation, in increasing severity.
-pub const STATUSES: [&str; 4] = ["ok", "infeasible", "diverged", "failed"];
-
-fn severity(s: &str) -> usize {
-    STATUSES.iter().position(|x| *x == s).unwrap_or(3)
-}
 
 /// Progress reporting on stderr: a refreshed line on a terminal, plain periodic lines otherwise.
 #[derive(Debug)]
@@ -197,16 +190,17 @@ impl<'s> Evaluator<'s> {
         } else {
             &study.patients
         };
-        let mut status = "ok".to_string();
+        let mut status = EvalStatus::Ok;
         let mut message: Option<String> = None;
         let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
         let mut sums: BTreeMap<String, (f64, usize, bool)> = BTreeMap::new();
-        let worsen = |s: &str, m: String, status: &mut String, message: &mut Option<String>| {
-            if severity(s) > severity(status) {
-                *status = s.to_string();
-                *message = Some(m);
-            }
-        };
+        let worsen =
+            |s: EvalStatus, m: String, status: &mut EvalStatus, message: &mut Option<String>| {
+                if s > *status {
+                    *status = s;
+                    *message = Some(m);
+                }
+            };
         // Patients run in parallel; their results are folded in patient order.
         let runs: Vec<Result<Value, String>> = patients
             .par_iter()
@@ -222,7 +216,12 @@ impl<'s> Evaluator<'s> {
             let metrics = match run {
                 Ok(m) => m,
                 Err(e) => {
-                    worsen("failed", format!("{who}{e}"), &mut status, &mut message);
+                    worsen(
+                        EvalStatus::Failed,
+                        format!("{who}{e}"),
+                        &mut status,
+                        &mut message,
+                    );
                     continue;
                 }
             };
@@ -232,9 +231,9 @@ impl<'s> Evaluator<'s> {
                 Some(s) => {
                     let at = metrics.get("diverged_at").and_then(Value::as_f64);
                     let s = if s == "diverged" {
-                        "diverged"
+                        EvalStatus::Diverged
                     } else {
-                        "failed"
+                        EvalStatus::Failed
                     };
                     let m = match at {
                         Some(t) => format!("{who}diverged at t = {t} s"),
@@ -245,7 +244,7 @@ impl<'s> Evaluator<'s> {
                 }
                 None => {
                     worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}metrics without status"),
                         &mut status,
                         &mut message,
@@ -257,13 +256,13 @@ impl<'s> Evaluator<'s> {
                 match o.eval(&metrics) {
                     Ok(v) if v.is_finite() => acc.push(v),
                     Ok(v) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}objective {} = {v}", o.name),
                         &mut status,
                         &mut message,
                     ),
                     Err(e) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}objective {}: {e}", o.name),
                         &mut status,
                         &mut message,
@@ -274,13 +273,13 @@ impl<'s> Evaluator<'s> {
                 match c.violated(&metrics) {
                     Ok(None) => {}
                     Ok(Some(why)) => worsen(
-                        "infeasible",
+                        EvalStatus::Infeasible,
                         format!("{who}{why}"),
                         &mut status,
                         &mut message,
                     ),
                     Err(e) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}constraint {}: {e}", c.label()),
                         &mut status,
                         &mut message,
@@ -288,7 +287,7 @@ impl<'s> Evaluator<'s> {
                 }
             }
         }
-        let objectives = if status == "ok" {
+        let objectives = if status == EvalStatus::Ok {
             per_obj
                 .iter()
                 .map(|v| match &study.population {

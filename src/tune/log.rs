@@ -40,6 +40,48 @@ pub struct Header {
 /// The format tag of the header.
 pub const FORMAT: &str = "rehabtune-study-log/1";
 
+/// The status of an evaluation, in increasing severity. Written as its lowercase name
+/// (`"ok"`, `"infeasible"`, `"diverged"`, `"failed"`) in the log, the tables and JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvalStatus {
+    /// The run completed and met every constraint; its objectives count.
+    Ok,
+    /// A constraint is violated: objectives are the study's penalty.
+    Infeasible,
+    /// The simulation diverged: objectives are the penalty.
+    Diverged,
+    /// The configuration was refused, the run failed or panicked, or an objective could not be
+    /// computed: objectives are the penalty.
+    Failed,
+}
+
+impl EvalStatus {
+    /// Every status, in increasing severity.
+    pub const ALL: [EvalStatus; 4] = [
+        EvalStatus::Ok,
+        EvalStatus::Infeasible,
+        EvalStatus::Diverged,
+        EvalStatus::Failed,
+    ];
+
+    /// The name written in the outputs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EvalStatus::Ok => "ok",
+            EvalStatus::Infeasible => "infeasible",
+            EvalStatus::Diverged => "diverged",
+            EvalStatus::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for EvalStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// One finished evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Record {
@@ -47,8 +89,8 @@ pub struct Record {
     pub id: u64,
     /// Parameter values, in study order.
     pub params: Vec<f64>,
-    /// `ok`, `infeasible`, `diverged` or `failed`.
-    pub status: String,
+    /// How it ended.
+    pub status: EvalStatus,
     /// Why it is not `ok`.
     pub message: Option<String>,
     /// Objective values (the penalty unless `ok`).

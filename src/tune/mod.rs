@@ -5,7 +5,8 @@
 //!
 //! - [`system`]: the one small trait through which the engine sees a model ([`System`]): a
 //!   configuration in, named metrics (JSON) and a status out. Gait, BWS and a synthetic test system
-//!   plug in here; nothing else knows the models.
+//!   plug in here; nothing else knows the models. Their presets, shared with the command
+//!   line, are in [`preset`].
 //! - [`space`]: the parameters (dotted configuration keys, bounds, scale, kind, grid points) and
 //!   the map between the solvers' unit cube and configuration values.
 //! - [`objective`]: objectives and constraints over named metrics.
@@ -24,6 +25,7 @@ pub mod eval;
 pub mod log;
 pub mod objective;
 pub mod population;
+pub mod preset;
 pub mod report;
 pub mod sensitivity;
 pub mod solver;

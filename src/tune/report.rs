@@ -12,18 +12,21 @@ use anyhow::Result;
 use serde_json::json;
 
 use super::budget::StopReason;
-use super::log::Record;
+use super::log::{EvalStatus, Record};
 use super::objective::pareto_front;
 use super::Study;
 use crate::output::{write_json, Column, Table};
 
 /// The best `ok` record: lowest first objective, ties to the lowest id.
 pub fn best(records: &[Record]) -> Option<&Record> {
-    records.iter().filter(|r| r.status == "ok").min_by(|a, b| {
-        a.objectives[0]
-            .total_cmp(&b.objectives[0])
-            .then(a.id.cmp(&b.id))
-    })
+    records
+        .iter()
+        .filter(|r| r.status == EvalStatus::Ok)
+        .min_by(|a, b| {
+            a.objectives[0]
+                .total_cmp(&b.objectives[0])
+                .then(a.id.cmp(&b.id))
+        })
 }
 
 /// The evaluations table.
@@ -76,7 +79,7 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
     }
     t.with(
         "status",
-        Column::Str(records.iter().map(|r| r.status.clone()).collect()),
+        Column::Str(records.iter().map(|r| r.status.to_string()).collect()),
     )
     .with(
         "message",
@@ -147,7 +150,10 @@ pub fn write(
         }
     }
     if study.objectives.len() == 2 {
-        let ok: Vec<&Record> = records.iter().filter(|r| r.status == "ok").collect();
+        let ok: Vec<&Record> = records
+            .iter()
+            .filter(|r| r.status == EvalStatus::Ok)
+            .collect();
         let pts: Vec<Vec<f64>> = ok.iter().map(|r| r.objectives.clone()).collect();
         let front: Vec<Record> = pareto_front(&pts)
             .into_iter()
@@ -156,9 +162,9 @@ pub fn write(
         table(study, &front).write_parquet(&out.join("pareto.parquet"))?;
     }
     let mut counts = serde_json::Map::new();
-    for s in super::eval::STATUSES {
+    for s in EvalStatus::ALL {
         counts.insert(
-            s.into(),
+            s.to_string(),
             records.iter().filter(|r| r.status == s).count().into(),
         );
     }
@@ -166,7 +172,7 @@ pub fn write(
         "study_file": study.path.display().to_string(),
         "study_hash": study.hash,
         "system": study.system.name(),
-        "solver": study.solver.name,
+        "solver": study.solver.name(),
         "seed": study.seed,
         "evaluations": records.len(),
         "status_counts": counts,

@@ -88,6 +88,6 @@ pub fn table(ev: &Evaluator, points: &[Point]) -> Table {
     }
     t.with(
         "status",
-        Column::Str(points.iter().map(|p| p.record.status.clone()).collect()),
+        Column::Str(points.iter().map(|p| p.record.status.to_string()).collect()),
     )
 }

@@ -25,8 +25,9 @@
 //! metric = "estops"
 //! reduce = "count"
 //! max = 0
-//! [solver]
+//! [solver]                 # one solver and its own settings (tune::solver::SolverSpec)
 //! name = "nelder-mead"     # grid | random | lhs | nelder-mead | pso | annealing | cmaes
+//! initial_step = 0.15      # each solver's settings and defaults: its settings struct
 //! [budget]
 //! max_evaluations = 200
 //! [check]
@@ -40,6 +41,7 @@ use serde::Deserialize;
 use super::budget::BudgetSpec;
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
+use super::solver::{SamplingSettings, SolverSpec};
 use super::space::{Parameter, Space};
 use super::system::{system_by_name, system_names, System};
 use crate::config::{Config, Layers, Origin};
@@ -56,48 +58,6 @@ pub struct StudyError {
     pub key: Option<String>,
     /// What is wrong.
     pub message: String,
-}
-
-/// Solver names.
-pub const SOLVERS: &[&str] = &[
-    "grid",
-    "random",
-    "lhs",
-    "nelder-mead",
-    "pso",
-    "annealing",
-    "cmaes",
-];
-
-/// The `[solver]` table: the name and every solver's settings (each optional).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolverSpec {
-    /// One of [`SOLVERS`].
-    pub name: String,
-    /// random / lhs: number of samples.
-    pub samples: Option<i64>,
-    /// Points evaluated in parallel per batch (grid/random/lhs; default 64). Part of the
-    /// result's definition when a target is set; never the thread count.
-    pub batch: Option<i64>,
-    /// nelder-mead: edge of the initial simplex in the unit cube (default 0.1); annealing: the
-    /// largest move per coordinate at the initial temperature, shrinking as √(T/T0) (default 0.1).
-    pub initial_step: Option<f64>,
-    /// nelder-mead: stop when the simplex's cost SD falls below (default 1e-10).
-    pub sd_tolerance: Option<f64>,
-    /// pso: particles (default 10 + 2·d).
-    pub particles: Option<i64>,
-    /// annealing: initial temperature T0, in the objective's units (default: the objective at
-    /// the start point); the schedule is T0/k.
-    pub temperature: Option<f64>,
-    /// cmaes: initial step size σ in the unit cube (default 0.2).
-    pub sigma: Option<f64>,
-    /// cmaes: offspring per generation λ (default 4 + ⌊3 ln d⌋).
-    pub lambda: Option<i64>,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<i64>,
-    /// Weight of the penalty on leaving the unit cube (default 1e3; argmin solvers).
-    pub bounds_weight: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -123,7 +83,8 @@ struct StudyFile {
     #[serde(default)]
     constraint: Vec<Constraint>,
     population: Option<PopulationSpec>,
-    solver: SolverSpec,
+    /// Read by [`SolverSpec::from_table`], which names the refused key.
+    solver: toml::Table,
     #[serde(default)]
     budget: BudgetSpec,
     check: Option<CheckSpec>,
@@ -170,7 +131,7 @@ impl std::fmt::Debug for Study {
         f.debug_struct("Study")
             .field("path", &self.path)
             .field("system", &self.system.name())
-            .field("solver", &self.solver.name)
+            .field("solver", &self.solver.name())
             .finish_non_exhaustive()
     }
 }
@@ -249,19 +210,8 @@ impl Study {
                 ),
             )
         })?;
-        if !SOLVERS.contains(&file.solver.name.as_str()) {
-            return Err(err(
-                "solver",
-                0,
-                "name",
-                "solver.name".into(),
-                format!(
-                    "unknown solver `{}`; expected one of: {}",
-                    file.solver.name,
-                    SOLVERS.join(", ")
-                ),
-            ));
-        }
+        let solver = SolverSpec::from_table(&file.solver)
+            .map_err(|e| err("solver", 0, &e.key, format!("solver.{}", e.key), e.message))?;
         let base_config = system
             .base(file.preset.as_ref())
             .map_err(|m| err("", 0, "preset", "preset".into(), m))?;
@@ -334,7 +284,7 @@ impl Study {
         let space = Space {
             params: file.parameter.clone(),
         };
-        if file.solver.name == "grid" {
+        if let SolverSpec::Grid(_) = solver {
             space
                 .grid()
                 .map_err(|(i, m)| err("parameter", i, "key", format!("parameter[{i}]"), m))?;
@@ -376,9 +326,9 @@ impl Study {
                 ));
             }
         }
-        let local = !matches!(file.solver.name.as_str(), "grid" | "random" | "lhs");
+        let local = !solver.is_sampling();
         if local && file.objective.len() == 2 {
-            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", file.solver.name)));
+            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", solver.name())));
         }
         for (i, c) in file.constraint.iter().enumerate() {
             if c.max.is_none() && c.min.is_none() {
@@ -392,59 +342,19 @@ impl Study {
             }
         }
 
-        // Solver settings.
-        let s = &file.solver;
-        let positive_int = [
-            ("samples", s.samples),
-            ("batch", s.batch),
-            ("particles", s.particles),
-            ("lambda", s.lambda),
-            ("max_iters", s.max_iters),
-        ];
-        for (k, v) in positive_int {
-            if let Some(v) = v {
-                if v < 1 {
-                    return Err(err(
-                        "solver",
-                        0,
-                        k,
-                        format!("solver.{k}"),
-                        format!("{k} = {v}; allowed: an integer >= 1"),
-                    ));
-                }
-            }
-        }
-        let positive_f = [
-            ("initial_step", s.initial_step),
-            ("sd_tolerance", s.sd_tolerance),
-            ("temperature", s.temperature),
-            ("sigma", s.sigma),
-            ("bounds_weight", s.bounds_weight),
-        ];
-        for (k, v) in positive_f {
-            if let Some(v) = v {
-                if !(v > 0.0 && v.is_finite()) {
-                    return Err(err(
-                        "solver",
-                        0,
-                        k,
-                        format!("solver.{k}"),
-                        format!("{k} = {v}; allowed: > 0"),
-                    ));
-                }
-            }
-        }
-        if matches!(s.name.as_str(), "random" | "lhs")
-            && s.samples.is_none()
-            && file.budget.max_evaluations.is_none()
+        // Solver settings that depend on the rest of the study.
+        if let SolverSpec::Random(SamplingSettings { samples: None, .. })
+        | SolverSpec::Lhs(SamplingSettings { samples: None, .. }) = solver
         {
-            return Err(err(
-                "solver",
-                0,
-                "name",
-                "solver.samples".into(),
-                "random and lhs need `samples` or budget.max_evaluations".into(),
-            ));
+            if file.budget.max_evaluations.is_none() {
+                return Err(err(
+                    "solver",
+                    0,
+                    "name",
+                    "solver.samples".into(),
+                    "random and lhs need `samples` or budget.max_evaluations".into(),
+                ));
+            }
         }
         if let (true, Some(m)) = (local, file.budget.max_evaluations) {
             let need = file.parameter.len() as i64 + 1;
@@ -454,7 +364,7 @@ impl Study {
                     0,
                     "max_evaluations",
                     "budget.max_evaluations".into(),
-                    format!("max_evaluations = {m}; `{}` needs at least {need} (one simplex or generation)", file.solver.name),
+                    format!("max_evaluations = {m}; `{}` needs at least {need} (one simplex or generation)", solver.name()),
                 ));
             }
         }
@@ -528,17 +438,12 @@ impl Study {
             constraints: file.constraint,
             population: file.population,
             patients,
-            solver: file.solver,
+            solver,
             budget: file.budget,
             seed,
             penalty,
             tolerance,
         })
-    }
-
-    /// Is the solver a sampling solver (grid, random, lhs)?
-    pub fn is_sampling(&self) -> bool {
-        matches!(self.solver.name.as_str(), "grid" | "random" | "lhs")
     }
 }
 

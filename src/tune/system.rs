@@ -1,7 +1,7 @@
 //! The system trait: the whole of what the tuning engine knows about a model.
 //!
 //! A [`System`] builds its base configuration from an optional preset (a [G] condition, a [B]
-//! scenario) and runs one configuration to named metrics. Metrics are a JSON object with at least
+//! scenario: [`super::preset`]) and runs one configuration to named metrics. Metrics are a JSON object with at least
 //! `status` (`"ok"` or `"diverged"`) and otherwise any numbers, arrays of numbers or nested
 //! objects of numbers; objectives address them by name (`saturation.winch` for nested keys).
 //!
@@ -49,6 +49,7 @@ pub fn system_names() -> Vec<&'static str> {
 mod adapters {
     use super::{Metrics, System};
     use crate::config::Config;
+    use crate::tune::preset::{BwsPreset, GaitPreset};
 
     pub const NAMES: &[&str] = &["gait", "bws", "full"];
 
@@ -95,20 +96,9 @@ mod adapters {
         }
 
         fn base(&self, preset: Option<&toml::Value>) -> Result<Config, String> {
-            use crate::bws::ScenarioKind;
             let mut c = Config::default();
             if let Some(p) = preset {
-                let kind = match p.as_str() {
-                    Some("step") => ScenarioKind::Step,
-                    Some("squat") => ScenarioKind::Squat,
-                    Some("walk") => ScenarioKind::Walk,
-                    _ => {
-                        return Err(format!(
-                            "bws preset {p}: expected a scenario \"step\", \"squat\" or \"walk\""
-                        ))
-                    }
-                };
-                c.bws.apply_scenario(kind);
+                BwsPreset::from_toml(p)?.apply(&mut c);
             }
             Ok(c)
         }
@@ -131,12 +121,7 @@ mod adapters {
         fn base(&self, preset: Option<&toml::Value>) -> Result<Config, String> {
             let mut c = Config::default();
             if let Some(p) = preset {
-                let cond = p
-                    .as_integer()
-                    .and_then(|n| u8::try_from(n).ok())
-                    .and_then(crate::gait::Condition::from_number)
-                    .ok_or_else(|| format!("gait preset {p}: expected a condition 1, 2 or 3"))?;
-                cond.apply(&mut c.gait);
+                GaitPreset::from_toml(p)?.apply(&mut c);
             }
             Ok(c)
         }

@@ -11,6 +11,49 @@ use argmin::core::{
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Deserialize;
+
+use super::{count, positive, BOUNDS_WEIGHT};
+
+/// `[solver] name = "cmaes"`: the CMA-ES below, from the study's start point.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CmaesSettings {
+    /// Initial step size σ in the unit cube (default 0.2).
+    pub sigma: f64,
+    /// Offspring per generation λ (default 4 + ⌊3 ln d⌋ for d parameters; at least 2).
+    pub lambda: Option<u64>,
+    /// Maximum generations (default: unlimited; the budget decides).
+    pub max_iters: Option<u64>,
+    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
+    pub bounds_weight: f64,
+}
+
+impl Default for CmaesSettings {
+    fn default() -> Self {
+        CmaesSettings {
+            sigma: 0.2,
+            lambda: None,
+            max_iters: None,
+            bounds_weight: BOUNDS_WEIGHT,
+        }
+    }
+}
+
+impl CmaesSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        [
+            positive("sigma", self.sigma),
+            self.lambda.and_then(|n| count("lambda", n)),
+            self.max_iters.and_then(|n| count("max_iters", n)),
+            positive("bounds_weight", self.bounds_weight),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
 
 /// The CMA-ES solver.
 #[derive(Debug, Clone)]

@@ -16,13 +16,138 @@ use argmin::solver::particleswarm::ParticleSwarm;
 use argmin::solver::simulatedannealing::{Anneal, SimulatedAnnealing};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Deserialize;
 
-use super::cmaes::CmaEs;
+use super::cmaes::{CmaEs, CmaesSettings};
+use super::{count, positive, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
-/// Annealing's default largest move per coordinate at T0, in the unit cube.
-const ANNEALING_STEP: f64 = 0.25;
+/// `[solver] name = "nelder-mead"`: argmin's Nelder–Mead from the study's start point.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NelderMeadSettings {
+    /// Edge of the initial simplex in the unit cube (default 0.1).
+    pub initial_step: f64,
+    /// Stop when the standard deviation of the simplex's costs falls below (default 1e-10).
+    pub sd_tolerance: f64,
+    /// Maximum solver iterations (default: unlimited; the budget decides).
+    pub max_iters: Option<u64>,
+    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
+    pub bounds_weight: f64,
+}
+
+impl Default for NelderMeadSettings {
+    fn default() -> Self {
+        NelderMeadSettings {
+            initial_step: 0.1,
+            sd_tolerance: 1e-10,
+            max_iters: None,
+            bounds_weight: BOUNDS_WEIGHT,
+        }
+    }
+}
+
+impl NelderMeadSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        [
+            positive("initial_step", self.initial_step),
+            positive("sd_tolerance", self.sd_tolerance),
+            self.max_iters.and_then(|n| count("max_iters", n)),
+            positive("bounds_weight", self.bounds_weight),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+/// `[solver] name = "pso"`: argmin's particle swarm over the unit cube.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PsoSettings {
+    /// Particles (default 10 + 2·d for d parameters).
+    pub particles: Option<u64>,
+    /// Maximum solver iterations (default: unlimited; the budget decides).
+    pub max_iters: Option<u64>,
+    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
+    pub bounds_weight: f64,
+}
+
+impl Default for PsoSettings {
+    fn default() -> Self {
+        PsoSettings {
+            particles: None,
+            max_iters: None,
+            bounds_weight: BOUNDS_WEIGHT,
+        }
+    }
+}
+
+impl PsoSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        [
+            self.particles.and_then(|n| count("particles", n)),
+            self.max_iters.and_then(|n| count("max_iters", n)),
+            positive("bounds_weight", self.bounds_weight),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+/// `[solver] name = "annealing"`: argmin's simulated annealing, cooling as T0/k.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnnealingSettings {
+    /// The largest move per coordinate at the initial temperature, in the unit cube, shrinking
+    /// as √(T/T0) (default 0.25).
+    pub initial_step: f64,
+    /// Initial temperature T0, in the objective's units (default: the objective at the start
+    /// point, so that acceptance does not depend on the objective's units).
+    pub temperature: Option<f64>,
+    /// Maximum solver iterations (default: unlimited; the budget decides).
+    pub max_iters: Option<u64>,
+    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
+    pub bounds_weight: f64,
+}
+
+impl Default for AnnealingSettings {
+    fn default() -> Self {
+        AnnealingSettings {
+            initial_step: 0.25,
+            temperature: None,
+            max_iters: None,
+            bounds_weight: BOUNDS_WEIGHT,
+        }
+    }
+}
+
+impl AnnealingSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        [
+            positive("initial_step", self.initial_step),
+            self.temperature.and_then(|t| positive("temperature", t)),
+            self.max_iters.and_then(|n| count("max_iters", n)),
+            positive("bounds_weight", self.bounds_weight),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+/// Annealing's moves: the largest step per coordinate at the initial temperature `t0`, and the
+/// moves' own random state.
+struct Moves {
+    step: f64,
+    t0: f64,
+    rng: Mutex<Xoshiro256PlusPlus>,
+}
 
 /// The argmin problem of a study.
 pub struct TuneProblem<'a, 's> {
@@ -31,22 +156,17 @@ pub struct TuneProblem<'a, 's> {
     /// Cost calls that must not be refused for a reached target or time limit (Nelder–Mead
     /// evaluates its initial simplex with `unwrap`).
     grace: Mutex<usize>,
-    /// Annealing: step in the unit cube at the initial temperature `t0`, and its random state.
-    step: f64,
-    t0: f64,
-    rng: Mutex<Xoshiro256PlusPlus>,
+    /// Annealing only: how it moves.
+    moves: Option<Moves>,
 }
 
 impl<'a, 's> TuneProblem<'a, 's> {
-    fn new(ev: &'a Evaluator<'s>, grace: usize) -> Self {
-        let study = ev.study();
+    fn new(ev: &'a Evaluator<'s>, grace: usize, bounds_weight: f64) -> Self {
         TuneProblem {
             ev,
-            bounds_weight: study.solver.bounds_weight.unwrap_or(1e3),
+            bounds_weight,
             grace: Mutex::new(grace),
-            step: study.solver.initial_step.unwrap_or(ANNEALING_STEP),
-            t0: 1.0,
-            rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
+            moves: None,
         }
     }
 
@@ -106,8 +226,12 @@ impl Anneal for TuneProblem<'_, '_> {
     /// staying in the unit cube: the full step at the start, shrinking as thermal fluctuations
     /// do (∝ √T) while the schedule T0/k cools.
     fn anneal(&self, p: &Vec<f64>, extent: f64) -> Result<Vec<f64>, Error> {
-        let reach = self.step * (extent / self.t0).max(0.0).sqrt();
-        let mut rng = self.rng.lock().unwrap();
+        let m = self
+            .moves
+            .as_ref()
+            .ok_or_else(|| Error::msg("not an annealing problem"))?;
+        let reach = m.step * (extent / m.t0).max(0.0).sqrt();
+        let mut rng = m.rng.lock().unwrap();
         Ok(p.iter()
             .map(|x| (x + reach * (2.0 * rng.random::<f64>() - 1.0)).clamp(0.0, 1.0))
             .collect())
@@ -127,82 +251,100 @@ fn ended<T>(ev: &Evaluator, r: Result<T, Error>) -> anyhow::Result<StopReason> {
 
 /// Run an argmin solver study.
 pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
+    match &ev.study().solver {
+        SolverSpec::NelderMead(s) => nelder_mead(ev, s),
+        SolverSpec::Pso(s) => pso(ev, s),
+        SolverSpec::Annealing(s) => annealing(ev, s),
+        SolverSpec::Cmaes(s) => cmaes(ev, s),
+        other => anyhow::bail!("`{}` is not an argmin solver", other.name()),
+    }
+}
+
+fn iterations(max_iters: Option<u64>) -> u64 {
+    max_iters.unwrap_or(u64::MAX)
+}
+
+fn nelder_mead(ev: &Evaluator, s: &NelderMeadSettings) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let d = study.space.dim();
     let x0 = study.space.start_unit();
-    let max_iters = study.solver.max_iters.map_or(u64::MAX, |m| m as u64);
-    let seed = study.seed;
-    match study.solver.name.as_str() {
-        "nelder-mead" => {
-            let step = study.solver.initial_step.unwrap_or(0.1);
-            let mut simplex = vec![x0.clone()];
-            for i in 0..d {
-                let mut v = x0.clone();
-                v[i] = if v[i] + step <= 1.0 {
-                    v[i] + step
-                } else {
-                    v[i] - step
-                };
-                simplex.push(v);
-            }
-            let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(study.solver.sd_tolerance.unwrap_or(1e-10))?;
-            let problem = TuneProblem::new(ev, d + 1);
-            let r = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(max_iters))
-                .run();
-            ended(ev, r)
-        }
-        "pso" => {
-            let n = study.solver.particles.map_or(10 + 2 * d, |p| p as usize);
-            let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
-                .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(seed));
-            let problem = TuneProblem::new(ev, 0);
-            let r = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(max_iters))
-                .run();
-            ended(ev, r)
-        }
-        "annealing" => {
-            let mut problem = TuneProblem::new(ev, 0);
-            // Default T0: the objective at the start point, so that acceptance does not depend
-            // on the objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That
-            // first evaluation is handed to argmin as the start's cost, not repeated.
-            let (t0, c0) = match study.solver.temperature {
-                Some(t) => (t, None),
-                None => match problem.cost(&x0) {
-                    Ok(c) if c.is_finite() && c != 0.0 => (c.abs(), Some(c)),
-                    Ok(c) => (1.0, Some(c)),
-                    Err(e) => return ended::<()>(ev, Err(e)),
-                },
-            };
-            problem.t0 = t0;
-            let solver =
-                SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
-            let r = Executor::new(problem, solver)
-                .configure(|s| {
-                    let s = s.param(x0).max_iters(max_iters);
-                    match c0 {
-                        Some(c) => s.cost(c),
-                        None => s,
-                    }
-                })
-                .run();
-            ended(ev, r)
-        }
-        "cmaes" => {
-            let solver = CmaEs::new(
-                x0,
-                study.solver.sigma.unwrap_or(0.2),
-                study.solver.lambda.map(|l| l as usize),
-                seed,
-            );
-            let problem = TuneProblem::new(ev, 0);
-            let r = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(max_iters))
-                .run();
-            ended(ev, r)
-        }
-        other => anyhow::bail!("`{other}` is not an argmin solver"),
+    let step = s.initial_step;
+    let mut simplex = vec![x0.clone()];
+    for i in 0..d {
+        let mut v = x0.clone();
+        v[i] = if v[i] + step <= 1.0 {
+            v[i] + step
+        } else {
+            v[i] - step
+        };
+        simplex.push(v);
     }
+    let solver = NelderMead::new(simplex).with_sd_tolerance(s.sd_tolerance)?;
+    let problem = TuneProblem::new(ev, d + 1, s.bounds_weight);
+    let r = Executor::new(problem, solver)
+        .configure(|c| c.max_iters(iterations(s.max_iters)))
+        .run();
+    ended(ev, r)
+}
+
+fn pso(ev: &Evaluator, s: &PsoSettings) -> anyhow::Result<StopReason> {
+    let study = ev.study();
+    let d = study.space.dim();
+    let n = s.particles.map_or(10 + 2 * d, |p| p as usize);
+    let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
+        .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(study.seed));
+    let problem = TuneProblem::new(ev, 0, s.bounds_weight);
+    let r = Executor::new(problem, solver)
+        .configure(|c| c.max_iters(iterations(s.max_iters)))
+        .run();
+    ended(ev, r)
+}
+
+fn annealing(ev: &Evaluator, s: &AnnealingSettings) -> anyhow::Result<StopReason> {
+    let study = ev.study();
+    let x0 = study.space.start_unit();
+    let mut problem = TuneProblem::new(ev, 0, s.bounds_weight);
+    // Default T0: the objective at the start point, so that acceptance does not depend on the
+    // objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That first
+    // evaluation is handed to argmin as the start's cost, not repeated.
+    let (t0, c0) = match s.temperature {
+        Some(t) => (t, None),
+        None => match problem.cost(&x0) {
+            Ok(c) if c.is_finite() && c != 0.0 => (c.abs(), Some(c)),
+            Ok(c) => (1.0, Some(c)),
+            Err(e) => return ended::<()>(ev, Err(e)),
+        },
+    };
+    problem.moves = Some(Moves {
+        step: s.initial_step,
+        t0,
+        rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
+    });
+    let solver =
+        SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(study.seed))?;
+    let r = Executor::new(problem, solver)
+        .configure(|c| {
+            let c = c.param(x0).max_iters(iterations(s.max_iters));
+            match c0 {
+                Some(cost) => c.cost(cost),
+                None => c,
+            }
+        })
+        .run();
+    ended(ev, r)
+}
+
+fn cmaes(ev: &Evaluator, s: &CmaesSettings) -> anyhow::Result<StopReason> {
+    let study = ev.study();
+    let solver = CmaEs::new(
+        study.space.start_unit(),
+        s.sigma,
+        s.lambda.map(|l| l as usize),
+        study.seed,
+    );
+    let problem = TuneProblem::new(ev, 0, s.bounds_weight);
+    let r = Executor::new(problem, solver)
+        .configure(|c| c.max_iters(iterations(s.max_iters)))
+        .run();
+    ended(ev, r)
 }

@@ -7,32 +7,88 @@
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Deserialize;
 
-use super::Shard;
+use super::{count, Shard, SolverSpec};
 use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
 use crate::tune::Study;
+
+/// `[solver] name = "grid"`: the full factorial of every parameter's `points` or `values`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridSettings {
+    /// Points evaluated in parallel per batch (default 64). Part of the result's definition
+    /// when a target is set (the study stops after the batch that reaches it); never the
+    /// thread count.
+    pub batch: u64,
+}
+
+impl Default for GridSettings {
+    fn default() -> Self {
+        GridSettings { batch: 64 }
+    }
+}
+
+impl GridSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        count("batch", self.batch).into_iter().collect()
+    }
+}
+
+/// `[solver] name = "random"` or `"lhs"`: `samples` seeded points, uniform or Latin hypercube.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SamplingSettings {
+    /// Number of samples (default: `budget.max_evaluations`; one of the two is needed).
+    pub samples: Option<u64>,
+    /// Points evaluated in parallel per batch, as for the grid (default 64).
+    pub batch: u64,
+}
+
+impl Default for SamplingSettings {
+    fn default() -> Self {
+        SamplingSettings {
+            samples: None,
+            batch: GridSettings::default().batch,
+        }
+    }
+}
+
+impl SamplingSettings {
+    /// Problems, as (key, message).
+    pub fn check(&self) -> Vec<(&'static str, String)> {
+        [
+            self.samples.and_then(|n| count("samples", n)),
+            count("batch", self.batch),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
 
 /// Every point of the study's sampling plan, in value space.
 pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {
     let space = &study.space;
     let d = space.dim();
-    let n = study
-        .solver
-        .samples
-        .or(study.budget.max_evaluations)
-        .unwrap_or(0)
-        .max(0) as usize;
+    let samples = |s: &SamplingSettings| {
+        s.samples
+            .or(study.budget.max_evaluations.map(|m| m.max(0) as u64))
+            .unwrap_or(0) as usize
+    };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(study.seed);
-    Ok(match study.solver.name.as_str() {
-        "grid" => space.grid().map_err(|(_, m)| anyhow::anyhow!(m))?,
-        "random" => (0..n)
+    Ok(match &study.solver {
+        SolverSpec::Grid(_) => space.grid().map_err(|(_, m)| anyhow::anyhow!(m))?,
+        SolverSpec::Random(s) => (0..samples(s))
             .map(|_| {
                 let u: Vec<f64> = (0..d).map(|_| rng.random::<f64>()).collect();
                 space.to_values(&u)
             })
             .collect(),
-        "lhs" => {
+        SolverSpec::Lhs(s) => {
+            let n = samples(s);
             // One random permutation of the n strata per dimension, jittered within strata.
             let mut cols: Vec<Vec<f64>> = Vec::with_capacity(d);
             for _ in 0..d {
@@ -54,7 +110,7 @@ pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {
                 })
                 .collect()
         }
-        other => anyhow::bail!("`{other}` is not a sampling solver"),
+        other => anyhow::bail!("`{}` is not a sampling solver", other.name()),
     })
 }
 
@@ -78,7 +134,12 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     let plan = plan(study)?;
     let full = plan.len();
     let items = items(study, plan, shard);
-    let batch = study.solver.batch.unwrap_or(64).max(1) as usize;
+    let batch = match &study.solver {
+        SolverSpec::Grid(s) => s.batch,
+        SolverSpec::Random(s) | SolverSpec::Lhs(s) => s.batch,
+        other => anyhow::bail!("`{}` is not a sampling solver", other.name()),
+    };
+    let batch = batch.max(1) as usize;
     for chunk in items.chunks(batch) {
         match ev.stop_reason() {
             Some(StopReason::MaxEvaluations) | None => {}

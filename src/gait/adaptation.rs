@@ -6,7 +6,7 @@
 //!   Δs over the window, divided by its duration, drives Ω_{m+1} = Ω_m − K_p(S_{m+1} − S_m) − K_i S_{m+1}.
 
 use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, WaveformGains};
-use super::simulation::CycleSamples;
+use super::cycle_samples::CycleSamples;
 
 /// The phase deviation Δs of [G] eq. (12): the reference-minus-actual error, signed so that a
 /// leading reference is positive, where reference and actual move in the same direction.

@@ -7,6 +7,7 @@
 pub mod adaptation;
 pub mod config;
 pub mod constrained;
+pub mod cycle_samples;
 pub mod fitting;
 pub mod leg;
 pub mod metrics;

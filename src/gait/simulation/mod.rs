@@ -3,21 +3,28 @@
 //! the fixed-step RK4 core with both adaptations as events between steps.
 //!
 //! State x = [φ, y_hip, z_hip, y_knee, z_knee, q1, q2, q̇1, q̇2].
+//!
+//! The loop is here; the model and its fit are in `model`, the desired signal in `desired`,
+//! the spasm in `spasm`, and the samples the waveform adaptation reads in
+//! [`super::cycle_samples`].
+
+mod desired;
+mod model;
+mod spasm;
 
 use std::cell::Cell;
 use std::f64::consts::TAU;
-use std::sync::{Arc, OnceLock};
 
 use crate::core::{self, HybridSystem, Outcome, State, StepControl};
 
 use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
-use super::config::{FitMethod, GaitConfig, PhaseSource, SpasmConfig};
-use super::constrained::{ConstrainedFit, Limits, SteadyStateMap};
-use super::fitting::{fit_eq8, fit_least_squares, FitError};
-use super::leg::{Leg, Trig};
+use super::config::{GaitConfig, PhaseSource};
+use super::cycle_samples::CycleSamples;
+use super::leg::Trig;
 use super::metrics::{GaitMetrics, WindowAccumulator};
-use super::oscillator::{oscillator_rhs, target_forcing, ForcingTable, Kernels};
-use super::trajectory::Fourier;
+use super::oscillator::{oscillator_rhs, ForcingTable};
+use desired::DesiredSignal;
+pub use model::GaitModel;
 
 const N: usize = 9;
 
@@ -92,254 +99,17 @@ impl GaitRun {
     }
 }
 
-/// The fixed parts of the model, built once from the configuration.
-#[derive(Debug, Clone)]
-pub struct GaitModel {
-    /// The configuration it was built from.
-    pub cfg: GaitConfig,
-    /// Kernel set.
-    pub kernels: Kernels,
-    /// Leg parameters.
-    pub leg: Leg,
-    /// Desired trajectories [hip, knee], in φ_d = 2π t/T_d.
-    pub desired: [Fourier; 2],
-    /// Initial references [hip, knee].
-    pub initial: [Fourier; 2],
-    /// Robot stiffness, damping per joint.
-    k_r: [f64; 2],
-    b_r: [f64; 2],
-    k_h: [f64; 2],
-    b_h: [f64; 2],
-    /// The constrained fit's limits per joint.
-    pub limits: [Limits; 2],
-    steady_map: OnceLock<Arc<SteadyStateMap>>,
-    spasm: Option<Spasm>,
-}
-
-impl GaitModel {
-    /// Build the model. Fails only on a desired-trajectory CSV that cannot be read.
-    pub fn new(cfg: &GaitConfig) -> anyhow::Result<Self> {
-        let desired = super::desired_trajectories(&cfg.desired)?;
-        let offsets = [cfg.initial.offset_deg.hip, cfg.initial.offset_deg.knee];
-        let initial = [
-            desired[0].initial_reference(&cfg.initial, offsets[0]),
-            desired[1].initial_reference(&cfg.initial, offsets[1]),
-        ];
-        let spasm = cfg
-            .spasm
-            .enabled
-            .then(|| Spasm::new(&cfg.spasm, &desired[1], cfg.desired_period));
-        Ok(GaitModel {
-            kernels: Kernels::new(&cfg.oscillator),
-            leg: Leg::new(&cfg.leg),
-            desired,
-            initial,
-            k_r: [cfg.robot.hip.stiffness, cfg.robot.knee.stiffness],
-            b_r: [cfg.robot.hip.damping, cfg.robot.knee.damping],
-            k_h: [cfg.human.hip.stiffness, cfg.human.knee.stiffness],
-            b_h: [cfg.human.hip.damping, cfg.human.knee.damping],
-            limits: [cfg.constraints.limits.hip, cfg.constraints.limits.knee].map(|l| Limits {
-                y_min: l.y_min,
-                y_max: l.y_max,
-                v_max: l.v_max,
-                delta: l.trust_region,
-            }),
-            steady_map: OnceLock::new(),
-            spasm,
-            cfg: cfg.clone(),
-        })
-    }
-
-    /// Fit joint `j`'s weights to phase samples of a trajectory (y, y′, y″) by the configured
-    /// method. The constrained fit imposes the joint's limits at Ω = `omega`, and its trust
-    /// region around `w_prev` when given.
-    #[allow(clippy::too_many_arguments)]
-    pub fn fit(
-        &self,
-        j: usize,
-        phi: &[f64],
-        y: &[f64],
-        yp: &[f64],
-        ypp: &[f64],
-        omega: f64,
-        w_prev: Option<&[f64]>,
-    ) -> Result<Vec<f64>, FitError> {
-        let f: Vec<f64> = (0..phi.len())
-            .map(|t| target_forcing(&self.cfg.oscillator, y[t], yp[t], ypp[t]))
-            .collect();
-        match self.cfg.fit.method {
-            FitMethod::Eq8 => fit_eq8(&self.kernels, phi, &f),
-            FitMethod::LeastSquares => fit_least_squares(&self.kernels, phi, &f),
-            FitMethod::Constrained => ConstrainedFit {
-                kernels: &self.kernels,
-                map: self.steady_state_map(),
-                limits: &self.limits[j],
-                omega,
-                w_prev,
-                smoothness: self.cfg.constraints.smoothness,
-            }
-            .solve(phi, &f),
-        }
-    }
-
-    /// The linear map from weights to the periodic steady state on the constraint grid.
-    pub fn steady_state_map(&self) -> &SteadyStateMap {
-        self.steady_map.get_or_init(|| {
-            SteadyStateMap::shared(
-                &self.kernels,
-                &self.cfg.oscillator,
-                self.cfg.constraints.grid,
-            )
-        })
-    }
-
-    /// Weights of joint `j`'s Fourier trajectory, evaluated analytically on the dense phase grid.
-    pub fn fit_fourier(&self, j: usize, traj: &Fourier, omega: f64) -> Result<Vec<f64>, FitError> {
-        let m = self.cfg.fit.initial_grid;
-        let phi: Vec<f64> = (0..m).map(|i| i as f64 * TAU / m as f64).collect();
-        let e: Vec<[f64; 3]> = phi.iter().map(|&p| traj.eval(p)).collect();
-        let col = |k: usize| e.iter().map(|v| v[k]).collect::<Vec<_>>();
-        self.fit(j, &phi, &col(0), &col(1), &col(2), omega, None)
-    }
-}
-
-/// The spasm of [`SpasmConfig`]: a raised-cosine bulge of the desired knee flexion centred on
-/// its swing peak, with a stiffer human knee, during chosen windows of the desired period.
-#[derive(Debug, Clone)]
-struct Spasm {
-    windows: Vec<usize>,
-    period: f64,
-    amplitude: f64,
-    centre: f64,
-    half_width: f64,
-    stiffness_scale: f64,
-}
-
-impl Spasm {
-    fn new(cfg: &SpasmConfig, knee: &Fourier, period: f64) -> Self {
-        // the swing peak: the maximum of the desired knee flexion
-        let centre = (0..3600)
-            .map(|i| i as f64 * TAU / 3600.0)
-            .max_by(|a, b| knee.eval(*a)[0].total_cmp(&knee.eval(*b)[0]))
-            .unwrap_or(0.0);
-        Spasm {
-            windows: cfg.cycles.clone(),
-            period,
-            amplitude: cfg.knee_flexion_deg.to_radians(),
-            centre,
-            half_width: cfg.width * std::f64::consts::PI,
-            stiffness_scale: cfg.stiffness_scale,
-        }
-    }
-
-    /// (Δy_d, Δẏ_d) of the knee at t, if the spasm acts then.
-    #[inline]
-    fn offset(&self, t: f64) -> Option<(f64, f64)> {
-        let window = (t / self.period).floor() as usize + 1;
-        if !self.windows.contains(&window) {
-            return None;
-        }
-        let phi = TAU * t / self.period;
-        let u = (phi - self.centre + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
-        if u.abs() >= self.half_width {
-            return Some((0.0, 0.0));
-        }
-        let k = std::f64::consts::PI / self.half_width;
-        let dy = 0.5 * self.amplitude * (1.0 + (k * u).cos());
-        let dyd = -0.5 * self.amplitude * k * (k * u).sin() * TAU / self.period;
-        Some((dy, dyd))
-    }
-}
-
-/// The samples of one reference cycle, indexed by oscillator phase.
-#[derive(Debug, Clone, Default)]
-pub struct CycleSamples {
-    /// Oscillator phase φ (unwrapped), rad.
-    pub phi: Vec<f64>,
-    /// Ω at the sample, rad/s.
-    pub omega: Vec<f64>,
-    /// Per joint: reference y, y′ = z, y″ = ż/Ω (phase domain).
-    pub reference: [[Vec<f64>; 3]; 2],
-    /// Per joint: actual q, q̇, q̈ (time domain).
-    pub actual: [[Vec<f64>; 3]; 2],
-}
-
-impl CycleSamples {
-    fn clear(&mut self) {
-        self.phi.clear();
-        self.omega.clear();
-        for j in 0..2 {
-            for k in 0..3 {
-                self.reference[j][k].clear();
-                self.actual[j][k].clear();
-            }
-        }
-    }
-
-    fn push(&mut self, x: &State<N>, omega: f64, s: &Signals, zdot: [f64; 2]) {
-        self.phi.push(x[0]);
-        self.omega.push(omega);
-        for j in 0..2 {
-            self.reference[j][0].push(x[1 + 2 * j]);
-            self.reference[j][1].push(x[2 + 2 * j]);
-            self.reference[j][2].push(zdot[j] / omega);
-            self.actual[j][0].push(x[5 + j]);
-            self.actual[j][1].push(x[7 + j]);
-            self.actual[j][2].push(s.qdd[j]);
-        }
-    }
-}
-
-/// y_d(t) and ẏ_d(t) of both joints. RK4 evaluates them only at multiples of dt/2; when the
-/// desired period is a whole number of half-steps, one period is tabulated at those points.
-#[derive(Debug, Clone)]
-struct DesiredSignal {
-    series: [Fourier; 2],
-    omega_d: f64,
-    /// Half-steps per desired period and the table, when they are commensurate.
-    table: Option<(f64, Vec<[[f64; 2]; 2]>)>,
-}
-
-impl DesiredSignal {
-    fn new(series: &[Fourier; 2], period: f64, dt: f64) -> Self {
-        let omega_d = TAU / period;
-        let half = 0.5 * dt;
-        let n = (period / half).round();
-        let commensurate = (4.0..=1e7).contains(&n) && (n * half - period).abs() <= 1e-9 * period;
-        let mut d = DesiredSignal {
-            series: series.clone(),
-            omega_d,
-            table: None,
-        };
-        if commensurate {
-            let rows = (0..n as usize)
-                .map(|i| d.exact(i as f64 * half))
-                .map(|(y, yd)| [y, yd]);
-            d.table = Some((1.0 / half, rows.collect()));
-        }
-        d
-    }
-
-    #[inline]
-    fn exact(&self, t: f64) -> ([f64; 2], [f64; 2]) {
-        let phi = self.omega_d * t;
-        let [h, hd, _] = self.series[0].eval(phi);
-        let [k, kd, _] = self.series[1].eval(phi);
-        ([h, k], [hd * self.omega_d, kd * self.omega_d])
-    }
-
-    #[inline]
-    fn eval(&self, t: f64) -> ([f64; 2], [f64; 2]) {
-        if let Some((inv_half, rows)) = &self.table {
-            let u = t * inv_half;
-            let i = u.round();
-            if (u - i).abs() < 1e-6 {
-                let r = rows[(i as usize) % rows.len()];
-                return (r[0], r[1]);
-            }
-        }
-        self.exact(t)
-    }
+/// Append the sample of state `x` to the cycle's samples: per joint the reference (y, y′ = z,
+/// y″ = ż/Ω) and the actual (q, q̇, q̈).
+fn push_sample(samples: &mut CycleSamples, x: &State<N>, omega: f64, s: &Signals, zdot: [f64; 2]) {
+    let joint = |j: usize| {
+        (
+            [x[1 + 2 * j], x[2 + 2 * j], zdot[j] / omega],
+            [x[5 + j], x[7 + j], s.qdd[j]],
+        )
+    };
+    let (hip, knee) = (joint(0), joint(1));
+    samples.push(x[0], omega, [hip.0, knee.0], [hip.1, knee.1]);
 }
 
 /// The running simulation: model plus discrete state.
@@ -546,7 +316,7 @@ impl HybridSystem<N> for GaitSim<'_> {
             (dx, s, zdot) = self.eval(t1, x1);
         }
         self.cache.set(Some((t1, *x1, dx)));
-        self.samples.push(x1, self.omega, &s, zdot);
+        push_sample(&mut self.samples, x1, self.omega, &s, zdot);
         self.record(t1, x1, &s, delta_s);
         // A runaway is a divergence: angles beyond a full turn, or Ω beyond the step's resolution.
         let runaway = (1..N - 2).any(|i| x1[i].abs() > 4.0 * TAU) || self.omega > self.omega_max;
@@ -625,7 +395,7 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun
     let (_, s, zdot) = sim.eval(0.0, &x0);
     let ds0 = sim.delta_s(&x0, &s);
     sim.windows.add(0, [x0[1], x0[3]], s.y_d);
-    sim.samples.push(&x0, omega0, &s, zdot);
+    push_sample(&mut sim.samples, &x0, omega0, &s, zdot);
     sim.record(0.0, &x0, &s, ds0);
     let (outcome, _) = core::run(&mut sim, x0, 0.0, cfg.dt, n_steps);
     let diverged_at = match outcome {

@@ -90,6 +90,37 @@ struct StudyFile {
     check: Option<CheckSpec>,
 }
 
+/// What a reader of a study's results needs from its stored text (`best.toml`'s
+/// `study_text`, the log's header): the parameters, the objectives and the solver, read with the
+/// study file's own types but not validated against a configuration again (the study was when
+/// it ran).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyOutline {
+    /// The parameters.
+    pub space: Space,
+    /// The objectives.
+    pub objectives: Vec<Objective>,
+    /// The solver and its settings.
+    pub solver: SolverSpec,
+}
+
+impl StudyOutline {
+    /// Read a study's text.
+    pub fn parse(text: &str) -> Result<StudyOutline, String> {
+        let file: StudyFile =
+            toml::from_str(text).map_err(|e| e.message().trim_end().to_string())?;
+        let solver = SolverSpec::from_table(&file.solver)
+            .map_err(|e| format!("solver.{}: {}", e.key, e.message))?;
+        Ok(StudyOutline {
+            space: Space {
+                params: file.parameter,
+            },
+            objectives: file.objective,
+            solver,
+        })
+    }
+}
+
 /// A validated study.
 pub struct Study {
     /// The file as given.

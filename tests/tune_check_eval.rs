@@ -105,7 +105,7 @@ fn eval_prints_metrics_and_objective_as_json() {
 }
 
 #[test]
-fn progress_lines_and_wall_clock_budget() {
+fn wall_clock_budget_and_no_progress_bar_off_a_terminal() {
     let dir = tmp("progress");
     // A grid far too large for a 0.3 s wall-clock budget: the study stops cleanly, with outputs.
     let params = XY.replace("points = 10", "points = 100");
@@ -129,16 +129,9 @@ fn progress_lines_and_wall_clock_budget() {
         ],
         0,
     );
+    // The progress bar is drawn only on a terminal: the test's stderr is a pipe.
     let err = String::from_utf8_lossy(&o.stderr);
-    // Plain periodic lines on a non-terminal stderr: evaluations done, best so far, ETA.
-    let line = err
-        .lines()
-        .find(|l| l.starts_with("evaluations "))
-        .expect("a progress line");
-    assert!(
-        line.contains("/80000") && line.contains("best ") && line.contains("ETA"),
-        "{line}"
-    );
+    assert!(!err.contains("evaluations"), "{err}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stop_reason"], "wall_clock");

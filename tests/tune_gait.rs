@@ -6,8 +6,9 @@ mod tune_common;
 
 use std::path::Path;
 
-use rehabtune::tune::eval::{Evaluator, Progress};
+use rehabtune::tune::eval::Evaluator;
 use rehabtune::tune::log::{EvalStatus, Record};
+use rehabtune::tune::progress::Progress;
 use rehabtune::tune::{report, solver, Study};
 
 fn run(text: &str) -> Vec<Record> {

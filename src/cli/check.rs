@@ -9,8 +9,9 @@ use clap::Args;
 
 use super::study::UsageError;
 use crate::tune::budget::BudgetSpec;
-use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::eval::Evaluator;
 use crate::tune::log::EvalStatus;
+use crate::tune::progress::Progress;
 use crate::tune::Study;
 
 /// Arguments of `rehabtune check`.

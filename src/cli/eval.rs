@@ -16,9 +16,10 @@ use super::study::UsageError;
 use super::ConfigArgs;
 use crate::config::{Layers, Origin};
 use crate::tune::budget::BudgetSpec;
-use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::eval::Evaluator;
 use crate::tune::log::EvalStatus;
 use crate::tune::objective::{Reduce, Term};
+use crate::tune::progress::Progress;
 use crate::tune::{system_by_name, Study};
 
 /// Arguments of `rehabtune eval`.

@@ -6,8 +6,9 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::eval::Evaluator;
 use crate::tune::log::{self, Header, LogWriter, LOG_FILE};
+use crate::tune::progress::Progress;
 use crate::tune::{report, sensitivity, solver, Study};
 
 /// Bad command-line input (exit status 2).
@@ -32,7 +33,7 @@ pub struct StudyArgs {
     /// Run the K-th of N deterministic slices of a sampling study, e.g. `--shard 2/3`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// No progress output.
+    /// No progress bar (it is drawn on stderr only when stderr is a terminal).
     #[arg(long, short)]
     pub quiet: bool,
     /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).

@@ -8,9 +8,8 @@
 //! never on scheduling.
 
 use std::collections::{BTreeMap, HashMap};
-use std::io::IsTerminal;
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use rayon::prelude::*;
 use serde_json::Value;
@@ -18,76 +17,9 @@ use serde_json::Value;
 use super::budget::{Budget, StopReason, Stopped};
 use super::log::{EvalStatus, LogWriter, Record};
 use super::population::Patient;
+use super::progress::Progress;
 use super::study::Study;
 use crate::config::Origin;
-
-/// Progress reporting on stderr: a refreshed line on a terminal, plain periodic lines otherwise.
-#[derive(Debug)]
-pub struct Progress {
-    enabled: bool,
-    tty: bool,
-    every: Duration,
-    last: Mutex<Instant>,
-    start: Instant,
-    total: u64,
-}
-
-impl Progress {
-    /// Report progress towards `total` evaluations (0: unknown).
-    pub fn new(enabled: bool, total: u64) -> Self {
-        let tty = std::io::stderr().is_terminal();
-        let every = std::env::var("REHABTUNE_PROGRESS_SECS")
-            .ok()
-            .and_then(|s| s.parse::<f64>().ok())
-            .map(Duration::from_secs_f64)
-            .unwrap_or(if tty {
-                Duration::from_millis(200)
-            } else {
-                Duration::from_secs(10)
-            });
-        Progress {
-            enabled,
-            tty,
-            every,
-            last: Mutex::new(Instant::now()),
-            start: Instant::now(),
-            total,
-        }
-    }
-
-    fn tick(&self, done: u64, new: u64, best: Option<f64>, force: bool) {
-        if !self.enabled {
-            return;
-        }
-        let mut last = self.last.lock().unwrap();
-        if !force && last.elapsed() < self.every {
-            return;
-        }
-        *last = Instant::now();
-        let el = self.start.elapsed().as_secs_f64();
-        let rate = if el > 0.0 { new as f64 / el } else { 0.0 };
-        let eta = if self.total > done && rate > 0.0 {
-            format!("{:.0} s", (self.total - done) as f64 / rate)
-        } else {
-            "-".into()
-        };
-        let total = if self.total > 0 {
-            format!("/{}", self.total)
-        } else {
-            String::new()
-        };
-        let best = best.map_or("-".into(), |b| format!("{b:.6e}"));
-        let line = format!("evaluations {done}{total}  best {best}  {rate:.1}/s  ETA {eta}");
-        if self.tty {
-            eprint!("\r\x1b[2K{line}");
-            if force {
-                eprintln!();
-            }
-        } else {
-            eprintln!("{line}");
-        }
-    }
-}
 
 #[derive(Debug, Default)]
 struct State {
@@ -96,6 +28,9 @@ struct State {
     best: Option<(f64, u64)>,
     stop: Option<StopReason>,
     new: u64,
+    /// The lowest first objective of any evaluation finished so far, for the progress bar
+    /// (`best` is updated per batch, in id order).
+    best_seen: Option<f64>,
 }
 
 /// Evaluates points of a study.
@@ -338,16 +273,14 @@ impl<'s> Evaluator<'s> {
                 if let Some(log) = &self.log {
                     log.lock().unwrap().write(&r)?;
                 }
-                let (done, new, best) = {
+                let (done, best) = {
                     let mut s = self.state.lock().unwrap();
                     s.new += 1;
-                    (s.records.len() as u64 + s.new, s.new, s.best.map(|b| b.0))
+                    let o = r.objectives[0];
+                    s.best_seen = Some(s.best_seen.map_or(o, |b| b.min(o)));
+                    (s.records.len() as u64 + s.new, s.best_seen)
                 };
-                let best = match best {
-                    Some(b) => Some(b.min(r.objectives[0])),
-                    None => Some(r.objectives[0]),
-                };
-                self.progress.tick(done, new, best, false);
+                self.progress.update(done, best);
                 Ok(r)
             })
             .collect();
@@ -433,7 +366,7 @@ impl<'s> Evaluator<'s> {
         let s = self.state.into_inner().unwrap();
         let best = s.best.map(|b| b.0);
         let n = s.records.len() as u64;
-        self.progress.tick(n, n, best, true);
+        self.progress.finish(n, best);
         s.records.into_values().collect()
     }
 }

@@ -13,7 +13,8 @@
 //! - [`population`]: robust objectives over a seeded population of simulated patients.
 //! - [`budget`]: the stopping rules shared by every solver.
 //! - [`log`]: the durable append-only evaluation log behind `--resume` and `merge`.
-//! - [`eval`]: the evaluator — runs points (in parallel), logs them, enforces the budget.
+//! - [`eval`]: the evaluator — runs points (in parallel), logs them, enforces the budget;
+//!   [`progress`]: its progress bar on a terminal.
 //! - [`solver`]: grid / random / Latin hypercube, and argmin's Nelder–Mead, particle swarm,
 //!   simulated annealing and a CMA-ES written as an argmin [`argmin::core::Solver`].
 //! - [`study`]: the study TOML file and its validation.
@@ -26,6 +27,7 @@ pub mod log;
 pub mod objective;
 pub mod population;
 pub mod preset;
+pub mod progress;
 pub mod report;
 pub mod sensitivity;
 pub mod solver;

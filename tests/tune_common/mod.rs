@@ -14,11 +14,7 @@ pub fn bin() -> Command {
 
 /// Run the binary; panics with its output unless it exits with `code`.
 pub fn run_expect(args: &[&str], code: i32) -> Output {
-    let out = bin()
-        .args(args)
-        .env("REHABTUNE_PROGRESS_SECS", "0")
-        .output()
-        .expect("binary runs");
+    let out = bin().args(args).output().expect("binary runs");
     assert_eq!(
         out.status.code(),
         Some(code),

@@ -29,6 +29,7 @@ pub mod population;
 pub mod preset;
 pub mod progress;
 pub mod report;
+pub mod schema;
 pub mod sensitivity;
 pub mod solver;
 pub mod space;

@@ -2,7 +2,8 @@
 //! `summary.json` and the study text stored in `best.toml` (or the log's header):
 //!
 //! - `study_history`: the objective of every evaluation in id order and the best so far
-//!   (failed, diverged and infeasible evaluations as crosses along the top edge);
+//!   (failed, diverged and infeasible evaluations as crosses along the top edge); merged restarts
+//!   of a solver study: one best-so-far curve per restart over its own evaluation ids;
 //! - `study_heatmap_<a>__<b>`: the objective over two grid parameters, the others at their best
 //!   (grid studies; one file per pair);
 //! - `study_slices`: the objective along each parameter, the others at their best (grid
@@ -72,6 +73,8 @@ struct StudyData {
     grid: bool,
     status: Vec<String>,
     id: Vec<f64>,
+    /// The restart of each evaluation (merged restarts of a solver study), else empty.
+    restart: Vec<f64>,
     /// Parameter values, per parameter.
     values: Vec<Vec<f64>>,
     /// Objective values, per objective.
@@ -119,6 +122,11 @@ impl StudyData {
         let ev = Frame::read(&dir.join("evaluations.parquet"))?;
         let status = ev.str("status")?;
         let id = ev.f64("id")?;
+        let restart = if ev.has("restart") {
+            ev.f64("restart")?
+        } else {
+            Vec::new()
+        };
         let values = params
             .iter()
             .map(|p| ev.f64(&p.key))
@@ -127,12 +135,21 @@ impl StudyData {
             .iter()
             .map(|o| ev.f64(o))
             .collect::<anyhow::Result<Vec<_>>>()?;
-        // The best: summary.json's id, else the lowest first objective among `ok` rows.
-        let best_id = read_json(&dir.join("summary.json"))
+        // The best: summary.json's (restart and) id, else the lowest first objective among `ok`
+        // rows.
+        let summary_best = read_json(&dir.join("summary.json"))
             .ok()
-            .and_then(|s| s.get("best")?.get("id")?.as_f64());
+            .and_then(|s| s.get("best").cloned());
+        let best_id = summary_best.as_ref().and_then(|b| b.get("id")?.as_f64());
+        let best_restart = summary_best
+            .as_ref()
+            .and_then(|b| b.get("restart")?.as_f64());
         let best = best_id
-            .and_then(|b| id.iter().position(|&i| i == b))
+            .and_then(|b| {
+                (0..id.len()).position(|i| {
+                    id[i] == b && best_restart.is_none_or(|k| restart.get(i) == Some(&k))
+                })
+            })
             .or_else(|| {
                 (0..id.len())
                     .filter(|&i| status[i] == "ok" && obj[0][i].is_finite())
@@ -145,6 +162,7 @@ impl StudyData {
             grid,
             status,
             id,
+            restart,
             values,
             obj,
             best,

@@ -5,8 +5,9 @@
 //! clamped into the unit cube (so no evaluation leaves the bounds) plus `bounds_weight` times the
 //! squared distance the solver stepped outside (so solvers are pushed back in). Its
 //! `bulk_cost` hands a whole swarm generation to the evaluator, which runs it in parallel with
-//! ids in particle order. All random state is seeded from the study's seed, so a resumed study
-//! replays its solver exactly, reading finished evaluations from the log.
+//! ids in particle order. All random state is seeded from the study's seed (a restart's own
+//! seed, [`Restart::seed`]), so a resumed study replays its solver exactly, reading finished
+//! evaluations from the log.
 
 use std::sync::Mutex;
 
@@ -19,7 +20,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
 use super::cmaes::{CmaEs, CmaesSettings};
-use super::{count, positive, SolverSpec, BOUNDS_WEIGHT};
+use super::{count, positive, Restart, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
@@ -249,13 +250,13 @@ fn ended<T>(ev: &Evaluator, r: Result<T, Error>) -> anyhow::Result<StopReason> {
     }
 }
 
-/// Run an argmin solver study.
-pub fn run(ev: &Evaluator) -> anyhow::Result<StopReason> {
+/// Run an argmin solver study: restart `restart` ([`Restart::FIRST`] unsharded).
+pub fn run(ev: &Evaluator, restart: Restart) -> anyhow::Result<StopReason> {
     match &ev.study().solver {
-        SolverSpec::NelderMead(s) => nelder_mead(ev, s),
-        SolverSpec::Pso(s) => pso(ev, s),
-        SolverSpec::Annealing(s) => annealing(ev, s),
-        SolverSpec::Cmaes(s) => cmaes(ev, s),
+        SolverSpec::NelderMead(s) => nelder_mead(ev, s, restart),
+        SolverSpec::Pso(s) => pso(ev, s, restart),
+        SolverSpec::Annealing(s) => annealing(ev, s, restart),
+        SolverSpec::Cmaes(s) => cmaes(ev, s, restart),
         other => anyhow::bail!("`{}` is not an argmin solver", other.name()),
     }
 }
@@ -264,10 +265,14 @@ fn iterations(max_iters: Option<u64>) -> u64 {
     max_iters.unwrap_or(u64::MAX)
 }
 
-fn nelder_mead(ev: &Evaluator, s: &NelderMeadSettings) -> anyhow::Result<StopReason> {
+fn nelder_mead(
+    ev: &Evaluator,
+    s: &NelderMeadSettings,
+    restart: Restart,
+) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let d = study.space.dim();
-    let x0 = study.space.start_unit();
+    let x0 = restart.start(study);
     let step = s.initial_step;
     let mut simplex = vec![x0.clone()];
     for i in 0..d {
@@ -287,12 +292,12 @@ fn nelder_mead(ev: &Evaluator, s: &NelderMeadSettings) -> anyhow::Result<StopRea
     ended(ev, r)
 }
 
-fn pso(ev: &Evaluator, s: &PsoSettings) -> anyhow::Result<StopReason> {
+fn pso(ev: &Evaluator, s: &PsoSettings, restart: Restart) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let d = study.space.dim();
     let n = s.particles.map_or(10 + 2 * d, |p| p as usize);
     let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
-        .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(study.seed));
+        .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(restart.seed(study.seed)));
     let problem = TuneProblem::new(ev, 0, s.bounds_weight);
     let r = Executor::new(problem, solver)
         .configure(|c| c.max_iters(iterations(s.max_iters)))
@@ -300,9 +305,14 @@ fn pso(ev: &Evaluator, s: &PsoSettings) -> anyhow::Result<StopReason> {
     ended(ev, r)
 }
 
-fn annealing(ev: &Evaluator, s: &AnnealingSettings) -> anyhow::Result<StopReason> {
+fn annealing(
+    ev: &Evaluator,
+    s: &AnnealingSettings,
+    restart: Restart,
+) -> anyhow::Result<StopReason> {
     let study = ev.study();
-    let x0 = study.space.start_unit();
+    let x0 = restart.start(study);
+    let seed = restart.seed(study.seed);
     let mut problem = TuneProblem::new(ev, 0, s.bounds_weight);
     // Default T0: the objective at the start point, so that acceptance does not depend on the
     // objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That first
@@ -318,10 +328,9 @@ fn annealing(ev: &Evaluator, s: &AnnealingSettings) -> anyhow::Result<StopReason
     problem.moves = Some(Moves {
         step: s.initial_step,
         t0,
-        rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(study.seed ^ 0x00a2_2ea1)),
+        rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00a2_2ea1)),
     });
-    let solver =
-        SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(study.seed))?;
+    let solver = SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
     let r = Executor::new(problem, solver)
         .configure(|c| {
             let c = c.param(x0).max_iters(iterations(s.max_iters));
@@ -334,13 +343,17 @@ fn annealing(ev: &Evaluator, s: &AnnealingSettings) -> anyhow::Result<StopReason
     ended(ev, r)
 }
 
-fn cmaes(ev: &Evaluator, s: &CmaesSettings) -> anyhow::Result<StopReason> {
+fn cmaes(ev: &Evaluator, s: &CmaesSettings, restart: Restart) -> anyhow::Result<StopReason> {
     let study = ev.study();
+    let base = s
+        .lambda
+        .map_or_else(|| CmaEs::default_lambda(study.space.dim()), |l| l as usize);
+    let max_evaluations = study.budget.max_evaluations.map(|m| m.max(0) as u64);
     let solver = CmaEs::new(
-        study.space.start_unit(),
+        restart.start(study),
         s.sigma,
-        s.lambda.map(|l| l as usize),
-        study.seed,
+        Some(restart.cmaes_lambda(base, max_evaluations)),
+        restart.seed(study.seed),
     );
     let problem = TuneProblem::new(ev, 0, s.bounds_weight);
     let r = Executor::new(problem, solver)

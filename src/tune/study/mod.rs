@@ -34,93 +34,22 @@
 //! tolerance = 1e-9         # stored in best.toml for `rehabtune check`
 //! ```
 
-use std::path::{Path, PathBuf};
+mod error;
+mod file;
 
-use serde::Deserialize;
+use std::path::{Path, PathBuf};
 
 use super::budget::{BudgetSpec, MAX_EVALUATIONS};
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
 use super::schema::check_study;
 use super::solver::{SamplingSettings, SolverSpec};
-use super::space::{Parameter, Space};
+use super::space::Space;
 use super::system::{reads_key, system_by_name, system_names, System};
 use crate::config::{Config, Layers, Origin};
-
-/// A refused study file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}{}: {}{message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), key.as_ref().map(|k| format!("key `{k}`: ")).unwrap_or_default())]
-pub struct StudyError {
-    /// The study file.
-    pub file: PathBuf,
-    /// 1-based line, where known.
-    pub line: Option<usize>,
-    /// The key, where known.
-    pub key: Option<String>,
-    /// What is wrong.
-    pub message: String,
-}
-
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CheckSpec {
-    tolerance: Option<f64>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StudyFile {
-    system: String,
-    #[allow(dead_code)]
-    description: Option<String>,
-    preset: Option<toml::Value>,
-    seed: Option<u64>,
-    penalty: Option<f64>,
-    config: Option<toml::Table>,
-    #[serde(default)]
-    parameter: Vec<Parameter>,
-    #[serde(default)]
-    objective: Vec<Objective>,
-    #[serde(default)]
-    constraint: Vec<Constraint>,
-    population: Option<PopulationSpec>,
-    /// Read by [`SolverSpec::from_table`], which names the refused key.
-    solver: toml::Table,
-    #[serde(default)]
-    budget: BudgetSpec,
-    check: Option<CheckSpec>,
-}
-
-/// What a reader of a study's results needs from its stored text (`best.toml`'s
-/// `study_text`, the log's header): the parameters, the objectives and the solver, read with the
-/// study file's own types but not validated against a configuration again (the study was when
-/// it ran).
-#[derive(Debug, Clone, PartialEq)]
-pub struct StudyOutline {
-    /// The parameters.
-    pub space: Space,
-    /// The objectives.
-    pub objectives: Vec<Objective>,
-    /// The solver and its settings.
-    pub solver: SolverSpec,
-}
-
-impl StudyOutline {
-    /// Read a study's text.
-    pub fn parse(text: &str) -> Result<StudyOutline, String> {
-        let file: StudyFile =
-            toml::from_str(text).map_err(|e| e.message().trim_end().to_string())?;
-        let solver = SolverSpec::from_table(&file.solver)
-            .map_err(|e| format!("solver.{}: {}", e.key, e.message))?;
-        Ok(StudyOutline {
-            space: Space {
-                params: file.parameter,
-            },
-            objectives: file.objective,
-            solver,
-        })
-    }
-}
+pub use error::{find_line, StudyError};
+use file::StudyFile;
+pub use file::StudyOutline;
 
 /// A validated study.
 pub struct Study {
@@ -166,37 +95,6 @@ impl std::fmt::Debug for Study {
             .field("solver", &self.solver.name())
             .finish_non_exhaustive()
     }
-}
-
-/// The line (1-based) of `key = …` inside the `n`-th occurrence of table `table` (`budget`,
-/// `parameter`, … ; empty for the top level), if it can be found.
-pub fn find_line(text: &str, table: &str, n: usize, key: &str) -> Option<usize> {
-    let mut current = String::new();
-    let mut seen: std::collections::HashMap<String, usize> = Default::default();
-    let mut occurrence = 0usize;
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
-        if let Some(h) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-            current = h.trim().to_string();
-            let c = seen.entry(current.clone()).or_default();
-            occurrence = *c;
-            *c += 1;
-            continue;
-        }
-        if let Some(h) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
-            current = h.trim().to_string();
-            occurrence = 0;
-            continue;
-        }
-        if current == table && occurrence == n {
-            if let Some((k, _)) = t.split_once('=') {
-                if k.trim() == key {
-                    return Some(i + 1);
-                }
-            }
-        }
-    }
-    None
 }
 
 impl Study {
@@ -588,18 +486,5 @@ impl Study {
             penalty,
             tolerance,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lines_of_keys() {
-        let t = "system = \"x\"\n[[parameter]]\nkey = \"a\"\n[[parameter]]\nkey = \"b\"\nlower = 3\n[budget]\nmax_evaluations = -1\n";
-        assert_eq!(find_line(t, "parameter", 1, "lower"), Some(6));
-        assert_eq!(find_line(t, "budget", 0, "max_evaluations"), Some(8));
-        assert_eq!(find_line(t, "", 0, "system"), Some(1));
     }
 }

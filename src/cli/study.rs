@@ -105,6 +105,7 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
 
 /// Run `rehabtune study`.
 pub fn run(a: StudyArgs) -> Result<i32> {
+    let t0 = std::time::Instant::now();
     let study = Study::load(&a.file)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     let out = a.out.clone().unwrap_or_else(|| {
@@ -166,7 +167,8 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         &records,
         stop,
         &out,
-        json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed}),
+        json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
+               "threads": pool.current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()}),
     )?;
     // A shard's best is not the study's: `merge` analyses the merged best.
     if shard.is_none() && !a.no_sensitivity {
@@ -175,6 +177,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     if !a.no_plots {
         draw_figures(&out);
     }
+    crate::report::write_after_run(&out);
     print_best(&study, &records, &format!("{stop:?}"));
     println!("results in {}", out.display());
     Ok(0)

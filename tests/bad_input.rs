@@ -34,11 +34,7 @@ fn case(name: &'static str, input: impl Into<String>, expect: &'static [&'static
 /// Run the binary with `args`; check the status, the fragments (in stderr), no panic and that
 /// `out` (if any) was not created.
 fn expect(c: &Case, args: &[String], out: Option<&Path>) {
-    let o = bin()
-        .args(args)
-        .env("REHABTUNE_PROGRESS_SECS", "0")
-        .output()
-        .expect("binary runs");
+    let o = bin().args(args).output().expect("binary runs");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(
         o.status.code(),
@@ -229,6 +225,47 @@ fn study_files() {
             grid().replace("name = \"grid\"", "name = \"gradient-descent\""),
             &["solver.name", "unknown solver `gradient-descent`", "nelder-mead"],
         ),
+        // Each solver's own settings: another solver's is refused with the solver's own listed.
+        case(
+            "foreign_setting",
+            synthetic(
+                XY,
+                "[solver]\nname = \"nelder-mead\"\nsigma = 0.3\n[budget]\nmax_evaluations = 20\n",
+            ),
+            &[
+                "solver.sigma",
+                "unknown field `sigma`",
+                "initial_step",
+                "sd_tolerance",
+                "nelder-mead",
+            ],
+        ),
+        case(
+            "grid_samples",
+            grid().replace("name = \"grid\"", "name = \"grid\"\nsamples = 10"),
+            &["solver.samples", "unknown field `samples`", "batch"],
+        ),
+        case(
+            "zero_batch",
+            grid().replace("name = \"grid\"", "name = \"grid\"\nbatch = 0"),
+            &["solver.batch", "allowed: an integer >= 1"],
+        ),
+        case(
+            "sigma_string",
+            synthetic(
+                XY,
+                "[solver]\nname = \"cmaes\"\nsigma = \"wide\"\n[budget]\nmax_evaluations = 20\n",
+            ),
+            &["solver.sigma", "invalid type: string"],
+        ),
+        case(
+            "negative_lambda",
+            synthetic(
+                XY,
+                "[solver]\nname = \"cmaes\"\nlambda = -4\n[budget]\nmax_evaluations = 20\n",
+            ),
+            &["solver.lambda", "-4"],
+        ),
         case(
             "unknown_key",
             grid().replace("points = 10\nstart = 0.8", "points = 10\nstep = 0.8"),
@@ -330,14 +367,28 @@ fn study_files() {
 
 #[test]
 fn study_errors_name_the_line() {
-    // The line of the offending key, for the term and parameter checks.
-    let text = with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = 4\nto = 2");
-    let line = text.lines().position(|l| l == "from = 4").unwrap() + 1;
-    let dir = tmp("bad-study-line");
-    let file = write(&dir, "line.toml", &text);
-    let out = run_expect(&["study", file.to_str().unwrap(), "--quiet"], 2);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(&format!("line.toml:{line}:")), "{err}");
+    // The line of the offending key, for the term, parameter and solver checks.
+    let sigma = synthetic(
+        XY,
+        "[solver]\nname = \"nelder-mead\"\ninitial_step = 0.2\nsigma = 0.3\n[budget]\nmax_evaluations = 20\n",
+    );
+    let batch = grid().replace("name = \"grid\"", "name = \"grid\"\nbatch = 0");
+    for (name, text, needle) in [
+        (
+            "term",
+            with_term("metric = \"err\"\nreduce = \"mean\"\nfrom = 4\nto = 2"),
+            "from = 4",
+        ),
+        ("sigma", sigma, "sigma = 0.3"),
+        ("batch", batch, "batch = 0"),
+    ] {
+        let line = text.lines().position(|l| l == needle).unwrap() + 1;
+        let dir = tmp(&format!("bad-study-line-{name}"));
+        let file = write(&dir, "line.toml", &text);
+        let out = run_expect(&["study", file.to_str().unwrap(), "--quiet"], 2);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("line.toml:{line}:")), "{name}: {err}");
+    }
 }
 
 #[test]

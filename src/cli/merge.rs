@@ -267,12 +267,12 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             Path::new(&input.header.study_file),
             &input.header.study_text,
         )?;
-        if other.is_sampling() != study.is_sampling() {
+        if other.solver.is_sampling() != study.solver.is_sampling() {
             let kind = |s: &Study| {
-                if s.is_sampling() {
-                    format!("shards of a sampling study ({})", s.solver.name)
+                if s.solver.is_sampling() {
+                    format!("shards of a sampling study ({})", s.solver.name())
                 } else {
-                    format!("restarts of a solver study ({})", s.solver.name)
+                    format!("restarts of a solver study ({})", s.solver.name())
                 }
             };
             return Err(UsageError(format!(
@@ -296,7 +296,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             .into());
         }
     }
-    if !study.is_sampling() {
+    if !study.solver.is_sampling() {
         if let Some(i) = inputs
             .iter()
             .find(|i| i.header.shard.is_none() && i.header.restarts.is_none())
@@ -305,7 +305,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
                 "{}: an unsharded run of a `{}` study; merge joins its restarts \
                  (`study --shard K/N`)",
                 i.dir.display(),
-                study.solver.name
+                study.solver.name()
             ))
             .into());
         }
@@ -315,7 +315,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         restarts: None,
         ..first.header.clone()
     };
-    let (records, header, gaps) = if study.is_sampling() {
+    let (records, header, gaps) = if study.solver.is_sampling() {
         let (records, gaps) = merge_sampling(&study, inputs)?;
         (records, header, gaps)
     } else {

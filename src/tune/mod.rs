@@ -5,14 +5,16 @@
 //!
 //! - [`system`]: the one small trait through which the engine sees a model ([`System`]): a
 //!   configuration in, named metrics (JSON) and a status out. Gait, BWS and a synthetic test system
-//!   plug in here; nothing else knows the models.
+//!   plug in here; nothing else knows the models. Their presets, shared with the command
+//!   line, are in [`preset`].
 //! - [`space`]: the parameters (dotted configuration keys, bounds, scale, kind, grid points) and
 //!   the map between the solvers' unit cube and configuration values.
 //! - [`objective`]: objectives and constraints over named metrics.
 //! - [`population`]: robust objectives over a seeded population of simulated patients.
 //! - [`budget`]: the stopping rules shared by every solver.
 //! - [`log`]: the durable append-only evaluation log behind `--resume` and `merge`.
-//! - [`eval`]: the evaluator — runs points (in parallel), logs them, enforces the budget.
+//! - [`eval`]: the evaluator — runs points (in parallel), logs them, enforces the budget;
+//!   [`progress`]: its progress bar on a terminal.
 //! - [`solver`]: grid / random / Latin hypercube, and argmin's Nelder–Mead, particle swarm,
 //!   simulated annealing and a CMA-ES written as an argmin [`argmin::core::Solver`].
 //! - [`study`]: the study TOML file and its validation.
@@ -24,6 +26,8 @@ pub mod eval;
 pub mod log;
 pub mod objective;
 pub mod population;
+pub mod preset;
+pub mod progress;
 pub mod report;
 pub mod schema;
 pub mod sensitivity;

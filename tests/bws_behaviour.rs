@@ -1,4 +1,4 @@
-//! Behaviours MODEL.md §2–§3 states besides the claims table, so that a change is noticed:
+//! Behaviours docs/model.md §2–§3 states besides the claims table, so that a change is noticed:
 //! the force PID needs its D term, the plate-2 loop hunts at rest and the deadband removes it,
 //! the ẍ_p feed-forward keeps θ small, the raw walking onset, and the friction sensitivity.
 //! Tolerances are stated with each assertion.

@@ -1,4 +1,4 @@
-//! Claims B-1 … B-6 of `MODEL.md` §4, with the default configuration. Every tolerance is the
+//! Claims B-1 … B-6 of `docs/model.md` §4, with the default configuration. Every tolerance is the
 //! one of the claims table.
 
 use rehabtune::bws::{simulate, BwsConfig, BwsMetrics, EventKind, ScenarioKind, Status};
@@ -27,7 +27,7 @@ fn b1_step_settles_fast_with_small_steady_state_error() {
         let sse = m.steady_state_error.expect("steady-state error");
         assert!(settle < 0.3, "pc={pc}: settle time {settle} s ≥ 0.3 s");
         assert!(sse < 1.0, "pc={pc}: steady-state error {sse} N ≥ 1 N");
-        // The step's force-error figures are the steady-state error (MODEL.md §3 "Metrics").
+        // The step's force-error figures are the steady-state error (docs/model.md §3 "Metrics").
         assert_eq!(m.force_error_max, Some(sse));
         let rise = m.rise_time.expect("rise time");
         assert!(
@@ -77,7 +77,7 @@ fn b4_walking_keeps_the_rope_angle_below_a_tenth_of_a_degree() {
 }
 
 /// B-5: walking with position control: vertical force within ±2.5 N at the default plate-2
-/// friction (2.5 N); at plate-2 friction (5, 10, 1e-3, 6) it grows to ≈ 3.5 N (MODEL.md §4: no
+/// friction (2.5 N); at plate-2 friction (5, 10, 1e-3, 6) it grows to ≈ 3.5 N (docs/model.md §4: no
 /// loop sees friction between the measured spring and the rope) — asserted as 3.5 ± 0.5 N.
 #[test]
 fn b5_walking_force_error_within_2_5_newton() {

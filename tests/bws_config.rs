@@ -1,6 +1,6 @@
 //! Bad BWS configuration is refused before anything runs: unknown keys, wrong types and
 //! out-of-range values name the key, the value and the allowed range; the command line exits
-//! with status 2 and nothing panics. The defaults are the MODEL.md values.
+//! with status 2 and nothing panics. The defaults are the docs/model.md values.
 
 use std::process::Command;
 
@@ -44,7 +44,7 @@ fn defaults_are_valid_and_are_the_model_values() {
     assert_eq!(c.position_control.k_i, 15.0);
     assert_eq!(c.safety.lateral_force_max, 30.0);
     assert_eq!(c.elastic.plate2_friction.coulomb, 2.5);
-    // Every scenario preset is reachable by a dotted key, and durations follow MODEL.md §3.
+    // Every scenario preset is reachable by a dotted key, and durations follow docs/model.md §3.
     let walk = build(&["bws.scenario.kind=\"walk\""]).unwrap().bws;
     assert_eq!(walk.scenario.kind, ScenarioKind::Walk);
     assert!((walk.duration() - 25.0).abs() < 1e-12);

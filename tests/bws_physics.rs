@@ -30,7 +30,7 @@ fn static_balance_at_rest_matches_hand_derived_values() {
         let mut c = cfg(ScenarioKind::Step);
         c.position_control.enabled = pc;
         if pc {
-            // The 2 mm deadband stops the plate-2 hunting at rest (MODEL.md §3.3).
+            // The 2 mm deadband stops the plate-2 hunting at rest (docs/model.md §3.3).
             c.position_control.deadband = 0.002;
         }
         let run = simulate(&c, true).unwrap();

@@ -1,5 +1,5 @@
-//! The claims G-1 … G-4 of `MODEL.md` §4 with the default configuration, and the ringing of the
-//! paper-literal n_win = 32. Tolerances are those of `MODEL.md` §4.
+//! The claims G-1 … G-4 of `docs/model.md` §4 with the default configuration, and the ringing of the
+//! paper-literal n_win = 32. Tolerances are those of `docs/model.md` §4.
 
 use rehabtune::gait::{simulate, Condition, GaitConfig, GaitMetrics};
 
@@ -117,7 +117,7 @@ fn g4_condition_3_both_adaptations() {
 
 #[test]
 fn inertia_feedforward_removes_the_residual_bias() {
-    // MODEL.md §1.5: with M ÿ_r the waveform loop converges to actual = reference; the remaining
+    // docs/model.md §1.5: with M ÿ_r the waveform loop converges to actual = reference; the remaining
     // RRMSE against y_d at the end of condition 1 is then smaller than without it.
     let base = run(&Condition::One.config());
     let mut cfg = Condition::One.config();

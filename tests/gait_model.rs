@@ -225,7 +225,7 @@ fn desired_trajectory_from_the_normative_csv() {
     cfg.desired.source = rehabtune::gait::config::DesiredSource::Csv;
     cfg.desired.csv = concat!(env!("CARGO_MANIFEST_DIR"), "/data/gait_normative.csv").into();
     let model = GaitModel::new(&cfg).unwrap();
-    // MODEL.md §1.6: a 4th-order fit to the CSV has hip a0 ≈ 20°.
+    // docs/model.md §1.6: a 4th-order fit to the CSV has hip a0 ≈ 20°.
     let a0 = model.desired[0].a0.to_degrees();
     assert!((a0 - 20.0).abs() < 2.0, "hip a0 {a0}°");
     let run = simulate(&cfg, false).unwrap();

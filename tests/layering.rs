@@ -15,6 +15,7 @@ const MODULES: &[&str] = &[
     "cli",
     "output",
     "plot",
+    "report",
     "reproduce",
 ];
 

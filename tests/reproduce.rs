@@ -1,4 +1,4 @@
-//! The main job's claims: every claim of MODEL.md §4 passes with the defaults, and the figures
+//! The main job's claims: every claim of docs/model.md §4 passes with the defaults, and the figures
 //! equal the committed `results/paper/summary.json`, so a change in the physics cannot land
 //! unnoticed.
 

@@ -1,4 +1,4 @@
-//! The critically damped 2nd-order reference filter of `MODEL.md` §3, used for Δs_d (§3.2,
+//! The critically damped 2nd-order reference filter of `docs/model.md` §3, used for Δs_d (§3.2,
 //! ω = 1000 rad/s) and θ_d2 (§3.3, ω = 80 rad/s): it supplies the reference and its first two
 //! derivatives to the sliding-mode laws.
 //!
@@ -36,7 +36,7 @@ impl ReferenceFilter {
     #[inline]
     pub fn update(&mut self, dt: f64, u: f64) -> (f64, f64, f64) {
         let w = self.omega;
-        self.a = w * w * (u - self.y) - 2.0 * w * self.v; // MODEL.md §3: a = ω²(u − y) − 2ωv
+        self.a = w * w * (u - self.y) - 2.0 * w * self.v; // docs/model.md §3: a = ω²(u − y) − 2ωv
         self.v += dt * self.a; // v ← v + T_c a
         self.y += dt * self.v; // y ← y + T_c v
         (self.y, self.v, self.a)

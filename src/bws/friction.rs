@@ -1,5 +1,5 @@
 //! Friction of the four moving bodies (gantry, plate 1, plate 2, rope), [B] (B15) with the
-//! stiction clamp of `MODEL.md` §2.
+//! stiction clamp of `docs/model.md` §2.3.
 //!
 //! d(v) = z sgn(v) + k v,  d_a = d + (sat(T, F_st) − d) exp(−(v/l)²), where T is the net
 //! non-friction force on the body. At v = 0 the friction equals sat(T, F_st): a resting body stays

@@ -1,4 +1,4 @@
-//! Metrics of a body-weight-support run, `MODEL.md` §3 "Metrics": vertical force error
+//! Metrics of a body-weight-support run, `docs/model.md` §3.5: vertical force error
 //! e = F_r cos θ − F_d (max and RMS; from the end of pretension, for the step over its last
 //! second), rise and settling time of the pretension step, max |θ|, plate-2 excursion
 //! x_r(t) − x_r(t_pre), emergency-stop and rope-slack events, actuator saturation per drive.

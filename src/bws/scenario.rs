@@ -1,4 +1,4 @@
-//! The scenarios of [B] §4.1 (`MODEL.md` §3 "Scenarios"): the patient's prescribed motion
+//! The scenarios of [B] §4.1 (`docs/model.md` §3.4): the patient's prescribed motion
 //! (x_p, z_p and their derivatives) after a pretension of F_d from a just-taut rope.
 //!
 //! - step: the pretension alone, patient at rest;

@@ -1,4 +1,4 @@
-//! The closed-loop body-weight-support simulation of [B]: the plant of `MODEL.md` §2 integrated
+//! The closed-loop body-weight-support simulation of [B]: the plant of `docs/model.md` §2 integrated
 //! by RK4 at its own step through [`crate::core::run`], the three controllers of §3 sampled at
 //! their own rate with zero-order hold, the safety monitor (B11–B14) and the metrics, for one
 //! scenario.

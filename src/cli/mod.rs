@@ -43,7 +43,7 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Re-evaluate stored best gains; exit 0 only if within their tolerance.
     Check(check::CheckArgs),
-    /// Run every experiment of both papers and check the claims of MODEL.md §4.
+    /// Run every experiment of both papers and check the claims of docs/model.md §4.
     Reproduce(reproduce::ReproduceArgs),
     /// Simulate one system and write its tables and metrics.
     #[command(subcommand)]

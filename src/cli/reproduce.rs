@@ -1,5 +1,5 @@
 //! `rehabtune reproduce`: every experiment of both papers with the defaults, their tables, and
-//! `summary.json` / `summary.md` with each claim of `MODEL.md` §4 checked, and `report.html`
+//! `summary.json` / `summary.md` with each claim of `docs/model.md` §4 checked, and `report.html`
 //! (the claims, every figure, the run times).
 
 use std::path::{Path, PathBuf};

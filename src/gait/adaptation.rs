@@ -1,4 +1,4 @@
-//! The two adaptation laws of [G] (`MODEL.md` §1.3–1.4).
+//! The two adaptation laws of [G] (`docs/model.md` §1.3–1.4).
 //!
 //! - Waveform (G9–G11), once per reference cycle, at every stored sample indexed by phase:
 //!   Y_{r,n+1} = Y_{r,n} + k_s (Y_n − Y_{r,n}), and likewise Y′ with k_v and Y″ with k_a.

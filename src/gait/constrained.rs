@@ -1,4 +1,4 @@
-//! The constrained weight fit of `MODEL.md` §1.2, a quadratic program solved by clarabel:
+//! The constrained weight fit of `docs/model.md` §1.2, a quadratic program solved by clarabel:
 //!
 //! ```text
 //! minimise   ‖A w − f_target‖² + λ‖D w‖²                 (D: periodic second difference)

@@ -1,4 +1,4 @@
-//! Kernel-weight fitting, [G] eqs. (5)–(8) and `MODEL.md` §1.2: from phase samples of a target
+//! Kernel-weight fitting, [G] eqs. (5)–(8) and `docs/model.md` §1.2: from phase samples of a target
 //! forcing f_target(φ_t), find the weights w with f(φ; w) ≈ f_target.
 //!
 //! - [`fit_eq8`]: [G] eq. (8), w_i = f_target(c_i)/r, linearly interpolated at c_i from the

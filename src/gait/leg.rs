@@ -1,4 +1,4 @@
-//! The two-link human–robot leg of [G] eqs. (16)–(19) (`MODEL.md` §1.5): hip fixed, q1 = hip
+//! The two-link human–robot leg of [G] eqs. (16)–(19) (`docs/model.md` §1.5): hip fixed, q1 = hip
 //! flexion (thigh from vertical, + forward), q2 = knee flexion, absolute shank angle a2 = q1 − q2.
 //! Derived in absolute angles a = J q, J = [[1, 0], [1, −1]]:
 //!
@@ -10,7 +10,7 @@
 
 use super::config::{LegConfig, SegmentModel};
 
-/// Winter's segment fractions of body mass M and height H (`MODEL.md` §1.5).
+/// Winter's segment fractions of body mass M and height H (`docs/model.md` §1.5).
 mod winter {
     pub const THIGH_MASS: f64 = 0.100;
     pub const THIGH_LENGTH: f64 = 0.245;

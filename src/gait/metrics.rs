@@ -1,5 +1,5 @@
 //! The metrics of [G]: RRMSE per desired-period window (G20) and the period of every reference
-//! cycle (`MODEL.md` §1.7).
+//! cycle (`docs/model.md` §1.7).
 //!
 //! RRMSE = sqrt(mean((y_r − y_d)²)) / (max y_d − min y_d) over window k = [(k−1)T_d, kT_d).
 //! The period of reference cycle k is the time between the crossings of φ = 2π(k−1) and 2πk.

@@ -2,7 +2,7 @@
 //! oscillator generates the hip and knee references of a lower-limb exoskeleton; once per gait
 //! cycle the waveform is adapted from the tracking error and, per phase window, the period from
 //! the area of the phase-deviation curve; a two-link human–robot leg closes the loop.
-//! Equations: `MODEL.md` §1.
+//! Equations: `docs/model.md` §1.
 
 pub mod adaptation;
 pub mod config;

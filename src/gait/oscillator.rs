@@ -1,4 +1,4 @@
-//! The Gaussian-kernel nonlinear oscillator of [G] eqs. (1)–(4) (`MODEL.md` §1.1):
+//! The Gaussian-kernel nonlinear oscillator of [G] eqs. (1)–(4) (`docs/model.md` §1.1):
 //!
 //! ```text
 //! ż = Ω( α(β(g − y) − z) + f(φ) ),   ẏ = Ω z,   φ̇ = Ω
@@ -233,7 +233,7 @@ pub fn oscillator_rhs(cfg: &OscillatorConfig, omega: f64, y: f64, z: f64, f: f64
 }
 
 /// Target forcing of a phase-domain sample (y, y′, y″): f = y″ − α(β(g − y) − y′).
-/// [G] eq. (5)–(6) in phase form (`MODEL.md` §1.2).
+/// [G] eq. (5)–(6) in phase form (`docs/model.md` §1.2).
 #[inline]
 pub fn target_forcing(cfg: &OscillatorConfig, y: f64, yp: f64, ypp: f64) -> f64 {
     ypp - cfg.alpha * (cfg.beta * (cfg.goal - y) - yp)

@@ -1,4 +1,4 @@
-//! Joint trajectories as Fourier series in the phase φ (`MODEL.md` §1.6): the desired gait y_d,
+//! Joint trajectories as Fourier series in the phase φ (`docs/model.md` §1.6): the desired gait y_d,
 //! the initial reference "of a different waveform", and series fitted to normative data.
 
 use std::path::Path;
@@ -45,7 +45,7 @@ impl Fourier {
         [y, d1, d2]
     }
 
-    /// The initial reference of `MODEL.md` §1.6: harmonics 1…n of `self` scaled, a0 offset.
+    /// The initial reference of `docs/model.md` §1.6: harmonics 1…n of `self` scaled, a0 offset.
     pub fn initial_reference(&self, init: &InitialConfig, offset_deg: f64) -> Fourier {
         match init.waveform {
             InitialWaveform::Desired => self.clone(),

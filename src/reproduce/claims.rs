@@ -1,4 +1,4 @@
-//! The claims of `MODEL.md` §4, each checked with its stated tolerance on the reproduced runs.
+//! The claims of `docs/model.md` §4, each checked with its stated tolerance on the reproduced runs.
 
 use std::collections::BTreeMap;
 
@@ -70,7 +70,7 @@ fn cycles(m: &GaitMetrics) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Evaluate every claim of `MODEL.md` §4 on the results of [`super::experiments`].
+/// Evaluate every claim of `docs/model.md` §4 on the results of [`super::experiments`].
 pub fn evaluate(r: &Results) -> Vec<Claim> {
     let mut out = Vec::new();
     let c1 = r.gait("gait-c1");
@@ -123,7 +123,7 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
         .fold(f64::INFINITY, f64::min);
     out.push(claim(
         "G-3/32",
-        "cond. 2 taken literally (ΔT_int = T/32): MODEL.md §1.4 — the lightly damped period loop rings ±0.1 s through 30 s",
+        "cond. 2 taken literally (ΔT_int = T/32): docs/model.md §1.4 — the lightly damped period loop rings ±0.1 s through 30 s",
         "n_win = 32: reported, and checked to ring: consecutive periods of cycles ending in 15–30 s differ by > 0.1 s",
         &[("min_consecutive_difference_s", ring)],
         c2p.ok() && late.len() >= 2 && ring > 0.1,

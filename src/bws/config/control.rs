@@ -1,4 +1,4 @@
-//! Configuration of the three sliding-mode loops of [B], `MODEL.md` §3: the numerics and the
+//! Configuration of the three sliding-mode loops of [B], `docs/model.md` §3: the numerics and the
 //! settings they share (sample rate, switching function, robustness bounds, runaway limits), then
 //! the rope-angle, rope-force and plate-2 position loops. Each section checks its own ranges
 //! beside its fields.
@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::{BwsConfig, ScenarioKind};
 use crate::config::{Checker, Range, Validate, ValidateIn};
 
-/// The switching function sw(r) of the sliding-mode laws (`MODEL.md` §3).
+/// The switching function sw(r) of the sliding-mode laws (`docs/model.md` §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Switching {

@@ -1,11 +1,11 @@
-//! Configuration of the active body-weight support [B] (Yu et al., 2016), `MODEL.md` §2–§3.
+//! Configuration of the active body-weight support [B] (Yu et al., 2016), `docs/model.md` §2–§3.
 //!
 //! Every parameter of the reconstructed plant, the three controllers, the safety limits and the
 //! scenarios lives here once, under `bws.*`, one file per concern: [`plant`] (patient, gantry,
 //! series-elastic unit, winch, friction), [`control`] (numerics and the three loops), [`safety`]
 //! and [`scenario`]. Each section checks its ranges beside its fields ([`Validate`], or
 //! [`ValidateIn`] where a bound is another section's value); [`BwsConfig`] walks them in order.
-//! Defaults are the `MODEL.md` values; † marks rehabtune's own choices where [B] gives none.
+//! Defaults are the `docs/model.md` values; † marks rehabtune's own choices where [B] gives none.
 //! Units are in the doc comments; angles in rad.
 
 pub mod control;
@@ -32,7 +32,7 @@ pub struct BwsConfig {
     pub desired_force: f64,
     /// The patient (a prescribed motion input).
     pub patient: PatientConfig,
-    /// Gantry, its servo and the rope geometry, `MODEL.md` §2 (1)–(4).
+    /// Gantry, its servo and the rope geometry, `docs/model.md` §2 (1)–(4).
     pub gantry: GantryConfig,
     /// Series-elastic unit: electric cylinder, plate 1, two springs, plate 2, §2 (5), (7)–(9).
     pub elastic: ElasticConfig,

@@ -1,4 +1,4 @@
-//! Configuration of the reconstructed BWS plant, `MODEL.md` §2: the patient (a prescribed motion
+//! Configuration of the reconstructed BWS plant, `docs/model.md` §2: the patient (a prescribed motion
 //! input), the gantry with its servo, the series-elastic unit, the winch and rope, and the
 //! friction of each body. Each section checks its own ranges beside its fields.
 

@@ -1,4 +1,4 @@
-//! Configuration of the BWS scenarios (`MODEL.md` §3 "Scenarios"): a pretension followed by a
+//! Configuration of the BWS scenarios (`docs/model.md` §3.4): a pretension followed by a
 //! patient motion (none, a squat, walking, or one read from a CSV). Each section checks its own
 //! ranges beside its fields.
 

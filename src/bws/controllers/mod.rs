@@ -1,4 +1,4 @@
-//! The three sliding-mode controllers of [B] (`MODEL.md` §3), each a small `Copy` value type with
+//! The three sliding-mode controllers of [B] (`docs/model.md` §3), each a small `Copy` value type with
 //! `Default`, `reset()` and `update(dt, measurements) -> torque`. They run at their own sample rate
 //! (zero-order hold); the drive limits are the plant's and are applied by the simulation.
 
@@ -12,7 +12,7 @@ pub use rope_force_controller::{RopeForceController, RopeForceMeasurement};
 
 use super::config::Switching;
 
-/// The switching function sw(r): sgn(r) or the boundary layer sat(r/Φ) (`MODEL.md` §3).
+/// The switching function sw(r): sgn(r) or the boundary layer sat(r/Φ) (`docs/model.md` §3).
 #[inline]
 pub fn switching(mode: Switching, r: f64, phi: f64) -> f64 {
     match mode {

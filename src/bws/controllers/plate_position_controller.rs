@@ -1,4 +1,4 @@
-//! Plate-2 position controller of the winch, [B] §3.3 (A22–A28), `MODEL.md` §3: a slow,
+//! Plate-2 position controller of the winch, [B] §3.3 (A22–A28), `docs/model.md` §3.3: a slow,
 //! integral-dominant PID keeps plate 2 at x_r,d = s0 by reeling rope in or out; a sliding mode
 //! on the winch angle tracks the filtered reference.
 //!

@@ -1,4 +1,4 @@
-//! Rope-force controller, [B] §3.2 (A14–A21), `MODEL.md` §3: an outer PID on the rope force
+//! Rope-force controller, [B] §3.2 (A14–A21), `docs/model.md` §3.2: an outer PID on the rope force
 //! gives the desired spring force F_sd; an inner sliding mode on the spring deformation Δs drives
 //! the electric cylinder (plate 1).
 //!
@@ -211,7 +211,7 @@ mod tests {
         assert!((c.filter.y - expected).abs() < 1e-9, "Δs_d {}", c.filter.y);
     }
 
-    /// Literal ρ1 (A21) ≈ 46 N·m, compensated ρ1 at Δs = 0.06 m ≈ 2 N·m (MODEL.md §3.2), ±0.1.
+    /// Literal ρ1 (A21) ≈ 46 N·m, compensated ρ1 at Δs = 0.06 m ≈ 2 N·m (docs/model.md §3.2), ±0.1.
     #[test]
     fn robustness_bounds() {
         let mut c = RopeForceController::default();

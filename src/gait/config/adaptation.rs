@@ -12,7 +12,8 @@ use crate::config::{Checker, Range, Validate};
 pub enum AccelerationSource {
     /// The model's q̈.
     Model,
-    /// Backward differences of the measured velocity (one-sided at the cycle's last sample).
+    /// Central differences of the measured velocity (one-sided at the cycle's first and last
+    /// samples).
     Differentiated,
 }
 

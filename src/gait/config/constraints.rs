@@ -1,4 +1,4 @@
-//! Configuration of the constrained fit (`fit.method = "constrained"`, `MODEL.md` §1.2): a
+//! Configuration of the constrained fit (`fit.method = "constrained"`, `docs/model.md` §1.2): a
 //! clinician's limits per joint, the smoothness weight and the phase grid. Each section checks its
 //! own ranges beside its fields.
 
@@ -55,7 +55,7 @@ impl Validate for JointLimits {
     }
 }
 
-/// The constrained fit (`MODEL.md` §1.2): least squares + λ‖D w‖² subject to per-joint limits
+/// The constrained fit (`docs/model.md` §1.2): least squares + λ‖D w‖² subject to per-joint limits
 /// on the periodic steady state at K phase points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -1,5 +1,5 @@
 //! Configuration of the nonlinear oscillator (G1–G4) and of how its kernel weights are fitted
-//! to a trajectory (G5–G8, `MODEL.md` §1.2). Each section checks its own ranges beside its fields.
+//! to a trajectory (G5–G8, `docs/model.md` §1.2). Each section checks its own ranges beside its fields.
 
 use serde::{Deserialize, Serialize};
 
@@ -67,7 +67,7 @@ pub enum FitMethod {
     Constrained,
 }
 
-/// Weight fitting (G5–G8, `MODEL.md` §1.2).
+/// Weight fitting (G5–G8, `docs/model.md` §1.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FitConfig {

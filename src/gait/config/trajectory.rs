@@ -1,4 +1,4 @@
-//! Configuration of the trajectories: the desired one y_d (`MODEL.md` §1.6, a Fourier table or a
+//! Configuration of the trajectories: the desired one y_d (`docs/model.md` §1.6, a Fourier table or a
 //! normative CSV), the initial reference, and the spasm that bends the human's desired knee
 //! trajectory. Each section checks its own ranges beside its fields.
 
@@ -48,13 +48,13 @@ impl Validate for FourierDeg {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesiredSource {
-    /// The Fourier coefficients below (`MODEL.md` §1.6).
+    /// The Fourier coefficients below (`docs/model.md` §1.6).
     Fourier,
     /// A CSV of the form of `data/gait_normative.csv`, fitted to a Fourier series.
     Csv,
 }
 
-/// The desired trajectory y_d (`MODEL.md` §1.6). φ = 2π t/T_d, 0 = heel strike.
+/// The desired trajectory y_d (`docs/model.md` §1.6). φ = 2π t/T_d, 0 = heel strike.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DesiredConfig {
@@ -117,11 +117,11 @@ impl Validate for DesiredConfig {
 pub enum InitialWaveform {
     /// The desired waveform itself.
     Desired,
-    /// "A different waveform" (`MODEL.md` §1.6): low harmonics of y_d, scaled and offset.
+    /// "A different waveform" (`docs/model.md` §1.6): low harmonics of y_d, scaled and offset.
     Different,
 }
 
-/// The initial reference (`MODEL.md` §1.6).
+/// The initial reference (`docs/model.md` §1.6).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialConfig {

@@ -46,7 +46,7 @@ fn label(p: &Parameter) -> String {
     format!("{} ({})", short(p), unit(&p.key))
 }
 
-/// The unit of a known tuning parameter (MODEL.md), "–" for dimensionless gains.
+/// The unit of a known tuning parameter (docs/model.md), "–" for dimensionless gains.
 fn unit(key: &str) -> &'static str {
     match key {
         "gait.period.k_p" | "gait.period.k_i" => "1/s",

@@ -448,7 +448,8 @@ fn configurations_and_set() {
             assert!(!err.contains("preset condition"), "{err}");
         }
     }
-    // The BWS walking duration likewise.
+    // The BWS walking duration likewise. At the default plant step (2e-4 s) the longest walk
+    // (1e4 s) is 5e7 steps; at 1e-4 s it is past the limit, and the key set last is blamed.
     let c = case(
         "bws_walk_duration",
         "bws.scenario.walk.duration=1e4",
@@ -464,6 +465,8 @@ fn configurations_and_set() {
         s("bws"),
         s("--scenario"),
         s("walk"),
+        s("--set"),
+        s("bws.control.plant_step=1e-4"),
         s("--set"),
         c.input.clone(),
         s("--out"),

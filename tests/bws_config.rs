@@ -36,8 +36,10 @@ fn defaults_are_valid_and_are_the_model_values() {
     assert_eq!(c.elastic.spring_stiffness, 10_000.0);
     assert_eq!(c.elastic.rope_stiffness, 5_000.0);
     assert_eq!(c.gantry.mass, 20.0);
-    assert_eq!(c.control.plant_step, 1e-4);
+    // One RK4 plant step per 5 kHz control tick (docs/model.md §2.5).
+    assert_eq!(c.control.plant_step, 2e-4);
     assert_eq!(c.control.rate, 5000.0);
+    assert_eq!(c.control.steps_per_tick(), Some(1));
     assert_eq!(c.control.switching, Switching::BoundaryLayer);
     assert_eq!(c.control.bounds, Bounds::Compensated);
     assert_eq!(c.rope_force.k_d, 0.008);
@@ -51,6 +53,18 @@ fn defaults_are_valid_and_are_the_model_values() {
     let squat = build(&["bws.scenario.kind=squat"]).unwrap().bws;
     assert!((squat.duration() - 12.0).abs() < 1e-12);
     assert!((BwsConfig::default().duration() - 5.0).abs() < 1e-12);
+}
+
+/// Two plant steps per control tick (1e-4 s, the default before the model made it one) and
+/// finer steps stay valid settings.
+#[test]
+fn finer_plant_steps_stay_valid() {
+    for (h, n) in [(1e-4, 2), (5e-5, 4), (2e-5, 10)] {
+        let set = format!("bws.control.plant_step={h}");
+        let c = build(&[&set]).unwrap().bws;
+        assert_eq!(c.control.plant_step, h);
+        assert_eq!(c.control.steps_per_tick(), Some(n), "{set}");
+    }
 }
 
 #[test]
@@ -98,8 +112,12 @@ fn out_of_range_values_are_refused_with_key_value_and_range() {
     );
     out_of_range(&["bws.control.plant_step=0"], "bws.control.plant_step");
     out_of_range(&["bws.control.plant_step=0.01"], "bws.control.plant_step");
-    // 1/3000 s is not a whole number of 1e-4 s steps.
+    // 1/3000 s is not a whole number of 2e-4 s steps (nor of 1e-4 s steps).
     out_of_range(&["bws.control.rate=3000"], "bws.control.rate");
+    out_of_range(
+        &["bws.control.plant_step=1e-4", "bws.control.rate=3000"],
+        "bws.control.rate",
+    );
     out_of_range(&["bws.rope_force.phi=0"], "bws.rope_force.phi");
     out_of_range(&["bws.rope_force.k_p=-0.3"], "bws.rope_force.k_p");
     out_of_range(

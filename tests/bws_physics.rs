@@ -104,23 +104,68 @@ fn rope_never_pushes_and_slack_is_reported() {
     assert!(m.slack_events.is_empty() && m.rope_stretch_min.unwrap() > 0.0);
 }
 
-/// The plant step: RK4 at 1e-4 s and at 5e-5 s agree to 0.05 N in F_r over the whole walking
-/// scenario (compared at every 5 kHz control tick, where both hold the same torques' instants).
-#[test]
-fn rk4_step_halving_changes_rope_force_by_less_than_0_05_newton() {
-    let a = simulate(&cfg(ScenarioKind::Walk), true).unwrap();
+/// Largest |ΔF_r| between two walking runs at plant steps `h` and `h / 2`, compared at every
+/// 5 kHz control tick (both hold the same torques over the same instants).
+fn walking_rope_force_change_on_halving(h: f64) -> f64 {
     let mut c = cfg(ScenarioKind::Walk);
-    c.control.plant_step = 5e-5;
+    c.control.plant_step = h;
+    let a = simulate(&c, true).unwrap();
+    c.control.plant_step = h / 2.0;
     let b = simulate(&c, true).unwrap();
     let (sa, sb) = (a.series.unwrap(), b.series.unwrap());
     assert_eq!(sa.t.len(), sb.t.len());
-    let worst = sa
-        .f_r
+    sa.f_r
         .iter()
         .zip(&sb.f_r)
         .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
-    assert!(worst <= 0.05, "max |ΔF_r| {worst} N > 0.05 N");
+        .fold(0.0, f64::max)
+}
+
+/// The plant step (docs/model.md §2.5): halving the default RK4 step (one step per control tick,
+/// 2e-4 s, to 1e-4 s) moves F_r by at most 0.01 N anywhere in the walking scenario (measured
+/// 0.004 N), and halving 1e-4 s to 5e-5 s by at most 0.01 N too (measured 0.0013 N).
+#[test]
+fn rk4_step_halving_changes_rope_force_by_less_than_0_01_newton() {
+    assert_eq!(BwsConfig::default().control.plant_step, 2e-4);
+    for h in [2e-4, 1e-4] {
+        let worst = walking_rope_force_change_on_halving(h);
+        assert!(worst <= 0.01, "h = {h} s: max |ΔF_r| {worst} N > 0.01 N");
+    }
+}
+
+/// The effect of the default plant step on the figures of [B] (docs/model.md §2.5): against
+/// two plant steps per control tick (1e-4 s), walking's maximum force error moves by less than
+/// 1e-3 N (measured 6e-5 N), the step's settle time not at all, and the squat's plate-2
+/// excursion by less than 1e-6 m (measured 3e-10 m).
+#[test]
+fn one_plant_step_per_control_tick_leaves_the_paper_figures_unchanged() {
+    let pair = |kind: ScenarioKind| {
+        let mut c = cfg(kind);
+        let coarse = simulate(&c, false).unwrap().metrics;
+        c.control.plant_step = 1e-4;
+        let fine = simulate(&c, false).unwrap().metrics;
+        assert_eq!((coarse.status, fine.status), (Status::Ok, Status::Ok));
+        (coarse, fine)
+    };
+    let (coarse, fine) = pair(ScenarioKind::Walk);
+    let (a, b) = (
+        coarse.force_error_max.unwrap(),
+        fine.force_error_max.unwrap(),
+    );
+    assert!(
+        (a - b).abs() < 1e-3,
+        "walking max force error {a} N vs {b} N"
+    );
+    let (coarse, fine) = pair(ScenarioKind::Step);
+    assert!(coarse.settle_time.is_some());
+    assert_eq!(coarse.settle_time, fine.settle_time);
+    let (coarse, fine) = pair(ScenarioKind::Squat);
+    let excursion = |m: &rehabtune::bws::BwsMetrics| m.plate2_min.abs().max(m.plate2_max.abs());
+    let (a, b) = (excursion(&coarse), excursion(&fine));
+    assert!(
+        (a - b).abs() < 1e-6,
+        "squat plate-2 excursion {a} m vs {b} m"
+    );
 }
 
 /// The literal bounds (A21, A26/A28): ρ1 ≈ 46 N·m against a 7 N·m drive runs the cylinder

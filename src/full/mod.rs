@@ -5,9 +5,10 @@
 //! t_g = t − t_pre. The coupling is **one-way by design**: the gait runs at its step (1 ms) and
 //! its recorded joint trajectories become the patient motion x_p, z_p of the BWS (see
 //! [`coupling`], equations (C1)–(C7)), interpolated by cubic Hermite between gait steps for the
-//! BWS plant (1e-4 s) and its controllers (5 kHz). Nothing flows back, so the gait results of a
-//! coupled run equal a gait-only run; the gait is therefore run to completion first and the BWS
-//! second, in the same process, which is the same computation as interleaving them step by step.
+//! BWS plant (RK4 at 2e-4 s) and its controllers (5 kHz). Nothing flows back, so the gait results
+//! of a coupled run equal a gait-only run; the gait is therefore run to completion first and the
+//! BWS second, in the same process, which is the same computation as interleaving them step by
+//! step.
 //!
 //! As the gait period adapts (conditions 2 and 3) the BWS sees the rhythm change: the pelvis
 //! bumps twice per oscillator cycle and the patient advances one stride per cycle.

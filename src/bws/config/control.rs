@@ -32,7 +32,7 @@ pub enum Bounds {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlConfig {
-    /// Plant RK4 step h, s (1e-4).
+    /// Plant RK4 step h, s (2e-4: one step per 5 kHz control tick, `docs/model.md` §2.5).
     pub plant_step: f64,
     /// Controller sample rate, Hz (5 kHz); its period must be a whole number of plant steps.
     pub rate: f64,
@@ -54,7 +54,7 @@ pub struct ControlConfig {
 impl Default for ControlConfig {
     fn default() -> Self {
         ControlConfig {
-            plant_step: 1e-4,
+            plant_step: 2e-4,
             rate: 5000.0,
             switching: Switching::BoundaryLayer,
             bounds: Bounds::Compensated,

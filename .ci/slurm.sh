@@ -171,8 +171,14 @@ EOF
 
 echo "== Slurm: (a) grid study, 3 shards, and (b) CMA-ES study, 3 restarts"
 export CPUS=1 TIME=00:10:00
-grid_jobs=$(contrib/slurm/submit.sh "$tmp/grid.toml" 3 "$tmp/grid" | tee /dev/stderr | job_ids)
-cmaes_jobs=$(contrib/slurm/submit.sh "$tmp/cmaes.toml" 3 "$tmp/cmaes" | tee /dev/stderr | job_ids)
+# What submit.sh prints goes to this script's own stdout (`tee /dev/stderr` would reopen, and
+# truncate, a log file that stderr is).
+submitted=$(contrib/slurm/submit.sh "$tmp/grid.toml" 3 "$tmp/grid")
+echo "$submitted"
+grid_jobs=$(job_ids <<<"$submitted")
+submitted=$(contrib/slurm/submit.sh "$tmp/cmaes.toml" 3 "$tmp/cmaes")
+echo "$submitted"
+cmaes_jobs=$(job_ids <<<"$submitted")
 # Meanwhile, the references run here, outside Slurm.
 "$bin" study "$tmp/grid.toml" --out "$tmp/grid-local" -q --no-plots --threads 1 >/dev/null
 for k in 1 2 3; do

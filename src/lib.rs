@@ -10,9 +10,10 @@
 //!
 //! - [`full`]: the two together, the adapted gait driving the body-weight support.
 //!
-//! Both are built on the fixed-step hybrid simulation core in [`core`] and configured through
-//! [`config`]. Results leave through [`output`], are drawn by [`plot`] and gathered into one HTML page
-//! per study or `reproduce` run by [`report`]; models never depend on any of them.
+//! Both are built on the fixed-step hybrid simulation core in [`core`] and configured by one tree,
+//! [`Config`] (`gait.*`, `bws.*`, `full.*`), layered and checked by the machinery of [`config`].
+//! Results leave through [`output`], are drawn by [`plot`] and gathered into one HTML page per
+//! study or `reproduce` run by [`report`]; models never depend on any of them.
 
 pub mod bws;
 pub mod cli;
@@ -25,3 +26,5 @@ pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod tune;
+
+pub use full::Config;

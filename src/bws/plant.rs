@@ -1,4 +1,4 @@
-//! The reconstructed plant of the active body-weight support [B], `MODEL.md` §2 eqs (1)–(10):
+//! The reconstructed plant of the active body-weight support [B], `docs/model.md` §2.2 eqs (1)–(10):
 //! gantry with its servo, the series-elastic unit (electric cylinder, plate 1, two parallel
 //! compression springs, plate 2 on the 2:1 rope), the winch, the unilateral rope and springs,
 //! friction (B15) with the stiction clamp on all four bodies. The patient is a prescribed motion
@@ -142,6 +142,15 @@ impl Outputs {
     /// Rope angle θ_x = atan2(x_p − x, H − z_p), rad (1).
     pub fn theta(&self) -> f64 {
         self.sin.atan2(self.cos)
+    }
+}
+
+impl Default for Plant {
+    /// The plant of the default configuration, the rope just taut at the default start height
+    /// (L_h0 = H − z_p0), as the default step scenario starts.
+    fn default() -> Self {
+        let c = BwsConfig::default();
+        Plant::new(&c, c.gantry.height - c.patient.z0)
     }
 }
 

@@ -9,7 +9,9 @@ use clap::Args;
 
 use super::study::UsageError;
 use crate::tune::budget::BudgetSpec;
-use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::eval::Evaluator;
+use crate::tune::log::EvalStatus;
+use crate::tune::progress::Progress;
 use crate::tune::Study;
 
 /// Arguments of `rehabtune check`.
@@ -175,7 +177,7 @@ fn check_one(s: &Stored) -> bool {
         Progress::new(false, 0),
     );
     let r = ev.evaluate(0, &s.values);
-    let mut ok = r.status == "ok";
+    let mut ok = r.status == EvalStatus::Ok;
     if !ok {
         println!(
             "{}: FAIL: status {} ({})",

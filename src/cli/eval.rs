@@ -14,10 +14,12 @@ use serde_json::json;
 
 use super::study::UsageError;
 use super::ConfigArgs;
-use crate::config::{Layers, Origin};
+use crate::config::Origin;
 use crate::tune::budget::BudgetSpec;
-use crate::tune::eval::{Evaluator, Progress};
+use crate::tune::eval::Evaluator;
+use crate::tune::log::EvalStatus;
 use crate::tune::objective::{Reduce, Term};
+use crate::tune::progress::Progress;
 use crate::tune::{system_by_name, Study};
 
 /// Arguments of `rehabtune eval`.
@@ -91,7 +93,7 @@ pub fn run(a: EvalArgs) -> Result<i32> {
     if let Some(path) = &a.study {
         let mut study = Study::load(path)?;
         let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
-        let mut base: Layers = study.base.clone();
+        let mut base = study.base.clone();
         if let Some(f) = &a.config.config {
             base.file(f)?;
         }
@@ -138,7 +140,7 @@ pub fn run(a: EvalArgs) -> Result<i32> {
             "wall_time": r.wall_time,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(if r.status == "failed" { 1 } else { 0 });
+        return Ok(if r.status == EvalStatus::Failed { 1 } else { 0 });
     }
     let name = a
         .system

@@ -1,4 +1,4 @@
-//! The two adaptation laws of [G] (`MODEL.md` §1.3–1.4).
+//! The two adaptation laws of [G] (`docs/model.md` §1.3–1.4).
 //!
 //! - Waveform (G9–G11), once per reference cycle, at every stored sample indexed by phase:
 //!   Y_{r,n+1} = Y_{r,n} + k_s (Y_n − Y_{r,n}), and likewise Y′ with k_v and Y″ with k_a.
@@ -6,7 +6,7 @@
 //!   Δs over the window, divided by its duration, drives Ω_{m+1} = Ω_m − K_p(S_{m+1} − S_m) − K_i S_{m+1}.
 
 use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, WaveformGains};
-use super::simulation::CycleSamples;
+use super::cycle_samples::CycleSamples;
 
 /// The phase deviation Δs of [G] eq. (12): the reference-minus-actual error, signed so that a
 /// leading reference is positive, where reference and actual move in the same direction.

@@ -68,7 +68,7 @@ pub fn page(dir: &Path) -> anyhow::Result<String> {
     page.para(&format!(
         "{}{} on the {} system; study file {}.",
         description.map_or(String::new(), |d| format!("{d}: ")),
-        study.solver.name,
+        study.solver.name(),
         study.system.name(),
         study.path.display()
     ));
@@ -120,7 +120,7 @@ fn start_score(study: &Study, start: &[f64], data: &Value) -> Scored {
     let rec = Evaluator::unlogged(study).evaluate(0, start);
     Scored {
         objectives: rec.objectives,
-        status: rec.status,
+        status: rec.status.to_string(),
         message: rec.message.unwrap_or_default(),
         source: "one evaluation made for this page (not a study evaluation)".into(),
     }

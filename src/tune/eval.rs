@@ -8,93 +8,18 @@
 //! never on scheduling.
 
 use std::collections::{BTreeMap, HashMap};
-use std::io::IsTerminal;
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use rayon::prelude::*;
 use serde_json::Value;
 
 use super::budget::{Budget, StopReason, Stopped};
-use super::log::{LogWriter, Record};
+use super::log::{EvalStatus, LogWriter, Record};
 use super::population::Patient;
+use super::progress::Progress;
 use super::study::Study;
 use crate::config::Origin;
-
-/// Status of an evaluation, in increasing severity.
-pub const STATUSES: [&str; 4] = ["ok", "infeasible", "diverged", "failed"];
-
-fn severity(s: &str) -> usize {
-    STATUSES.iter().position(|x| *x == s).unwrap_or(3)
-}
-
-/// Progress reporting on stderr: a refreshed line on a terminal, plain periodic lines otherwise.
-#[derive(Debug)]
-pub struct Progress {
-    enabled: bool,
-    tty: bool,
-    every: Duration,
-    last: Mutex<Instant>,
-    start: Instant,
-    total: u64,
-}
-
-impl Progress {
-    /// Report progress towards `total` evaluations (0: unknown).
-    pub fn new(enabled: bool, total: u64) -> Self {
-        let tty = std::io::stderr().is_terminal();
-        let every = std::env::var("REHABTUNE_PROGRESS_SECS")
-            .ok()
-            .and_then(|s| s.parse::<f64>().ok())
-            .map(Duration::from_secs_f64)
-            .unwrap_or(if tty {
-                Duration::from_millis(200)
-            } else {
-                Duration::from_secs(10)
-            });
-        Progress {
-            enabled,
-            tty,
-            every,
-            last: Mutex::new(Instant::now()),
-            start: Instant::now(),
-            total,
-        }
-    }
-
-    fn tick(&self, done: u64, new: u64, best: Option<f64>, force: bool) {
-        if !self.enabled {
-            return;
-        }
-        let mut last = self.last.lock().unwrap();
-        if !force && last.elapsed() < self.every {
-            return;
-        }
-        *last = Instant::now();
-        let el = self.start.elapsed().as_secs_f64();
-        let rate = if el > 0.0 { new as f64 / el } else { 0.0 };
-        let eta = if self.total > done && rate > 0.0 {
-            format!("{:.0} s", (self.total - done) as f64 / rate)
-        } else {
-            "-".into()
-        };
-        let total = if self.total > 0 {
-            format!("/{}", self.total)
-        } else {
-            String::new()
-        };
-        let best = best.map_or("-".into(), |b| format!("{b:.6e}"));
-        let line = format!("evaluations {done}{total}  best {best}  {rate:.1}/s  ETA {eta}");
-        if self.tty {
-            eprint!("\r\x1b[2K{line}");
-            if force {
-                eprintln!();
-            }
-        } else {
-            eprintln!("{line}");
-        }
-    }
-}
 
 #[derive(Debug, Default)]
 struct State {
@@ -103,6 +28,9 @@ struct State {
     best: Option<(f64, u64)>,
     stop: Option<StopReason>,
     new: u64,
+    /// The lowest first objective of any evaluation finished so far, for the progress bar
+    /// (`best` is updated per batch, in id order).
+    best_seen: Option<f64>,
 }
 
 /// Evaluates points of a study.
@@ -197,16 +125,17 @@ impl<'s> Evaluator<'s> {
         } else {
             &study.patients
         };
-        let mut status = "ok".to_string();
+        let mut status = EvalStatus::Ok;
         let mut message: Option<String> = None;
         let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
         let mut sums: BTreeMap<String, (f64, usize, bool)> = BTreeMap::new();
-        let worsen = |s: &str, m: String, status: &mut String, message: &mut Option<String>| {
-            if severity(s) > severity(status) {
-                *status = s.to_string();
-                *message = Some(m);
-            }
-        };
+        let worsen =
+            |s: EvalStatus, m: String, status: &mut EvalStatus, message: &mut Option<String>| {
+                if s > *status {
+                    *status = s;
+                    *message = Some(m);
+                }
+            };
         // Patients run in parallel; their results are folded in patient order.
         let runs: Vec<Result<Value, String>> = patients
             .par_iter()
@@ -222,7 +151,12 @@ impl<'s> Evaluator<'s> {
             let metrics = match run {
                 Ok(m) => m,
                 Err(e) => {
-                    worsen("failed", format!("{who}{e}"), &mut status, &mut message);
+                    worsen(
+                        EvalStatus::Failed,
+                        format!("{who}{e}"),
+                        &mut status,
+                        &mut message,
+                    );
                     continue;
                 }
             };
@@ -232,9 +166,9 @@ impl<'s> Evaluator<'s> {
                 Some(s) => {
                     let at = metrics.get("diverged_at").and_then(Value::as_f64);
                     let s = if s == "diverged" {
-                        "diverged"
+                        EvalStatus::Diverged
                     } else {
-                        "failed"
+                        EvalStatus::Failed
                     };
                     let m = match at {
                         Some(t) => format!("{who}diverged at t = {t} s"),
@@ -245,7 +179,7 @@ impl<'s> Evaluator<'s> {
                 }
                 None => {
                     worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}metrics without status"),
                         &mut status,
                         &mut message,
@@ -257,13 +191,13 @@ impl<'s> Evaluator<'s> {
                 match o.eval(&metrics) {
                     Ok(v) if v.is_finite() => acc.push(v),
                     Ok(v) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}objective {} = {v}", o.name),
                         &mut status,
                         &mut message,
                     ),
                     Err(e) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}objective {}: {e}", o.name),
                         &mut status,
                         &mut message,
@@ -274,13 +208,13 @@ impl<'s> Evaluator<'s> {
                 match c.violated(&metrics) {
                     Ok(None) => {}
                     Ok(Some(why)) => worsen(
-                        "infeasible",
+                        EvalStatus::Infeasible,
                         format!("{who}{why}"),
                         &mut status,
                         &mut message,
                     ),
                     Err(e) => worsen(
-                        "failed",
+                        EvalStatus::Failed,
                         format!("{who}constraint {}: {e}", c.label()),
                         &mut status,
                         &mut message,
@@ -288,7 +222,7 @@ impl<'s> Evaluator<'s> {
                 }
             }
         }
-        let objectives = if status == "ok" {
+        let objectives = if status == EvalStatus::Ok {
             per_obj
                 .iter()
                 .map(|v| match &study.population {
@@ -341,16 +275,14 @@ impl<'s> Evaluator<'s> {
                 if let Some(log) = &self.log {
                     log.lock().unwrap().write(&r)?;
                 }
-                let (done, new, best) = {
+                let (done, best) = {
                     let mut s = self.state.lock().unwrap();
                     s.new += 1;
-                    (s.records.len() as u64 + s.new, s.new, s.best.map(|b| b.0))
+                    let o = r.objectives[0];
+                    s.best_seen = Some(s.best_seen.map_or(o, |b| b.min(o)));
+                    (s.records.len() as u64 + s.new, s.best_seen)
                 };
-                let best = match best {
-                    Some(b) => Some(b.min(r.objectives[0])),
-                    None => Some(r.objectives[0]),
-                };
-                self.progress.tick(done, new, best, false);
+                self.progress.update(done, best);
                 Ok(r)
             })
             .collect();
@@ -436,7 +368,7 @@ impl<'s> Evaluator<'s> {
         let s = self.state.into_inner().unwrap();
         let best = s.best.map(|b| b.0);
         let n = s.records.len() as u64;
-        self.progress.tick(n, n, best, true);
+        self.progress.finish(n, best);
         s.records.into_values().collect()
     }
 }

@@ -25,110 +25,32 @@
 //! metric = "estops"
 //! reduce = "count"
 //! max = 0
-//! [solver]
+//! [solver]                 # one solver and its own settings (tune::solver::SolverSpec)
 //! name = "nelder-mead"     # grid | random | lhs | nelder-mead | pso | annealing | cmaes
+//! initial_step = 0.15      # each solver's settings and defaults: its settings struct
 //! [budget]
 //! max_evaluations = 200
 //! [check]
 //! tolerance = 1e-9         # stored in best.toml for `rehabtune check`
 //! ```
 
-use std::path::{Path, PathBuf};
+mod error;
+mod file;
 
-use serde::Deserialize;
+use std::path::{Path, PathBuf};
 
 use super::budget::{BudgetSpec, MAX_EVALUATIONS};
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
 use super::schema::check_study;
-use super::space::{Parameter, Space};
+use super::solver::{SamplingSettings, SolverSpec};
+use super::space::Space;
 use super::system::{reads_key, system_by_name, system_names, System};
-use crate::config::{Config, Layers, Origin};
-
-/// A refused study file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}{}: {}{message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), key.as_ref().map(|k| format!("key `{k}`: ")).unwrap_or_default())]
-pub struct StudyError {
-    /// The study file.
-    pub file: PathBuf,
-    /// 1-based line, where known.
-    pub line: Option<usize>,
-    /// The key, where known.
-    pub key: Option<String>,
-    /// What is wrong.
-    pub message: String,
-}
-
-/// Solver names.
-pub const SOLVERS: &[&str] = &[
-    "grid",
-    "random",
-    "lhs",
-    "nelder-mead",
-    "pso",
-    "annealing",
-    "cmaes",
-];
-
-/// The `[solver]` table: the name and every solver's settings (each optional).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolverSpec {
-    /// One of [`SOLVERS`].
-    pub name: String,
-    /// random / lhs: number of samples.
-    pub samples: Option<i64>,
-    /// Points evaluated in parallel per batch (grid/random/lhs; default 64). Part of the
-    /// result's definition when a target is set; never the thread count.
-    pub batch: Option<i64>,
-    /// nelder-mead: edge of the initial simplex in the unit cube (default 0.1); annealing: the
-    /// largest move per coordinate at the initial temperature, shrinking as √(T/T0) (default 0.1).
-    pub initial_step: Option<f64>,
-    /// nelder-mead: stop when the simplex's cost SD falls below (default 1e-10).
-    pub sd_tolerance: Option<f64>,
-    /// pso: particles (default 10 + 2·d).
-    pub particles: Option<i64>,
-    /// annealing: initial temperature T0, in the objective's units (default: the objective at
-    /// the start point); the schedule is T0/k.
-    pub temperature: Option<f64>,
-    /// cmaes: initial step size σ in the unit cube (default 0.2).
-    pub sigma: Option<f64>,
-    /// cmaes: offspring per generation λ (default 4 + ⌊3 ln d⌋).
-    pub lambda: Option<i64>,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<i64>,
-    /// Weight of the penalty on leaving the unit cube (default 1e3; argmin solvers).
-    pub bounds_weight: Option<f64>,
-}
-
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CheckSpec {
-    tolerance: Option<f64>,
-}
-
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StudyFile {
-    system: String,
-    #[allow(dead_code)]
-    description: Option<String>,
-    preset: Option<toml::Value>,
-    seed: Option<u64>,
-    penalty: Option<f64>,
-    config: Option<toml::Table>,
-    #[serde(default)]
-    parameter: Vec<Parameter>,
-    #[serde(default)]
-    objective: Vec<Objective>,
-    #[serde(default)]
-    constraint: Vec<Constraint>,
-    population: Option<PopulationSpec>,
-    solver: SolverSpec,
-    #[serde(default)]
-    budget: BudgetSpec,
-    check: Option<CheckSpec>,
-}
+use crate::config::{Layers, Origin};
+use crate::Config;
+pub use error::{find_line, StudyError};
+use file::StudyFile;
+pub use file::StudyOutline;
 
 /// A validated study.
 pub struct Study {
@@ -141,7 +63,7 @@ pub struct Study {
     /// The system.
     pub system: Box<dyn System>,
     /// The base configuration as layers (preset + `[config]`).
-    pub base: Layers,
+    pub base: Layers<Config>,
     /// The base configuration, built.
     pub base_config: Config,
     /// The parameters.
@@ -171,40 +93,9 @@ impl std::fmt::Debug for Study {
         f.debug_struct("Study")
             .field("path", &self.path)
             .field("system", &self.system.name())
-            .field("solver", &self.solver.name)
+            .field("solver", &self.solver.name())
             .finish_non_exhaustive()
     }
-}
-
-/// The line (1-based) of `key = …` inside the `n`-th occurrence of table `table` (`budget`,
-/// `parameter`, … ; empty for the top level), if it can be found.
-pub fn find_line(text: &str, table: &str, n: usize, key: &str) -> Option<usize> {
-    let mut current = String::new();
-    let mut seen: std::collections::HashMap<String, usize> = Default::default();
-    let mut occurrence = 0usize;
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
-        if let Some(h) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
-            current = h.trim().to_string();
-            let c = seen.entry(current.clone()).or_default();
-            occurrence = *c;
-            *c += 1;
-            continue;
-        }
-        if let Some(h) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
-            current = h.trim().to_string();
-            occurrence = 0;
-            continue;
-        }
-        if current == table && occurrence == n {
-            if let Some((k, _)) = t.split_once('=') {
-                if k.trim() == key {
-                    return Some(i + 1);
-                }
-            }
-        }
-    }
-    None
 }
 
 /// The terms (of objectives and constraints) with a `from`, and the longest array each metric
@@ -334,19 +225,8 @@ impl Study {
                 ),
             )
         })?;
-        if !SOLVERS.contains(&file.solver.name.as_str()) {
-            return Err(err(
-                "solver",
-                0,
-                "name",
-                "solver.name".into(),
-                format!(
-                    "unknown solver `{}`; expected one of: {}",
-                    file.solver.name,
-                    SOLVERS.join(", ")
-                ),
-            ));
-        }
+        let solver = SolverSpec::from_table(&file.solver)
+            .map_err(|e| err("solver", 0, &e.key, format!("solver.{}", e.key), e.message))?;
         let base_config = system
             .base(file.preset.as_ref())
             .map_err(|m| err("", 0, "preset", "preset".into(), m))?;
@@ -470,7 +350,7 @@ impl Study {
         let space = Space {
             params: file.parameter.clone(),
         };
-        if file.solver.name == "grid" {
+        if let SolverSpec::Grid(_) = solver {
             if let Some(i) = space.params.iter().position(|p| p.grid().is_none()) {
                 return Err(err(
                     "parameter",
@@ -482,13 +362,13 @@ impl Study {
             }
         }
         // The plan must fit before anything is allocated.
-        let planned = match file.solver.name.as_str() {
-            "grid" => space.grid_size(),
-            "random" | "lhs" => file.solver.samples.map(|n| n.max(0) as u64),
+        let planned = match &solver {
+            SolverSpec::Grid(_) => space.grid_size(),
+            SolverSpec::Random(s) | SolverSpec::Lhs(s) => s.samples,
             _ => None,
         };
         if let Some(n) = planned.filter(|n| *n > MAX_EVALUATIONS) {
-            let (table, key, full) = if file.solver.name == "grid" {
+            let (table, key, full) = if let SolverSpec::Grid(_) = solver {
                 ("", "", "parameter".to_string())
             } else {
                 ("solver", "samples", "solver.samples".to_string())
@@ -550,9 +430,9 @@ impl Study {
                 ));
             }
         }
-        let local = !matches!(file.solver.name.as_str(), "grid" | "random" | "lhs");
+        let local = !solver.is_sampling();
         if local && file.objective.len() == 2 {
-            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", file.solver.name)));
+            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", solver.name())));
         }
         check_study(
             system.name(),
@@ -573,65 +453,19 @@ impl Study {
             }
         }
 
-        // Solver settings.
-        let s = &file.solver;
-        // Sizes that are allocated or evaluated per step are bounded like the plan.
-        let max = MAX_EVALUATIONS as i64;
-        let positive_int = [
-            ("samples", s.samples, None),
-            ("batch", s.batch, Some(max)),
-            ("particles", s.particles, Some(max)),
-            ("lambda", s.lambda, Some(max)),
-            ("max_iters", s.max_iters, None),
-        ];
-        for (k, v, hi) in positive_int {
-            if let Some(v) = v {
-                if v < 1 || hi.is_some_and(|h| v > h) {
-                    let allowed = match hi {
-                        Some(h) => format!("an integer in [1, {h}]"),
-                        None => "an integer >= 1".into(),
-                    };
-                    return Err(err(
-                        "solver",
-                        0,
-                        k,
-                        format!("solver.{k}"),
-                        format!("{k} = {v}; allowed: {allowed}"),
-                    ));
-                }
-            }
-        }
-        let positive_f = [
-            ("initial_step", s.initial_step),
-            ("sd_tolerance", s.sd_tolerance),
-            ("temperature", s.temperature),
-            ("sigma", s.sigma),
-            ("bounds_weight", s.bounds_weight),
-        ];
-        for (k, v) in positive_f {
-            if let Some(v) = v {
-                if !(v > 0.0 && v.is_finite()) {
-                    return Err(err(
-                        "solver",
-                        0,
-                        k,
-                        format!("solver.{k}"),
-                        format!("{k} = {v}; allowed: > 0"),
-                    ));
-                }
-            }
-        }
-        if matches!(s.name.as_str(), "random" | "lhs")
-            && s.samples.is_none()
-            && file.budget.max_evaluations.is_none()
+        // Solver settings that depend on the rest of the study.
+        if let SolverSpec::Random(SamplingSettings { samples: None, .. })
+        | SolverSpec::Lhs(SamplingSettings { samples: None, .. }) = solver
         {
-            return Err(err(
-                "solver",
-                0,
-                "name",
-                "solver.samples".into(),
-                "random and lhs need `samples` or budget.max_evaluations".into(),
-            ));
+            if file.budget.max_evaluations.is_none() {
+                return Err(err(
+                    "solver",
+                    0,
+                    "name",
+                    "solver.samples".into(),
+                    "random and lhs need `samples` or budget.max_evaluations".into(),
+                ));
+            }
         }
         if let (true, Some(m)) = (local, file.budget.max_evaluations) {
             let need = file.parameter.len() as i64 + 1;
@@ -641,7 +475,7 @@ impl Study {
                     0,
                     "max_evaluations",
                     "budget.max_evaluations".into(),
-                    format!("max_evaluations = {m}; `{}` needs at least {need} (one simplex or generation)", file.solver.name),
+                    format!("max_evaluations = {m}; `{}` needs at least {need} (one simplex or generation)", solver.name()),
                 ));
             }
         }
@@ -819,29 +653,11 @@ impl Study {
             constraints: file.constraint,
             population: file.population,
             patients,
-            solver: file.solver,
+            solver,
             budget: file.budget,
             seed,
             penalty,
             tolerance,
         })
-    }
-
-    /// Is the solver a sampling solver (grid, random, lhs)?
-    pub fn is_sampling(&self) -> bool {
-        matches!(self.solver.name.as_str(), "grid" | "random" | "lhs")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lines_of_keys() {
-        let t = "system = \"x\"\n[[parameter]]\nkey = \"a\"\n[[parameter]]\nkey = \"b\"\nlower = 3\n[budget]\nmax_evaluations = -1\n";
-        assert_eq!(find_line(t, "parameter", 1, "lower"), Some(6));
-        assert_eq!(find_line(t, "budget", 0, "max_evaluations"), Some(8));
-        assert_eq!(find_line(t, "", 0, "system"), Some(1));
     }
 }

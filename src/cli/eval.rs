@@ -32,14 +32,15 @@ against the system's metrics before the run (exit 2 for an unknown metric or a r
 does not fit)."
 )]
 pub struct EvalArgs {
-    /// `gait`, `bws` or `synthetic` (not needed with `--study`).
+    /// `gait`, `bws`, `full` or `synthetic` (not with `--study`: the study names its system).
     #[arg(long)]
     pub system: Option<String>,
     /// Preset: a gait condition (1, 2, 3) or a BWS scenario (step, squat, walk).
     #[arg(long)]
     pub preset: Option<String>,
-    /// Score with this study's objectives, constraints and population.
-    #[arg(long)]
+    /// Score with this study's objectives, constraints and population (its system and preset;
+    /// `--system`, `--preset` and `--objective` are refused with it).
+    #[arg(long, conflicts_with_all = ["system", "preset", "objective"])]
     pub study: Option<PathBuf>,
     /// Objective term `METRIC[:REDUCE[:FROM[:TO]]]`, e.g. `rrmse_hip:mean:8:15` (summed).
     #[arg(long)]
@@ -51,6 +52,12 @@ pub struct EvalArgs {
 fn parse_term(s: &str) -> Result<Term, UsageError> {
     let bad = |m: String| UsageError(format!("--objective {s}: {m}"));
     let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() > 4 {
+        return Err(bad(format!(
+            "{} parts; expected METRIC[:REDUCE[:FROM[:TO]]]",
+            parts.len()
+        )));
+    }
     let reduce = match parts.get(1) {
         None => Reduce::Value,
         Some(r) => serde_json::from_value::<Reduce>(json!(r)).map_err(|e| bad(e.to_string()))?,
@@ -117,7 +124,8 @@ pub fn run(a: EvalArgs) -> Result<i32> {
                 }
             }
         }
-        base.build()?;
+        let built = base.build()?;
+        study.system.preflight(&built).map_err(UsageError)?;
         study.base = base;
         let budget = BudgetSpec::default().start(1);
         let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
@@ -155,11 +163,39 @@ pub fn run(a: EvalArgs) -> Result<i32> {
             .check_term(system.name(), t)
             .map_err(|e| UsageError(format!("--objective {s}: {}", e.message)))?;
     }
+    // A key the system does not read would change nothing: refused as a study's would be.
+    for s in &a.config.set {
+        let Some((key, _)) = s.split_once('=') else {
+            continue; // refused below, as a malformed assignment
+        };
+        let key = key.trim();
+        if !crate::tune::system::reads_key(system.keys(), key) {
+            return Err(UsageError(format!(
+                "--set {s}: `{key}` is not read by the {} system (its keys: {})",
+                system.name(),
+                system.keys().join(", ")
+            ))
+            .into());
+        }
+    }
     let preset = a.preset.as_deref().map(preset_value);
     let base = system.base(preset.as_ref()).map_err(UsageError)?;
     let origin = Origin::Preset(a.preset.clone().unwrap_or_else(|| "defaults".into()));
     let config = a.config.build(&base, origin)?;
     system.preflight(&config).map_err(UsageError)?;
+    for (s, t) in a.objective.iter().zip(&terms) {
+        if let (Some(from), Some((bound, why))) = (t.from, system.series_bound(&config, &t.metric))
+        {
+            if from > bound as i64 {
+                return Err(UsageError(format!(
+                    "--objective {s}: from = {from}, but `{}` has at most {bound} entries \
+                     ({why}); allowed: from <= {bound}",
+                    t.metric
+                ))
+                .into());
+            }
+        }
+    }
     let t0 = std::time::Instant::now();
     let metrics = system.run(&config)?;
     let mut out = json!({"system": system.name(), "metrics": metrics, "wall_time": t0.elapsed().as_secs_f64()});

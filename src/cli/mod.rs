@@ -151,6 +151,7 @@ pub fn main() -> i32 {
                 || e.downcast_ref::<crate::tune::StudyError>().is_some()
                 || e.downcast_ref::<study::UsageError>().is_some()
                 || e.downcast_ref::<crate::bws::CsvError>().is_some()
+                || e.downcast_ref::<crate::tune::log::LogMismatch>().is_some()
             {
                 2
             } else {

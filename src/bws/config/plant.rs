@@ -58,7 +58,12 @@ impl ValidateIn<BwsConfig> for PatientConfig {
     fn validate_in(&self, bws: &BwsConfig, c: &mut Checker) {
         c.range("mass", self.mass, Range::POSITIVE);
         c.range("gravity", self.gravity, Range::POSITIVE);
-        c.range("z0", self.z0, Range::Open(0.0, bws.gantry.height));
+        let h = bws.gantry.height;
+        c.joint(
+            &[("z0", self.z0), ("/bws.gantry.height", h)],
+            Range::Open(0.0, h).contains(self.z0),
+            &format!("(0, gantry.height) = (0, {h})"),
+        );
     }
 }
 

@@ -131,10 +131,15 @@ impl Default for SquatConfig {
 impl ValidateIn<BwsConfig> for SquatConfig {
     /// The patient stays above the floor and below the gantry: −H < Δz < z_p0.
     fn validate_in(&self, bws: &BwsConfig, c: &mut Checker) {
-        c.range(
-            "depth",
-            self.depth,
-            Range::Open(-bws.gantry.height, bws.patient.z0),
+        let (h, z0) = (bws.gantry.height, bws.patient.z0);
+        c.joint(
+            &[
+                ("depth", self.depth),
+                ("/bws.patient.z0", z0),
+                ("/bws.gantry.height", h),
+            ],
+            Range::Open(-h, z0).contains(self.depth),
+            &format!("(-gantry.height, patient.z0) = ({}, {z0})", -h),
         );
         c.range("down", self.down, Range::POSITIVE);
         c.range("hold", self.hold, Range::NON_NEGATIVE);

@@ -21,11 +21,11 @@ pub struct FourierDeg {
 
 impl Validate for FourierDeg {
     fn validate(&self, c: &mut Checker) {
-        c.require(
-            "b",
+        // Decided by both lists: the error blames the one set last.
+        c.joint(
+            &[("b", self.b.len() as f64), ("a", self.a.len() as f64)],
             self.a.len() == self.b.len(),
-            format!("{} coefficients", self.b.len()),
-            &format!("as many sine as cosine coefficients ({})", self.a.len()),
+            "as many sine coefficients b as cosine coefficients a (the values are their counts)",
         );
         for (i, v) in self
             .a

@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
-use super::{count, positive, BOUNDS_WEIGHT};
+use super::{count, positive, size, BOUNDS_WEIGHT};
 
 /// `[solver] name = "cmaes"`: the CMA-ES below, from the study's start point.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -45,7 +45,7 @@ impl CmaesSettings {
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
             positive("sigma", self.sigma),
-            self.lambda.and_then(|n| count("lambda", n)),
+            self.lambda.and_then(|n| size("lambda", n)),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),
         ]

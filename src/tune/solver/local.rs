@@ -20,7 +20,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
 use super::cmaes::{CmaEs, CmaesSettings};
-use super::{count, positive, Restart, SolverSpec, BOUNDS_WEIGHT};
+use super::{count, positive, size, Restart, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
@@ -90,7 +90,7 @@ impl PsoSettings {
     /// Problems, as (key, message).
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
-            self.particles.and_then(|n| count("particles", n)),
+            self.particles.and_then(|n| size("particles", n)),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),
         ]
@@ -157,6 +157,9 @@ pub struct TuneProblem<'a, 's> {
     /// Cost calls that must not be refused for a reached target or time limit (Nelder–Mead
     /// evaluates its initial simplex with `unwrap`).
     grace: Mutex<usize>,
+    /// A hard error (a log that cannot be written, a resumed log that disagrees with the study)
+    /// met during the grace calls, returned at the first call after them.
+    failed: Mutex<Option<Error>>,
     /// Annealing only: how it moves.
     moves: Option<Moves>,
 }
@@ -167,6 +170,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             ev,
             bounds_weight,
             grace: Mutex::new(grace),
+            failed: Mutex::new(None),
             moves: None,
         }
     }
@@ -178,6 +182,11 @@ impl<'a, 's> TuneProblem<'a, 's> {
             *g = g.saturating_sub(points.len());
             f
         };
+        if !force {
+            if let Some(e) = self.failed.lock().unwrap().take() {
+                return Err(e);
+            }
+        }
         let clamped: Vec<Vec<f64>> = points
             .iter()
             .map(|p| {
@@ -186,7 +195,17 @@ impl<'a, 's> TuneProblem<'a, 's> {
                     .collect()
             })
             .collect();
-        let obj = self.ev.solver_batch(&clamped, force)?;
+        let obj = match self.ev.solver_batch(&clamped, force) {
+            Ok(obj) => obj,
+            // argmin's Nelder–Mead unwraps the costs of its initial simplex: an error there
+            // would be a panic. It is kept, the points cost +inf, and the study ends with it
+            // at the next call.
+            Err(e) if force => {
+                self.failed.lock().unwrap().get_or_insert(e);
+                vec![f64::INFINITY; points.len()]
+            }
+            Err(e) => return Err(e),
+        };
         Ok(points
             .iter()
             .zip(&clamped)

@@ -172,6 +172,18 @@ pub(crate) fn count(key: &'static str, v: u64) -> Option<(&'static str, String)>
     (v < 1).then(|| (key, format!("{key} = {v}; allowed: an integer >= 1")))
 }
 
+/// The check of a size allocated or evaluated per step (particles, λ, a batch): an integer in
+/// [1, [`MAX_EVALUATIONS`](super::budget::MAX_EVALUATIONS)], like the plan.
+pub(crate) fn size(key: &'static str, v: u64) -> Option<(&'static str, String)> {
+    let max = super::budget::MAX_EVALUATIONS;
+    (!(1..=max).contains(&v)).then(|| {
+        (
+            key,
+            format!("{key} = {v}; allowed: an integer in [1, {max}]"),
+        )
+    })
+}
+
 /// The check of a positive real setting: finite and > 0.
 pub(crate) fn positive(key: &'static str, v: f64) -> Option<(&'static str, String)> {
     (!(v > 0.0 && v.is_finite())).then(|| (key, format!("{key} = {v}; allowed: > 0")))

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
-use super::{count, Shard, SolverSpec};
+use super::{count, size, Shard, SolverSpec};
 use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
 use crate::tune::Study;
@@ -33,7 +33,7 @@ impl Default for GridSettings {
 impl GridSettings {
     /// Problems, as (key, message).
     pub fn check(&self) -> Vec<(&'static str, String)> {
-        count("batch", self.batch).into_iter().collect()
+        size("batch", self.batch).into_iter().collect()
     }
 }
 
@@ -61,7 +61,7 @@ impl SamplingSettings {
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
             self.samples.and_then(|n| count("samples", n)),
-            count("batch", self.batch),
+            size("batch", self.batch),
         ]
         .into_iter()
         .flatten()

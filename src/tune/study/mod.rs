@@ -98,6 +98,90 @@ impl std::fmt::Debug for Study {
     }
 }
 
+/// The terms (of objectives and constraints) with a `from`, and the longest array each metric
+/// can have in any evaluation, where the system bounds it ([`System::series_bound`]).
+struct SeriesBounds {
+    /// (table, occurrence, key, metric, from).
+    terms: Vec<(&'static str, usize, String, String, i64)>,
+    /// Metric → (bound, what it follows from), the largest seen.
+    bounds: std::collections::BTreeMap<String, (usize, String)>,
+}
+
+impl SeriesBounds {
+    fn new(objectives: &[Objective], constraints: &[Constraint]) -> Self {
+        let mut terms = Vec::new();
+        let mut occurrence = 0;
+        for (i, o) in objectives.iter().enumerate() {
+            for (j, t) in o.terms.iter().enumerate() {
+                if let Some(f) = t.from {
+                    let key = format!("objective[{i}].term[{j}].from");
+                    terms.push(("objective.term", occurrence, key, t.metric.clone(), f));
+                }
+                occurrence += 1;
+            }
+        }
+        for (i, c) in constraints.iter().enumerate() {
+            if let Some(f) = c.from {
+                let key = format!("constraint[{i}].from");
+                terms.push(("constraint", i, key, c.metric.clone(), f));
+            }
+        }
+        SeriesBounds {
+            terms,
+            bounds: Default::default(),
+        }
+    }
+
+    /// Take the bounds of one configuration an evaluation may run.
+    fn see(&mut self, system: &dyn System, config: &Config) {
+        for (_, _, _, metric, _) in &self.terms {
+            if let Some((n, why)) = system.series_bound(config, metric) {
+                let e = self
+                    .bounds
+                    .entry(metric.clone())
+                    .or_insert((0, String::new()));
+                if n > e.0 || e.1.is_empty() {
+                    *e = (n, why);
+                }
+            }
+        }
+    }
+
+    /// The first term whose range is empty in every evaluation: (table, occurrence, field,
+    /// key, message).
+    fn empty_range(&self) -> Option<(&'static str, usize, &'static str, String, String)> {
+        self.terms.iter().find_map(|(table, n, key, metric, from)| {
+            let (bound, why) = self.bounds.get(metric)?;
+            (*from > *bound as i64).then(|| {
+                (
+                    *table,
+                    *n,
+                    "from",
+                    key.clone(),
+                    format!(
+                        "from = {from}, but `{metric}` has at most {bound} entries in any \
+                         evaluation of this study ({why}); allowed: from <= {bound}"
+                    ),
+                )
+            })
+        })
+    }
+}
+
+/// The line (1-based) of the `n`-th `[[table]]` header (`population.case`), or of `[table]`.
+fn find_case_line(text: &str, table: &str, n: usize) -> Option<usize> {
+    let header = format!("[[{table}]]");
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim() == header)
+        .nth(n)
+        .or_else(|| {
+            let single = format!("[{table}]");
+            text.lines().enumerate().find(|(_, l)| l.trim() == single)
+        })
+        .map(|(i, _)| i + 1)
+}
+
 impl Study {
     /// Read and validate a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -185,6 +269,11 @@ impl Study {
                 message,
             })?;
 
+        // The longest per-cycle arrays any evaluation can produce, over the base, every
+        // parameter value checked below and every patient.
+        let mut windows = SeriesBounds::new(&file.objective, &file.constraint);
+        windows.see(&*system, &base_built);
+
         // Parameters.
         if file.parameter.is_empty() {
             return Err(err(
@@ -245,7 +334,8 @@ impl Study {
                 )
                 .and_then(|l| l.build())
                 .map_err(|e| e.to_string())
-                .and_then(|c| system.preflight(&c))
+                .and_then(|c| system.preflight(&c).map(|()| c))
+                .map(|c| windows.see(&*system, &c))
                 .map_err(|e| {
                     err(
                         "parameter",
@@ -316,6 +406,15 @@ impl Study {
                     "name",
                     format!("objective[{i}].term"),
                     "an objective needs at least one [[objective.term]]".into(),
+                ));
+            }
+            if o.name.trim().is_empty() {
+                return Err(err(
+                    "objective",
+                    i,
+                    "name",
+                    format!("objective[{i}].name"),
+                    "an objective needs a name (its column in the tables)".into(),
                 ));
             }
             if file.objective[..i].iter().any(|q| q.name == o.name)
@@ -398,13 +497,13 @@ impl Study {
             .as_ref()
             .and_then(|c| c.tolerance)
             .unwrap_or(1e-9);
-        if tolerance.is_nan() || tolerance < 0.0 {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
             return Err(err(
                 "check",
                 0,
                 "tolerance",
                 "check.tolerance".into(),
-                "tolerance must be >= 0".into(),
+                format!("tolerance = {tolerance}; allowed: a finite number >= 0"),
             ));
         }
 
@@ -413,23 +512,73 @@ impl Study {
         let mut patients = Vec::new();
         if let Some(pop) = &file.population {
             if let Some((k, m)) = pop.check().into_iter().next() {
-                return Err(err("population", 0, &k, format!("population.{k}"), m));
+                // `vary[i]`: the line of the i-th [[population.vary]]'s range or scale.
+                let vary = k
+                    .strip_prefix("vary[")
+                    .and_then(|r| r.strip_suffix(']'))
+                    .and_then(|i| i.parse::<usize>().ok());
+                let line = match vary {
+                    Some(i) => find_line(text, "population.vary", i, "range")
+                        .or_else(|| find_line(text, "population.vary", i, "scale"))
+                        .or_else(|| find_case_line(text, "population.vary", i)),
+                    None => find_line(text, "population", 0, &k),
+                };
+                return Err(StudyError {
+                    file: path.to_path_buf(),
+                    line,
+                    key: Some(format!("population.{k}")),
+                    message: m,
+                });
             }
-            for (k, v) in pop.vary.iter().enumerate() {
-                if !reads_key(system.keys(), &v.key) {
-                    return Err(err(
-                        "population.vary",
-                        k,
-                        "key",
-                        format!("population.vary[{k}].key"),
-                        format!(
-                            "`{}` is not read by the {} system (its keys: {})",
-                            v.key,
-                            system.name(),
-                            system.keys().join(", ")
-                        ),
-                    ));
+            // Every key a patient sets must be read by the system and must not be a study
+            // parameter (the parameter's value would replace the patient's: nothing varies).
+            let keys = pop
+                .vary
+                .iter()
+                .enumerate()
+                .map(|(k, v)| ("population.vary", k, "key", v.key.clone()))
+                .chain(
+                    pop.case_keys()
+                        .into_iter()
+                        .map(|(k, key)| ("population.case", k, "", key)),
+                );
+            for (table, k, field, key) in keys {
+                let at = if field.is_empty() {
+                    format!("{table}[{k}].{key}")
+                } else {
+                    format!("{table}[{k}].{field}")
+                };
+                let line_key = if field.is_empty() {
+                    key.as_str()
+                } else {
+                    field
+                };
+                let refuse = |message: String| err(table, k, line_key, at.clone(), message);
+                if !reads_key(system.keys(), &key) {
+                    return Err(refuse(format!(
+                        "`{key}` is not read by the {} system (its keys: {})",
+                        system.name(),
+                        system.keys().join(", ")
+                    )));
                 }
+                if space.params.iter().any(|p| p.key == key) {
+                    return Err(refuse(format!(
+                        "`{key}` is a study parameter: its value in each evaluation replaces \
+                         the patient's, so this varies nothing"
+                    )));
+                }
+            }
+            if pop.trajectory && !reads_key(system.keys(), "gait.desired.fourier.hip.a0") {
+                return Err(err(
+                    "population",
+                    0,
+                    "trajectory",
+                    "population.trajectory".into(),
+                    format!(
+                        "the {} system has no desired gait trajectory to perturb",
+                        system.name()
+                    ),
+                ));
             }
             let n = (pop.size.max(1) as u64).saturating_mul(pop.case.len().max(1) as u64);
             if n > super::population::MAX_PATIENTS {
@@ -449,24 +598,47 @@ impl Study {
             patients = pop
                 .sample(&base_built, seed)
                 .map_err(|m| err("population", 0, "", "population".into(), m))?;
+            // Each patient's configuration is refused as the base one would be, files it names
+            // (a CSV motion, a desired-trajectory CSV) included, before the first evaluation.
+            let cases = pop.case.len().max(1);
             for (i, p) in patients.iter().enumerate() {
-                let mut l = base.clone();
-                for (k, v) in p {
-                    l.set_value(k, v.clone(), Origin::Preset(format!("patient {i}")))
-                        .map_err(|e| {
-                            err("population", 0, "", "population".into(), e.to_string())
-                        })?;
-                }
-                l.build().map_err(|e| {
-                    err(
-                        "population",
-                        0,
-                        "",
-                        "population".into(),
-                        format!("patient {i} is refused by the configuration: {e}"),
+                let (who, table, k) = if pop.case.is_empty() {
+                    (format!("patient {i}"), "population", 0)
+                } else {
+                    let c = i % cases;
+                    (
+                        format!("patient {} in population.case[{c}]", i / cases),
+                        "population.case",
+                        c,
                     )
-                })?;
+                };
+                let refuse = |e: String| {
+                    let key = if pop.case.is_empty() {
+                        "population".to_string()
+                    } else {
+                        format!("population.case[{k}]")
+                    };
+                    StudyError {
+                        file: path.to_path_buf(),
+                        line: find_case_line(text, table, k),
+                        key: Some(key),
+                        message: format!("{who} is refused by the configuration: {e}"),
+                    }
+                };
+                let mut l = base.clone();
+                for (key, v) in p {
+                    l.set_value(key, v.clone(), Origin::Preset(who.clone()))
+                        .map_err(|e| refuse(e.to_string()))?;
+                }
+                l.build()
+                    .map_err(|e| e.to_string())
+                    .and_then(|c| system.preflight(&c).map(|()| c))
+                    .map(|c| windows.see(&*system, &c))
+                    .map_err(refuse)?;
             }
+        }
+        if let Some((table, n, field, key, message)) = windows.empty_range() {
+            return Err(err(table, n, field, key, message));
         }
 
         Ok(Study {

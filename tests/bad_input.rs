@@ -259,6 +259,16 @@ fn study_files() {
             &["solver.lambda", "[1, 1000000]"],
         ),
         case(
+            "cmaes_sigma_1e300",
+            synthetic(XY, "[solver]\nname = \"cmaes\"\nsigma = 1e300\n"),
+            &["solver.sigma", "(0, 1]"],
+        ),
+        case(
+            "nelder_mead_step_2",
+            synthetic(XY, "[solver]\nname = \"nelder-mead\"\ninitial_step = 2.0\n"),
+            &["solver.initial_step", "(0, 1]"],
+        ),
+        case(
             "wall_clock_1e300",
             format!("{}[budget]\nwall_clock = 1e300\n", grid()),
             &["budget.wall_clock", "1e300", "(0, 1e9]"],

@@ -13,13 +13,13 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
-use super::{count, positive, size, BOUNDS_WEIGHT};
+use super::{count, positive, size, unit_step, BOUNDS_WEIGHT};
 
 /// `[solver] name = "cmaes"`: the CMA-ES below, from the study's start point.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CmaesSettings {
-    /// Initial step size σ in the unit cube (default 0.2).
+    /// Initial step size σ in the unit cube (default 0.2; allowed: (0, 1]).
     pub sigma: f64,
     /// Offspring per generation λ (default 4 + ⌊3 ln d⌋ for d parameters; at least 2).
     pub lambda: Option<u64>,
@@ -44,7 +44,7 @@ impl CmaesSettings {
     /// Problems, as (key, message).
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
-            positive("sigma", self.sigma),
+            unit_step("sigma", self.sigma),
             self.lambda.and_then(|n| size("lambda", n)),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),

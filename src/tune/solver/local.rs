@@ -20,7 +20,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
 use super::cmaes::{CmaEs, CmaesSettings};
-use super::{count, positive, size, Restart, SolverSpec, BOUNDS_WEIGHT};
+use super::{count, positive, size, unit_step, Restart, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
@@ -28,7 +28,7 @@ use crate::tune::eval::Evaluator;
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct NelderMeadSettings {
-    /// Edge of the initial simplex in the unit cube (default 0.1).
+    /// Edge of the initial simplex in the unit cube (default 0.1; allowed: (0, 1]).
     pub initial_step: f64,
     /// Stop when the standard deviation of the simplex's costs falls below (default 1e-10).
     pub sd_tolerance: f64,
@@ -53,7 +53,7 @@ impl NelderMeadSettings {
     /// Problems, as (key, message).
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
-            positive("initial_step", self.initial_step),
+            unit_step("initial_step", self.initial_step),
             positive("sd_tolerance", self.sd_tolerance),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),
@@ -105,7 +105,7 @@ impl PsoSettings {
 #[serde(default, deny_unknown_fields)]
 pub struct AnnealingSettings {
     /// The largest move per coordinate at the initial temperature, in the unit cube, shrinking
-    /// as √(T/T0) (default 0.25).
+    /// as √(T/T0) (default 0.25; allowed: (0, 1]).
     pub initial_step: f64,
     /// Initial temperature T0, in the objective's units (default: the objective at the start
     /// point, so that acceptance does not depend on the objective's units).
@@ -131,7 +131,7 @@ impl AnnealingSettings {
     /// Problems, as (key, message).
     pub fn check(&self) -> Vec<(&'static str, String)> {
         [
-            positive("initial_step", self.initial_step),
+            unit_step("initial_step", self.initial_step),
             self.temperature.and_then(|t| positive("temperature", t)),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),

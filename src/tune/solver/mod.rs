@@ -189,6 +189,16 @@ pub(crate) fn positive(key: &'static str, v: f64) -> Option<(&'static str, Strin
     (!(v > 0.0 && v.is_finite())).then(|| (key, format!("{key} = {v}; allowed: > 0")))
 }
 
+/// A step in the unit cube of the parameter space: more than its edge moves every point out.
+pub(crate) fn unit_step(key: &'static str, v: f64) -> Option<(&'static str, String)> {
+    (!(v > 0.0 && v <= 1.0)).then(|| {
+        (
+            key,
+            format!("{key} = {v}; allowed: (0, 1] (a step in the unit cube of the parameters)"),
+        )
+    })
+}
+
 /// Restart `k` (1-based) of a solver study: what makes it independent of the others. It does
 /// not depend on the number of restarts, so restart `k` is the same run in any `--shard k/N`.
 ///

@@ -69,16 +69,9 @@ fn parse_term(s: &str) -> Result<Term, UsageError> {
             .transpose()
     };
     Ok(Term {
-        metric: parts[0].to_string(),
-        reduce,
         from: int(2)?,
         to: int(3)?,
-        threshold: None,
-        target: None,
-        tolerance: None,
-        times: None,
-        never: None,
-        weight: 1.0,
+        ..Term::new(parts[0], reduce)
     })
 }
 

@@ -7,6 +7,18 @@ pub use table::{Column, Table};
 
 use std::path::Path;
 
+/// The subfolders of `dir` that may hold runs or studies — every folder but `figures/` — sorted
+/// by name (so that walking a tree of results visits it in one order).
+pub fn result_subfolders(dir: &Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let mut subs: Vec<_> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "figures"))
+        .collect();
+    subs.sort();
+    Ok(subs)
+}
+
 /// Write a file whole or not at all: `write` fills a temporary file beside `path` (same folder,
 /// so the rename cannot cross file systems), which is then renamed into place. A run stopped
 /// part-way leaves the previous file (or none), never a truncated one. Parent folders are

@@ -111,12 +111,7 @@ fn walk(dir: &Path, files: &mut Vec<PathBuf>, errors: &mut Vec<String>) -> anyho
     if k == Some(Kind::Reproduce) {
         return Ok(());
     }
-    let mut subs: Vec<PathBuf> = std::fs::read_dir(dir)?
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "figures"))
-        .collect();
-    subs.sort();
+    let subs = crate::output::result_subfolders(dir)?;
     for s in &subs {
         walk(s, files, errors)?;
     }

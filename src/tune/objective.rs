@@ -154,6 +154,23 @@ fn numbers(v: &Value) -> Option<Vec<f64>> {
 }
 
 impl Term {
+    /// `metric` reduced by `reduce` over its whole range, weight 1, no settings: the term a
+    /// study file's `[[objective.term]]` with only these two keys gives.
+    pub fn new(metric: &str, reduce: Reduce) -> Self {
+        Term {
+            metric: metric.into(),
+            reduce,
+            from: None,
+            to: None,
+            threshold: None,
+            target: None,
+            tolerance: None,
+            times: None,
+            never: None,
+            weight: 1.0,
+        }
+    }
+
     fn range<'a>(&self, x: &'a [f64]) -> Result<&'a [f64], String> {
         let from = self.from.unwrap_or(1).max(1) as usize;
         let to = self
@@ -334,18 +351,7 @@ mod tests {
     use serde_json::json;
 
     fn term(metric: &str, reduce: Reduce) -> Term {
-        Term {
-            metric: metric.into(),
-            reduce,
-            from: None,
-            to: None,
-            threshold: None,
-            target: None,
-            tolerance: None,
-            times: None,
-            never: None,
-            weight: 1.0,
-        }
+        Term::new(metric, reduce)
     }
 
     #[test]

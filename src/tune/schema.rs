@@ -499,18 +499,7 @@ mod tests {
     use super::*;
 
     fn term(metric: &str, reduce: Reduce) -> Term {
-        Term {
-            metric: metric.into(),
-            reduce,
-            from: None,
-            to: None,
-            threshold: None,
-            target: None,
-            tolerance: None,
-            times: None,
-            never: None,
-            weight: 1.0,
-        }
+        Term::new(metric, reduce)
     }
 
     #[test]

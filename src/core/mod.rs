@@ -7,11 +7,15 @@
 //! [`run`] detects a non-finite state and reports divergence instead of propagating NaN.
 
 mod interp;
+mod lane_run;
+pub mod lanes;
 pub mod memory;
 mod rk4;
 mod run;
 
 pub use interp::hermite;
+pub use lane_run::{run_lanes, LaneRun, LaneState, LaneSystem};
+pub use lanes::{dispatch, lane_width, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS};
 
 pub use rk4::{rk4_step, State};
 pub use run::{run, HybridSystem, Outcome, StepControl};

@@ -1,0 +1,634 @@
+//! Lanes: one model code for one configuration or a batch of them in lockstep.
+//!
+//! The models are written once over a [`Real`]: `f64` is the one-lane case (the scalar run),
+//! [`Lanes<N>`] holds N independent configurations, one per lane, and every operation acts on
+//! each lane alone. An operation on `Lanes<N>` is *defined* as the `f64` operation on each lane
+//! (a loop over `[f64; N]` that the compiler turns into SIMD instructions), so a lane's bits
+//! equal the scalar run's by construction: IEEE add, sub, mul, div and sqrt are correctly
+//! rounded in SIMD as in scalar code, Rust never contracts a·b + c into a fused multiply-add,
+//! and the elementary functions (exp, sin, cos, atan2) are the same libm call made once per
+//! lane ([`Real::map`]).
+//!
+//! Branches become selects: both sides are computed and [`Real::select`] keeps one per lane;
+//! a side that would call an elementary function for nothing is computed only in the lanes
+//! that need it ([`Real::map_where`]). Discrete per-lane events (an e-stop, the end of a gait
+//! cycle, divergence) are found with a [`Real::Mask`] and handled lane by lane.
+//!
+//! The lane width is chosen at run time by [`lane_width`] (4 where the CPU has AVX2, 2 with
+//! SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the AVX2 instance
+//! is a `#[target_feature(enable = "avx2")]` function into which the models' per-step code is
+//! inlined (`#[inline(always)]`), so the binary stays portable to any x86-64 and aarch64.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// A per-lane boolean: `bool` for one lane, [`LaneMask<N>`] for a batch.
+pub trait Mask: Copy + Debug + Send + Sync + 'static {
+    /// Number of lanes.
+    const LANES: usize;
+    /// Every lane `b`.
+    fn splat(b: bool) -> Self;
+    /// Lane `i`.
+    fn lane(self, i: usize) -> bool;
+    /// Set lane `i`.
+    fn set_lane(&mut self, i: usize, b: bool);
+    /// Lane-wise and.
+    fn and(self, o: Self) -> Self;
+    /// Lane-wise or.
+    fn or(self, o: Self) -> Self;
+    /// Lane-wise not.
+    fn not(self) -> Self;
+    /// Is any lane set?
+    fn any(self) -> bool;
+    /// Are all lanes set?
+    fn all(self) -> bool;
+}
+
+impl Mask for bool {
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        b
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, b: bool) {
+        *self = b;
+    }
+    #[inline(always)]
+    fn and(self, o: Self) -> Self {
+        self & o
+    }
+    #[inline(always)]
+    fn or(self, o: Self) -> Self {
+        self | o
+    }
+    #[inline(always)]
+    fn not(self) -> Self {
+        !self
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        self
+    }
+}
+
+/// N per-lane booleans.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaneMask<const N: usize>(pub [bool; N]);
+
+impl<const N: usize> Mask for LaneMask<N> {
+    const LANES: usize = N;
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        LaneMask([b; N])
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> bool {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, b: bool) {
+        self.0[i] = b;
+    }
+    #[inline(always)]
+    fn and(mut self, o: Self) -> Self {
+        for i in 0..N {
+            self.0[i] &= o.0[i];
+        }
+        self
+    }
+    #[inline(always)]
+    fn or(mut self, o: Self) -> Self {
+        for i in 0..N {
+            self.0[i] |= o.0[i];
+        }
+        self
+    }
+    #[inline(always)]
+    fn not(mut self) -> Self {
+        for i in 0..N {
+            self.0[i] = !self.0[i];
+        }
+        self
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0.iter().any(|&b| b)
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        self.0.iter().all(|&b| b)
+    }
+}
+
+/// A floating-point value per lane; `f64` is the one-lane case. Every method is the `f64`
+/// method of the same name applied to each lane (same bits).
+pub trait Real:
+    Copy
+    + Debug
+    + PartialEq
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + DivAssign
+{
+    /// Number of lanes.
+    const LANES: usize;
+    /// The per-lane boolean of comparisons.
+    type Mask: Mask;
+
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lane `i` from `f(i)`.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// Lane `i`.
+    fn lane(self, i: usize) -> f64;
+    /// Set lane `i`.
+    fn set_lane(&mut self, i: usize, v: f64);
+
+    /// `f` applied to each lane: the elementary functions (one libm call per lane).
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f64) -> f64) -> Self {
+        Self::from_fn(|i| f(self.lane(i)))
+    }
+    /// `f(lane)` where `m` is set, `other`'s lane elsewhere: an elementary function only in the
+    /// lanes whose branch needs it.
+    #[inline(always)]
+    fn map_where(self, m: Self::Mask, other: Self, mut f: impl FnMut(f64) -> f64) -> Self {
+        Self::from_fn(|i| {
+            if m.lane(i) {
+                f(self.lane(i))
+            } else {
+                other.lane(i)
+            }
+        })
+    }
+    /// `f(self, o)` per lane (atan2, powf).
+    #[inline(always)]
+    fn map2(self, o: Self, mut f: impl FnMut(f64, f64) -> f64) -> Self {
+        Self::from_fn(|i| f(self.lane(i), o.lane(i)))
+    }
+
+    /// `a` where `m` is set, `b` elsewhere: the lane-wise `if m { a } else { b }`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Lane-wise `<`.
+    fn lt(self, o: Self) -> Self::Mask;
+    /// Lane-wise `<=`.
+    fn le(self, o: Self) -> Self::Mask;
+    /// Lane-wise `>`.
+    #[inline(always)]
+    fn gt(self, o: Self) -> Self::Mask {
+        o.lt(self)
+    }
+    /// Lane-wise `>=`.
+    #[inline(always)]
+    fn ge(self, o: Self) -> Self::Mask {
+        o.le(self)
+    }
+    /// Lane-wise `==`.
+    fn eq_lanes(self, o: Self) -> Self::Mask;
+    /// Lane-wise [`f64::is_finite`].
+    fn is_finite(self) -> Self::Mask;
+    /// Lane-wise [`f64::is_nan`].
+    fn is_nan(self) -> Self::Mask;
+
+    /// [`f64::sqrt`] (correctly rounded in SIMD too).
+    fn sqrt(self) -> Self;
+    /// [`f64::abs`].
+    fn abs(self) -> Self;
+    /// [`f64::max`] (NaN-ignoring, as `f64::max`).
+    fn max(self, o: Self) -> Self;
+    /// [`f64::min`] (NaN-ignoring, as `f64::min`).
+    fn min(self, o: Self) -> Self;
+    /// [`f64::clamp`] (NaN stays NaN).
+    fn clamp(self, lo: Self, hi: Self) -> Self;
+    /// [`f64::signum`].
+    fn signum(self) -> Self;
+    /// [`f64::copysign`].
+    fn copysign(self, sign: Self) -> Self;
+    /// [`f64::floor`].
+    fn floor(self) -> Self;
+    /// [`f64::exp`], one libm call per lane.
+    #[inline(always)]
+    fn exp(self) -> Self {
+        self.map(f64::exp)
+    }
+    /// [`f64::sin`], one libm call per lane.
+    #[inline(always)]
+    fn sin(self) -> Self {
+        self.map(f64::sin)
+    }
+    /// [`f64::cos`], one libm call per lane.
+    #[inline(always)]
+    fn cos(self) -> Self {
+        self.map(f64::cos)
+    }
+    /// [`f64::tanh`], one libm call per lane.
+    #[inline(always)]
+    fn tanh(self) -> Self {
+        self.map(f64::tanh)
+    }
+    /// [`f64::atan2`], one libm call per lane.
+    #[inline(always)]
+    fn atan2(self, x: Self) -> Self {
+        self.map2(x, f64::atan2)
+    }
+}
+
+impl Real for f64 {
+    const LANES: usize = 1;
+    type Mask = bool;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn lane(self, _: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _: usize, v: f64) {
+        *self = v;
+    }
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f64) -> f64) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map_where(self, m: bool, other: Self, mut f: impl FnMut(f64) -> f64) -> Self {
+        if m {
+            f(self)
+        } else {
+            other
+        }
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn eq_lanes(self, o: Self) -> bool {
+        self == o
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    #[inline(always)]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        f64::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        f64::min(self, o)
+    }
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        f64::clamp(self, lo, hi)
+    }
+    #[inline(always)]
+    fn signum(self) -> Self {
+        f64::signum(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        f64::floor(self)
+    }
+}
+
+/// N configurations' values, one per lane; every operation is the `f64` one per lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct Lanes<const N: usize>(pub [f64; N]);
+
+macro_rules! lane_binop {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident, $op:tt) => {
+        impl<const N: usize> $tr for Lanes<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(mut self, o: Self) -> Self {
+                for i in 0..N {
+                    self.0[i] = self.0[i] $op o.0[i];
+                }
+                self
+            }
+        }
+        impl<const N: usize> $tr<f64> for Lanes<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(mut self, o: f64) -> Self {
+                for i in 0..N {
+                    self.0[i] = self.0[i] $op o;
+                }
+                self
+            }
+        }
+        impl<const N: usize> $tra for Lanes<N> {
+            #[inline(always)]
+            fn $fa(&mut self, o: Self) {
+                *self = *self $op o;
+            }
+        }
+    };
+}
+
+lane_binop!(Add, add, AddAssign, add_assign, +);
+lane_binop!(Sub, sub, SubAssign, sub_assign, -);
+lane_binop!(Mul, mul, MulAssign, mul_assign, *);
+lane_binop!(Div, div, DivAssign, div_assign, /);
+
+impl<const N: usize> Neg for Lanes<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(mut self) -> Self {
+        for i in 0..N {
+            self.0[i] = -self.0[i];
+        }
+        self
+    }
+}
+
+/// Lane-wise unary method of `f64`.
+macro_rules! lane_unary {
+    ($($f:ident),*) => {$(
+        #[inline(always)]
+        fn $f(mut self) -> Self {
+            for i in 0..N {
+                self.0[i] = f64::$f(self.0[i]);
+            }
+            self
+        }
+    )*};
+}
+
+/// Lane-wise binary method of `f64`.
+macro_rules! lane_binary {
+    ($($f:ident),*) => {$(
+        #[inline(always)]
+        fn $f(mut self, o: Self) -> Self {
+            for i in 0..N {
+                self.0[i] = f64::$f(self.0[i], o.0[i]);
+            }
+            self
+        }
+    )*};
+}
+
+/// Lane-wise comparison.
+macro_rules! lane_cmp {
+    ($($f:ident $op:tt),*) => {$(
+        #[inline(always)]
+        fn $f(self, o: Self) -> LaneMask<N> {
+            let mut m = [false; N];
+            for i in 0..N {
+                m[i] = self.0[i] $op o.0[i];
+            }
+            LaneMask(m)
+        }
+    )*};
+}
+
+impl<const N: usize> Real for Lanes<N> {
+    const LANES: usize = N;
+    type Mask = LaneMask<N>;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; N])
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, v: f64) {
+        self.0[i] = v;
+    }
+    #[inline(always)]
+    fn select(m: LaneMask<N>, mut a: Self, b: Self) -> Self {
+        for i in 0..N {
+            if !m.0[i] {
+                a.0[i] = b.0[i];
+            }
+        }
+        a
+    }
+    lane_cmp!(lt <, le <=, eq_lanes ==);
+    #[inline(always)]
+    fn is_finite(self) -> LaneMask<N> {
+        LaneMask(std::array::from_fn(|i| self.0[i].is_finite()))
+    }
+    #[inline(always)]
+    fn is_nan(self) -> LaneMask<N> {
+        LaneMask(std::array::from_fn(|i| self.0[i].is_nan()))
+    }
+    lane_unary!(sqrt, abs, signum, floor);
+    lane_binary!(max, min, copysign);
+    #[inline(always)]
+    fn clamp(mut self, lo: Self, hi: Self) -> Self {
+        for i in 0..N {
+            self.0[i] = f64::clamp(self.0[i], lo.0[i], hi.0[i]);
+        }
+        self
+    }
+}
+
+/// The widest lane count this CPU runs in SIMD registers: 4 with AVX2, 2 with SSE2 (every
+/// x86-64) or NEON (every aarch64), else 1.
+pub fn lane_width() -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") {
+            return 4;
+        }
+        2
+    }
+    #[cfg(target_arch = "aarch64")]
+    {
+        2
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    {
+        1
+    }
+}
+
+/// The lane counts [`dispatch`] runs: `--lanes` takes one of them.
+pub const LANE_WIDTHS: [usize; 3] = [1, 2, 4];
+
+/// A batch computation written once over the lane type.
+pub trait LaneKernel {
+    /// What it returns.
+    type Output;
+    /// Run it with lane type `F` (`F::LANES` configurations at a time).
+    fn run<F: Real>(self) -> Self::Output;
+}
+
+/// Run `kernel` at `width` lanes (1, 2 or 4; anything else runs at 1): the 4-lane instance in
+/// AVX2 registers where the CPU has them, the others in the baseline instruction set.
+pub fn dispatch<K: LaneKernel>(width: usize, kernel: K) -> K::Output {
+    match width {
+        4 => {
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2, checked just above.
+                return unsafe { run_avx2(kernel) };
+            }
+            kernel.run::<Lanes<4>>()
+        }
+        2 => kernel.run::<Lanes<2>>(),
+        _ => kernel.run::<f64>(),
+    }
+}
+
+/// The 4-lane instance compiled for AVX2: what the kernel inlines runs in 256-bit registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_avx2<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.run::<Lanes<4>>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each lane of every operation is the f64 operation's bits, NaN and signed zeros included.
+    #[test]
+    fn lanes_are_the_scalar_operations_bit_for_bit() {
+        let xs = [
+            0.0,
+            -0.0,
+            1.5,
+            -2.25,
+            1e-300,
+            -7e300,
+            f64::NAN,
+            f64::INFINITY,
+            3.0f64.sqrt(),
+            -0.1,
+            60.0,
+            1.0 / 3.0,
+        ];
+        let bits = |v: f64| v.to_bits();
+        for &a in &xs {
+            for &b in &xs {
+                let la = Lanes::<4>([a, b, a, b]);
+                let lb = Lanes::<4>([b, a, a, b]);
+                let (sa, sb) = ([a, b, a, b], [b, a, a, b]);
+                for i in 0..4 {
+                    let (x, y) = (sa[i], sb[i]);
+                    assert_eq!(bits((la + lb).0[i]), bits(x + y));
+                    assert_eq!(bits((la - lb).0[i]), bits(x - y));
+                    assert_eq!(bits((la * lb).0[i]), bits(x * y));
+                    assert_eq!(bits((la / lb).0[i]), bits(x / y));
+                    assert_eq!(bits(Real::max(la, lb).0[i]), bits(x.max(y)));
+                    assert_eq!(bits(Real::min(la, lb).0[i]), bits(x.min(y)));
+                    assert_eq!(bits(Real::sqrt(la).0[i]), bits(x.sqrt()));
+                    assert_eq!(bits(Real::exp(la).0[i]), bits(x.exp()));
+                    assert_eq!(bits(Real::atan2(la, lb).0[i]), bits(x.atan2(y)));
+                    assert_eq!(bits(Real::signum(la).0[i]), bits(x.signum()));
+                    assert_eq!(la.lt(lb).0[i], x < y);
+                    assert_eq!(la.ge(lb).0[i], x >= y);
+                    let sel = Lanes::select(la.lt(lb), la, lb);
+                    assert_eq!(bits(sel.0[i]), bits(if x < y { x } else { y }));
+                }
+            }
+        }
+    }
+
+    /// `map_where` calls the function only in the selected lanes.
+    #[test]
+    fn map_where_calls_only_the_selected_lanes() {
+        let mut calls = 0;
+        let x = Lanes::<4>([1.0, 2.0, 3.0, 4.0]);
+        let m = x.gt(Lanes::splat(2.5));
+        let y = x.map_where(m, Lanes::splat(-1.0), |v| {
+            calls += 1;
+            v * 10.0
+        });
+        assert_eq!(y.0, [-1.0, -1.0, 30.0, 40.0]);
+        assert_eq!(calls, 2);
+    }
+
+    struct SumOfSquares(Vec<f64>);
+    impl LaneKernel for SumOfSquares {
+        type Output = Vec<f64>;
+        fn run<F: Real>(self) -> Vec<f64> {
+            let mut out = Vec::new();
+            for chunk in self.0.chunks(F::LANES) {
+                let x = F::from_fn(|i| chunk.get(i).copied().unwrap_or(0.0));
+                let y = (x * x + x).sqrt();
+                out.extend((0..chunk.len()).map(|i| y.lane(i)));
+            }
+            out
+        }
+    }
+
+    /// Every width gives the one-lane results.
+    #[test]
+    fn dispatch_at_every_width_gives_the_one_lane_bits() {
+        let xs: Vec<f64> = (0..13).map(|i| i as f64 * 0.37).collect();
+        let one = dispatch(1, SumOfSquares(xs.clone()));
+        for w in LANE_WIDTHS {
+            assert_eq!(dispatch(w, SumOfSquares(xs.clone())), one, "width {w}");
+        }
+        assert!(LANE_WIDTHS.contains(&lane_width()));
+    }
+}

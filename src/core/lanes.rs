@@ -359,6 +359,7 @@ macro_rules! lane_binop {
         impl<const N: usize> $tr for Lanes<N> {
             type Output = Self;
             #[inline(always)]
+            #[allow(clippy::assign_op_pattern)]
             fn $f(mut self, o: Self) -> Self {
                 for i in 0..N {
                     self.0[i] = self.0[i] $op o.0[i];
@@ -369,6 +370,7 @@ macro_rules! lane_binop {
         impl<const N: usize> $tr<f64> for Lanes<N> {
             type Output = Self;
             #[inline(always)]
+            #[allow(clippy::assign_op_pattern)]
             fn $f(mut self, o: f64) -> Self {
                 for i in 0..N {
                     self.0[i] = self.0[i] $op o;

@@ -30,6 +30,14 @@ pub trait System: Send + Sync {
     /// diverges returns metrics with `status = "diverged"`.
     fn run(&self, config: &Config) -> Result<Metrics>;
 
+    /// Run a batch of validated configurations, up to `lanes` of them at a time in lockstep
+    /// where the model has a batch simulator (`crate::core::lanes`); result `i` is bit for bit
+    /// [`System::run`] of `configs[i]`. The default runs them one by one.
+    fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<Result<Metrics>> {
+        let _ = lanes;
+        configs.iter().map(|c| self.run(c)).collect()
+    }
+
     /// The names and shapes of the metrics [`System::run`] produces (tested against them).
     fn schema(&self) -> Schema;
 

@@ -7,18 +7,20 @@
 //! reconstruction; literally (B15) never lets a resting body break away).
 
 use super::config::FrictionConfig;
+use crate::core::{Mask, Real};
 
-/// The friction law of one body, plain data.
+/// The friction law of one body, plain data; `F` = `f64` for one configuration, a lane type for
+/// a batch (each lane its own parameters).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
+pub struct Friction<F: Real = f64> {
     /// Coulomb level z, N.
-    pub coulomb: f64,
+    pub coulomb: F,
     /// Viscous coefficient k, N·s/m.
-    pub viscous: f64,
+    pub viscous: F,
     /// 1/l², (s/m)².
-    inv_l2: f64,
+    inv_l2: F,
     /// Stiction level F_st, N.
-    pub stiction: f64,
+    pub stiction: F,
 }
 
 impl Friction {
@@ -31,33 +33,42 @@ impl Friction {
             stiction: c.stiction,
         }
     }
+}
+
+impl<F: Real> Friction<F> {
+    /// Lane `i` of the batch is `lane(i)`.
+    pub fn gather(lane: impl Fn(usize) -> Friction) -> Self {
+        Friction {
+            coulomb: F::from_fn(|i| lane(i).coulomb),
+            viscous: F::from_fn(|i| lane(i).viscous),
+            inv_l2: F::from_fn(|i| lane(i).inv_l2),
+            stiction: F::from_fn(|i| lane(i).stiction),
+        }
+    }
 
     /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
     /// acting on the body. [B] (B15) with the stiction clamp.
     #[inline(always)]
-    pub fn force(&self, v: f64, t: f64) -> f64 {
+    pub fn force(&self, v: F, t: F) -> F {
+        let zero = F::splat(0.0);
         // z sgn(v) with sgn(0) = 0, as a select (the same value as z·sgn(v)).
-        let z_sgn = if v > 0.0 {
-            self.coulomb
-        } else if v < 0.0 {
-            -self.coulomb
-        } else {
-            0.0
-        };
+        let z_sgn = F::select(
+            v.gt(zero),
+            self.coulomb,
+            F::select(v.lt(zero), -self.coulomb, zero),
+        );
         let d = z_sgn + self.viscous * v; // (B15) d(v) = z sgn(v) + k v
         let q = v * v * self.inv_l2;
-        if q > 60.0 {
-            // exp(−60) ≈ 1e-26: the Stribeck term is gone.
-            return d;
-        }
-        let e = (-q).exp();
+        // exp(−60) ≈ 1e-26: beyond q = 60 the Stribeck term is gone (and exp is not called).
+        let gone = q.gt(F::splat(60.0));
+        let e = (-q).map_where(gone.not(), zero, f64::exp);
         // sat(T, F_st), written as comparisons so that it compiles to a bare max/min (the NaN
         // handling of f64::max/min would sit on the critical path; NaN is caught as divergence).
         let s = self.stiction;
-        let lo = if t > -s { t } else { -s };
-        let clamp = if lo < s { lo } else { s };
+        let lo = F::select(t.gt(-s), t, -s);
+        let clamp = F::select(lo.lt(s), lo, s);
         // (B15) d_a = d + (sat(T, F_st) − d) e, arranged so that only e·sat waits on T.
-        e * clamp + (d - e * d)
+        F::select(gone, d, e * clamp + (d - e * d))
     }
 }
 

@@ -18,7 +18,7 @@ pub use config::{BwsConfig, ScenarioKind};
 pub use metrics::{BwsMetrics, Saturation, Status};
 pub use safety::{Event, EventKind};
 pub use scenario::CsvError;
-pub use simulation::{simulate, BwsRun, BwsSeries};
+pub use simulation::{simulate, simulate_batch, BwsRun, BwsSeries};
 
 /// Bytes of the time series a recorded run of `duration` seconds keeps ([`BwsSeries`]: 14
 /// columns of f64, one row per control tick), for the memory bound of [`crate::core::memory`].

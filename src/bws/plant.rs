@@ -8,6 +8,7 @@
 
 use super::config::BwsConfig;
 use super::friction::Friction;
+use crate::core::Real;
 use crate::core::State;
 
 /// Plant state dimension.
@@ -35,86 +36,108 @@ pub mod ix {
     pub const TH2D: usize = 7;
 }
 
-/// Drive torques τ_m1 (cylinder), τ_m2 (winch), τ_m3 (gantry), N·m.
+/// Drive torques τ_m1 (cylinder), τ_m2 (winch), τ_m3 (gantry), N·m; per lane for a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Torques {
+pub struct Torques<F: Real = f64> {
     /// Cylinder τ_m1.
-    pub cylinder: f64,
+    pub cylinder: F,
     /// Winch τ_m2.
-    pub winch: f64,
+    pub winch: F,
     /// Gantry τ_m3.
-    pub gantry: f64,
+    pub gantry: F,
 }
 
-/// Plant parameters with the derived constants of eqs (4), (6), (7). Plain data.
+impl<F: Real> Torques<F> {
+    /// Every lane zero.
+    pub fn zero() -> Self {
+        let z = F::splat(0.0);
+        Torques {
+            cylinder: z,
+            winch: z,
+            gantry: z,
+        }
+    }
+
+    /// Set lane `i` to `t`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, t: &Torques) {
+        self.cylinder.set_lane(i, t.cylinder);
+        self.winch.set_lane(i, t.winch);
+        self.gantry.set_lane(i, t.gantry);
+    }
+}
+
+/// Plant parameters with the derived constants of eqs (4), (6), (7). Plain data; `F` = `f64`
+/// for one configuration, a lane type for a batch (each lane its own parameters; the winch
+/// brake is shared by a batch).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plant {
+pub struct Plant<F: Real = f64> {
     /// H, m.
-    pub height: f64,
+    pub height: F,
     /// Hanging length L_h0 at which the rope is just taut, m.
-    pub hang0: f64,
+    pub hang0: F,
     /// s0 = free spring length, m.
-    pub s0: f64,
+    pub s0: F,
     /// x_r0, m (plate-2 position of the just-taut rope).
-    pub x_r0: f64,
+    pub x_r0: F,
     /// K_s1 (each spring), N/m.
-    pub k_s1: f64,
+    pub k_s1: F,
     /// K_s2 (rope), N/m.
-    pub k_s2: f64,
+    pub k_s2: F,
     /// Gantry: M, R, J_m3, c_m3.
-    pub mass_gantry: f64,
+    pub mass_gantry: F,
     /// R, m.
-    pub radius: f64,
+    pub radius: F,
     /// c_m3, N·m·s/rad.
-    pub c_m3: f64,
+    pub c_m3: F,
     /// ε = J_m3/R + M R, kg·m (4).
-    pub epsilon: f64,
+    pub epsilon: F,
     /// Cylinder: β = 2π/lead, rad/m (7).
-    pub beta: f64,
+    pub beta: F,
     /// α = lead/(2π η1), m/rad (7).
-    pub alpha: f64,
+    pub alpha: F,
     /// σ = α m_l + J_m1 β, kg·m (7).
-    pub sigma: f64,
+    pub sigma: F,
     /// c_m1, N·m·s/rad.
-    pub c_m1: f64,
+    pub c_m1: F,
     /// m_r, kg.
-    pub m_r: f64,
+    pub m_r: F,
     /// J_m2, kg·m².
-    pub j_m2: f64,
+    pub j_m2: F,
     /// c_m2, N·m·s/rad.
-    pub c_m2: f64,
+    pub c_m2: F,
     /// k_r = r/j2, m/rad (6).
-    pub k_r: f64,
+    pub k_r: F,
     /// r/(j2 η2), m/rad: rope force to winch torque (10).
-    pub winch_gain: f64,
+    pub winch_gain: F,
     /// Torque limits τ1, τ2, τ3, N·m.
-    pub limits: Torques,
+    pub limits: Torques<F>,
     /// Friction of the gantry f_h.
-    pub f_h: Friction,
+    pub f_h: Friction<F>,
     /// Friction of plate 1 f_l.
-    pub f_l: Friction,
+    pub f_l: Friction<F>,
     /// Friction of plate 2 f_r.
-    pub f_r: Friction,
+    pub f_r: Friction<F>,
     /// Friction of the rope f_v (at rope speed k_r θ̇2).
-    pub f_v: Friction,
+    pub f_v: Friction<F>,
     /// Winch braked: θ2 held (position control off).
     pub winch_braked: bool,
     /// Reciprocals and products precomputed for the right-hand side.
-    k: Derived,
+    k: Derived<F>,
 }
 
 /// Constants of the right-hand side, precomputed (divisions are slow).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Derived {
-    inv_radius: f64,
-    c_m3_over_r: f64,
-    inv_epsilon: f64,
-    c_m1_beta: f64,
-    inv_alpha: f64,
-    inv_sigma: f64,
-    inv_m_r: f64,
-    inv_winch_gain: f64,
-    inv_j_m2: f64,
+struct Derived<F: Real> {
+    inv_radius: F,
+    c_m3_over_r: F,
+    inv_epsilon: F,
+    c_m1_beta: F,
+    inv_alpha: F,
+    inv_sigma: F,
+    inv_m_r: F,
+    inv_winch_gain: F,
+    inv_j_m2: F,
 }
 
 /// The plant's outputs at one instant (what the sensors measure).
@@ -243,20 +266,73 @@ impl Plant {
             f_r,
         }
     }
+}
 
-    /// ṡ = f(s) with the torques held and the patient at (x_p, z_p). Eqs (1)–(10), (B15).
+impl<F: Real> Plant<F> {
+    /// The plants of a batch: lane `i` is `lane(i)`; the winch brake is lane 0's (a batch
+    /// shares it).
+    pub fn gather(lane: impl Fn(usize) -> Plant) -> Self {
+        let g = |f: &dyn Fn(&Plant) -> f64| F::from_fn(|i| f(&lane(i)));
+        let p0 = lane(0);
+        Plant {
+            height: g(&|p| p.height),
+            hang0: g(&|p| p.hang0),
+            s0: g(&|p| p.s0),
+            x_r0: g(&|p| p.x_r0),
+            k_s1: g(&|p| p.k_s1),
+            k_s2: g(&|p| p.k_s2),
+            mass_gantry: g(&|p| p.mass_gantry),
+            radius: g(&|p| p.radius),
+            c_m3: g(&|p| p.c_m3),
+            epsilon: g(&|p| p.epsilon),
+            beta: g(&|p| p.beta),
+            alpha: g(&|p| p.alpha),
+            sigma: g(&|p| p.sigma),
+            c_m1: g(&|p| p.c_m1),
+            m_r: g(&|p| p.m_r),
+            j_m2: g(&|p| p.j_m2),
+            c_m2: g(&|p| p.c_m2),
+            k_r: g(&|p| p.k_r),
+            winch_gain: g(&|p| p.winch_gain),
+            limits: Torques {
+                cylinder: g(&|p| p.limits.cylinder),
+                winch: g(&|p| p.limits.winch),
+                gantry: g(&|p| p.limits.gantry),
+            },
+            f_h: Friction::gather(|i| lane(i).f_h),
+            f_l: Friction::gather(|i| lane(i).f_l),
+            f_r: Friction::gather(|i| lane(i).f_r),
+            f_v: Friction::gather(|i| lane(i).f_v),
+            winch_braked: p0.winch_braked,
+            k: Derived {
+                inv_radius: g(&|p| p.k.inv_radius),
+                c_m3_over_r: g(&|p| p.k.c_m3_over_r),
+                inv_epsilon: g(&|p| p.k.inv_epsilon),
+                c_m1_beta: g(&|p| p.k.c_m1_beta),
+                inv_alpha: g(&|p| p.k.inv_alpha),
+                inv_sigma: g(&|p| p.k.inv_sigma),
+                inv_m_r: g(&|p| p.k.inv_m_r),
+                inv_winch_gain: g(&|p| p.k.inv_winch_gain),
+                inv_j_m2: g(&|p| p.k.inv_j_m2),
+            },
+        }
+    }
+
+    /// ṡ = f(s) with the torques held and the patient at (x_p, z_p), per lane. Eqs (1)–(10),
+    /// (B15).
     #[inline(always)]
-    pub fn derivative(&self, s: &PlantState, tau: &Torques, x_p: f64, z_p: f64) -> PlantState {
+    pub fn derivative(&self, s: &[F; N], tau: &Torques<F>, x_p: F, z_p: F) -> [F; N] {
+        let zero = F::splat(0.0);
         let dx = x_p - s[ix::X];
         let dz = self.height - z_p;
         // The terms of (5), (6) that do not wait on the square root are formed first (L_h is
         // on every body's path).
-        let ds2_rest = 2.0 * (s[ix::XR] - self.x_r0) + self.k_r * s[ix::TH2] - self.hang0;
+        let ds2_rest = (s[ix::XR] - self.x_r0) * 2.0 + self.k_r * s[ix::TH2] - self.hang0;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]);
-        let f_s = self.k_s1 * ds.max(0.0); // (5)
+        let f_s = self.k_s1 * ds.max(zero); // (5)
         let hang = (dx * dx + dz * dz).sqrt(); // (1)
         let sin = dx / hang; // sin θ_x
-        let stretch = (hang + ds2_rest).max(0.0); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
+        let stretch = (hang + ds2_rest).max(zero); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
         let f_r = self.k_s2 * stretch; // (5) F_r = K_s2 max(0, Δs2)
 
         let k = &self.k;
@@ -271,19 +347,19 @@ impl Plant {
         // Plate 1, (8): σ ẍ_l = τ_m1 − c_m1 β ẋ_l − α (2 F_s + f_l).
         let xld = s[ix::XLD];
         let drive1 = tau.cylinder - k.c_m1_beta * xld;
-        let t_l = drive1 * k.inv_alpha - 2.0 * f_s;
+        let t_l = drive1 * k.inv_alpha - f_s * 2.0;
         let f_l = self.f_l.force(xld, t_l);
-        let xldd = (drive1 - self.alpha * (2.0 * f_s + f_l)) * k.inv_sigma;
+        let xldd = (drive1 - self.alpha * (f_s * 2.0 + f_l)) * k.inv_sigma;
 
         // Plate 2, (9): m_r ẍ_r = 2 F_s − 2 F_r − f_r.
         let xrd = s[ix::XRD];
-        let t_r = 2.0 * f_s - (2.0 * self.k_s2) * stretch; // 2F_s − 2F_r
+        let t_r = f_s * 2.0 - (self.k_s2 * 2.0) * stretch; // 2F_s − 2F_r
         let f_rr = self.f_r.force(xrd, t_r);
         let xrdd = (t_r - f_rr) * k.inv_m_r;
 
         // Winch, (10): J_m2 θ̈2 = τ_m2 − c_m2 θ̇2 − (r/(j2 η2)) (F_r + f_v); braked: θ2 held.
         let (th2d, th2dd) = if self.winch_braked {
-            (0.0, 0.0)
+            (zero, zero)
         } else {
             let w = s[ix::TH2D];
             let drive2 = tau.winch - self.c_m2 * w;
@@ -292,6 +368,6 @@ impl Plant {
             (w, (drive2 - self.winch_gain * (f_r + f_v)) * k.inv_j_m2)
         };
 
-        PlantState::from([xd, xdd, xld, xldd, xrd, xrdd, th2d, th2dd])
+        [xd, xdd, xld, xldd, xrd, xrdd, th2d, th2dd]
     }
 }

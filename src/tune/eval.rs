@@ -20,6 +20,7 @@ use super::population::Patient;
 use super::progress::Progress;
 use super::study::Study;
 use crate::config::Origin;
+use crate::Config;
 
 #[derive(Debug, Default)]
 struct State {
@@ -41,6 +42,8 @@ pub struct Evaluator<'s> {
     budget: Budget,
     state: Mutex<State>,
     progress: Progress,
+    /// Configurations run together in lockstep ([`crate::core::lanes`]): 1, 2 or 4.
+    lanes: usize,
 }
 
 impl<'s> Evaluator<'s> {
@@ -59,7 +62,15 @@ impl<'s> Evaluator<'s> {
             budget,
             state: Mutex::new(State::default()),
             progress,
+            lanes: crate::core::lane_width(),
         }
+    }
+
+    /// Run `lanes` configurations at a time in lockstep (1: one by one; the default is the
+    /// CPU's [`crate::core::lane_width`]). The records do not depend on it.
+    pub fn with_lanes(mut self, lanes: usize) -> Self {
+        self.lanes = lanes.max(1);
+        self
     }
 
     /// An evaluator of `study` with its own budget, no log and no progress output: for
@@ -84,9 +95,9 @@ impl<'s> Evaluator<'s> {
         &self.budget
     }
 
-    /// Build one patient's configuration with the parameter values and run the system. A
-    /// refused configuration, a failed run and a panicking model are all `Err`.
-    fn run_patient(&self, pi: usize, patient: &Patient, values: &[f64]) -> Result<Value, String> {
+    /// Build one patient's configuration with the parameter values. A refused configuration is
+    /// `Err`.
+    fn configure(&self, pi: usize, patient: &Patient, values: &[f64]) -> Result<Config, String> {
         let study = self.study;
         let mut layers = study.base.clone();
         for (k, v) in patient {
@@ -99,32 +110,125 @@ impl<'s> Evaluator<'s> {
                 .set_value(&p.key, p.toml(*v), Origin::Preset("study parameter".into()))
                 .map_err(|e| e.to_string())?;
         }
-        let config = layers.build().map_err(|e| e.to_string())?;
-        // A panicking model is a failed evaluation, not a failed study.
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| study.system.run(&config))) {
-            Ok(Ok(m)) => Ok(m),
-            Ok(Err(e)) => Err(format!("{e:#}")),
-            Err(p) => {
-                let what = p
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| p.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                Err(format!("the model panicked: {what}"))
-            }
+        layers.build().map_err(|e| e.to_string())
+    }
+
+    /// Run a chunk of configurations (at most `lanes`) through [`System::run_batch`]. A failed
+    /// run and a panicking model are `Err`; if the batch panics, its configurations are run
+    /// again one by one so that only the panicking one fails.
+    fn run_chunk(&self, configs: &[&Config]) -> Vec<Result<Value, String>> {
+        let system = &*self.study.system;
+        let text = |r: anyhow::Result<Value>| r.map_err(|e| format!("{e:#}"));
+        match catch(|| system.run_batch(configs, self.lanes)) {
+            Ok(runs) => runs.into_iter().map(text).collect(),
+            Err(_) if configs.len() > 1 => configs
+                .iter()
+                .map(|c| catch(|| system.run(c)).and_then(text))
+                .collect(),
+            Err(e) => vec![Err(e)],
+        }
+    }
+
+    /// The study's patients (one without overrides when it has none).
+    fn patients(&self) -> std::borrow::Cow<'_, [Patient]> {
+        if self.study.patients.is_empty() {
+            vec![Vec::new()].into()
+        } else {
+            self.study.patients.as_slice().into()
         }
     }
 
     /// Run one point (configuration values) and score it; no logging.
     pub fn evaluate(&self, id: u64, values: &[f64]) -> Record {
+        let out = Mutex::new(None);
+        self.evaluate_items(&[(id, values)], |_, r| {
+            *out.lock().unwrap() = Some(r);
+            Ok(())
+        })
+        .expect("no logging");
+        out.into_inner().unwrap().expect("one record")
+    }
+
+    /// Run the items' (item, patient) configurations in chunks of `lanes`, the chunks in
+    /// parallel on the current rayon pool, and call `done(index, record)` for each item as soon
+    /// as all its patients have run (from the worker that finished it).
+    fn evaluate_items(
+        &self,
+        items: &[(u64, &[f64])],
+        done: impl Fn(usize, Record) -> anyhow::Result<()> + Sync,
+    ) -> anyhow::Result<()> {
+        let patients = self.patients();
         let t0 = Instant::now();
-        let study = self.study;
-        let one: Vec<Patient> = vec![Vec::new()];
-        let patients = if study.patients.is_empty() {
-            &one
-        } else {
-            &study.patients
+        // Every item's patients, item-major; the refused configurations fail at once.
+        let mut slots: Vec<Slot> = Vec::with_capacity(items.len());
+        let mut jobs: Vec<(usize, usize, Config)> = Vec::new();
+        for (ii, (_, values)) in items.iter().enumerate() {
+            let mut slot = Slot {
+                runs: vec![None; patients.len()],
+                left: patients.len(),
+                seconds: 0.0,
+            };
+            for (pi, patient) in patients.iter().enumerate() {
+                match self.configure(pi, patient, values) {
+                    Ok(c) => jobs.push((ii, pi, c)),
+                    Err(e) => {
+                        slot.runs[pi] = Some(Err(e));
+                        slot.left -= 1;
+                    }
+                }
+            }
+            slots.push(slot);
+        }
+        let setup = t0.elapsed().as_secs_f64() / items.len().max(1) as f64;
+        let finish = |ii: usize, slot: Slot| {
+            let runs = slot.runs.into_iter().map(|r| r.expect("run")).collect();
+            let (id, values) = items[ii];
+            done(ii, self.score(id, values, runs, setup + slot.seconds))
         };
+        // Items none of whose patients run (all refused) are done now.
+        for (ii, slot) in slots.iter_mut().enumerate() {
+            if slot.left == 0 {
+                finish(ii, std::mem::take(slot))?;
+            }
+        }
+        let slots = Mutex::new(slots);
+        jobs.par_chunks(self.lanes.max(1))
+            .map(|chunk| {
+                let t = Instant::now();
+                let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
+                let runs = self.run_chunk(&configs);
+                let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
+                let mut finished = Vec::new();
+                {
+                    let mut slots = slots.lock().unwrap();
+                    for (&(ii, pi, _), run) in chunk.iter().zip(runs) {
+                        let slot = &mut slots[ii];
+                        slot.runs[pi] = Some(run);
+                        slot.seconds += share;
+                        slot.left -= 1;
+                        if slot.left == 0 {
+                            finished.push((ii, std::mem::take(slot)));
+                        }
+                    }
+                }
+                finished
+                    .into_iter()
+                    .try_for_each(|(ii, slot)| finish(ii, slot))
+            })
+            .collect::<Vec<anyhow::Result<()>>>()
+            .into_iter()
+            .collect()
+    }
+
+    /// Score one point from its patients' runs (in patient order); `wall_time` in seconds.
+    fn score(
+        &self,
+        id: u64,
+        values: &[f64],
+        runs: Vec<Result<Value, String>>,
+        wall_time: f64,
+    ) -> Record {
+        let study = self.study;
         let mut status = EvalStatus::Ok;
         let mut message: Option<String> = None;
         let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
@@ -136,12 +240,6 @@ impl<'s> Evaluator<'s> {
                     *message = Some(m);
                 }
             };
-        // Patients run in parallel; their results are folded in patient order.
-        let runs: Vec<Result<Value, String>> = patients
-            .par_iter()
-            .enumerate()
-            .map(|(pi, patient)| self.run_patient(pi, patient, values))
-            .collect();
         for (pi, run) in runs.into_iter().enumerate() {
             let who = if study.patients.is_empty() {
                 String::new()
@@ -245,17 +343,20 @@ impl<'s> Evaluator<'s> {
             message,
             objectives,
             metrics,
-            wall_time: t0.elapsed().as_secs_f64(),
+            wall_time,
         }
     }
 
-    /// Evaluate `(id, values)` items in parallel (cached ones taken from the resumed log),
-    /// logging each new record as it completes. Returns the records in input order.
+    /// Evaluate `(id, values)` items (cached ones taken from the resumed log): their (item,
+    /// patient) configurations run `lanes` at a time through [`System::run_batch`], the chunks in
+    /// parallel; each new record is logged as soon as all its patients have run. Returns the
+    /// records in input order.
     pub fn run_batch(&self, items: &[(u64, Vec<f64>)]) -> anyhow::Result<Vec<Record>> {
-        let out: Vec<anyhow::Result<Record>> = items
-            .par_iter()
-            .map(|(id, values)| {
-                if let Some(r) = self.cache.get(id) {
+        let mut out: Vec<Option<Record>> = vec![None; items.len()];
+        let mut new: Vec<(usize, (u64, &[f64]))> = Vec::new();
+        for (k, (id, values)) in items.iter().enumerate() {
+            match self.cache.get(id) {
+                Some(r) => {
                     let same = r.params.len() == values.len()
                         && r.params
                             .iter()
@@ -269,24 +370,32 @@ impl<'s> Evaluator<'s> {
                         ))
                         .into());
                     }
-                    return Ok(r.clone());
+                    out[k] = Some(r.clone());
                 }
-                let r = self.evaluate(*id, values);
-                if let Some(log) = &self.log {
-                    log.lock().unwrap().write(&r)?;
-                }
-                let (done, best) = {
-                    let mut s = self.state.lock().unwrap();
-                    s.new += 1;
-                    let o = r.objectives[0];
-                    s.best_seen = Some(s.best_seen.map_or(o, |b| b.min(o)));
-                    (s.records.len() as u64 + s.new, s.best_seen)
-                };
-                self.progress.update(done, best);
-                Ok(r)
-            })
-            .collect();
-        let out = out.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
+                None => new.push((k, (*id, values.as_slice()))),
+            }
+        }
+        let fresh: Vec<(u64, &[f64])> = new.iter().map(|n| n.1).collect();
+        let records = Mutex::new(Vec::with_capacity(fresh.len()));
+        self.evaluate_items(&fresh, |ii, r| {
+            if let Some(log) = &self.log {
+                log.lock().unwrap().write(&r)?;
+            }
+            let (done, best) = {
+                let mut s = self.state.lock().unwrap();
+                s.new += 1;
+                let o = r.objectives[0];
+                s.best_seen = Some(s.best_seen.map_or(o, |b| b.min(o)));
+                (s.records.len() as u64 + s.new, s.best_seen)
+            };
+            self.progress.update(done, best);
+            records.lock().unwrap().push((new[ii].0, r));
+            Ok(())
+        })?;
+        for (k, r) in records.into_inner().unwrap() {
+            out[k] = Some(r);
+        }
+        let out: Vec<Record> = out.into_iter().map(|r| r.expect("evaluated")).collect();
         let mut s = self.state.lock().unwrap();
         for r in &out {
             let better = match s.best {
@@ -371,6 +480,30 @@ impl<'s> Evaluator<'s> {
         self.progress.finish(n, best);
         s.records.into_values().collect()
     }
+}
+
+/// One item's runs as its chunks finish.
+#[derive(Debug, Default)]
+struct Slot {
+    /// Patient by patient (None: not run yet).
+    runs: Vec<Option<Result<Value, String>>>,
+    /// Patients still running.
+    left: usize,
+    /// Its share of the chunks' wall time, s.
+    seconds: f64,
+}
+
+/// Run `f`, a panic turned into the failure "the model panicked: …" (a failed evaluation, not
+/// a failed study).
+fn catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        format!("the model panicked: {what}")
+    })
 }
 
 /// Flatten the numeric leaves of a metrics object into running sums (sum, count, any missing):

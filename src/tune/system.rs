@@ -186,6 +186,16 @@ mod adapters {
             Ok(crate::bws::simulate(&config.bws, false)?.to_json())
         }
 
+        /// [`crate::bws::simulate_batch`]: the configurations sharing a scenario run `lanes`
+        /// at a time in lockstep.
+        fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
+            let bws: Vec<&crate::bws::BwsConfig> = configs.iter().map(|c| &c.bws).collect();
+            crate::bws::simulate_batch(&bws, lanes)
+                .into_iter()
+                .map(|r| Ok(r?.to_json()))
+                .collect()
+        }
+
         fn schema(&self) -> Schema {
             schema::bws()
         }

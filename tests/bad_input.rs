@@ -931,6 +931,11 @@ fn command_lines() {
             Some(dir.join("threads_1e6")),
         ),
         (
+            case("lanes_3", "--lanes 3", &["--lanes 3", "1, 2 or 4"]),
+            vec![s("--lanes"), s("3")],
+            Some(dir.join("lanes_3")),
+        ),
+        (
             case("shard_0", "--shard 0/2", &["--shard 0/2"]),
             vec![s("--shard"), s("0/2")],
             Some(dir.join("shard_0")),
@@ -977,6 +982,8 @@ fn command_lines() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
     let c = case("missing_study_file", "", &["/nonexistent/study.toml"]);
     expect(&c, &[s("study"), s("/nonexistent/study.toml")], None);
+    let c = case("bench_lanes_8", "", &["--lanes 8", "1, 2 or 4"]);
+    expect(&c, &[s("bench"), s("bws"), s("--lanes"), s("8")], None);
     // The refused `--threads 0` left nothing: the corrected command runs.
     let out = dir.join("threads_0");
     run_expect(

@@ -118,3 +118,58 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
         std::fs::read(o2.join("best.toml")).unwrap()
     );
 }
+
+#[test]
+fn a_bws_study_is_identical_at_every_lane_width_and_thread_count() {
+    // The shipped rope-force study (walk and squat patients: a batch mixes two scenarios), cut
+    // to 24 samples of short runs.
+    let dir = tmp("determinism-lanes");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/bws_force.toml"
+    ))
+    .unwrap()
+    .replace("samples = 2048", "samples = 24")
+    .replacen(
+        "\n[[parameter]]",
+        "\n[config]\nbws.scenario.pretension = 0.5\nbws.scenario.walk.duration = 0.8\n\
+         bws.scenario.walk.onset = 0.1\nbws.scenario.squat.down = 0.3\n\
+         bws.scenario.squat.hold = 0.1\nbws.scenario.squat.up = 0.3\n\
+         bws.scenario.squat.hold_end = 0.1\nbws.scenario.squat.depth = 0.2\n\n[[parameter]]",
+        1,
+    );
+    let file = write(&dir, "force.toml", &text);
+    let f = file.to_str().unwrap();
+    let runs = [("1", "1"), ("2", "2"), ("4", "1"), ("4", "2")];
+    for (lanes, threads) in runs {
+        let o = dir.join(format!("l{lanes}-t{threads}"));
+        run_expect(
+            &[
+                "study",
+                f,
+                "--out",
+                o.to_str().unwrap(),
+                "--lanes",
+                lanes,
+                "--threads",
+                threads,
+                "-q",
+                "--no-plots",
+                "--no-sensitivity",
+            ],
+            0,
+        );
+    }
+    let first = dir.join("l1-t1");
+    let a = parquet_no_wall(&first.join("evaluations.parquet"));
+    assert_eq!(a.height(), 24);
+    for (lanes, threads) in &runs[1..] {
+        let o = dir.join(format!("l{lanes}-t{threads}"));
+        assert_frames_equal(&a, &parquet_no_wall(&o.join("evaluations.parquet")));
+        assert_eq!(
+            std::fs::read(first.join("best.toml")).unwrap(),
+            std::fs::read(o.join("best.toml")).unwrap(),
+            "--lanes {lanes} --threads {threads}"
+        );
+    }
+}

@@ -39,6 +39,9 @@ pub struct BenchArgs {
     /// Repetitions.
     #[arg(long, default_value_t = 10)]
     pub repeat: usize,
+    /// Lane width of the batch figure, 1, 2 or 4 (default: the CPU's, 4 with AVX2).
+    #[arg(long, value_name = "N")]
+    pub lanes: Option<usize>,
     /// Configuration file and `--set` overrides (default: the walking scenario).
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -176,12 +179,17 @@ pub fn summary(run: &BwsRun) -> String {
     s
 }
 
-/// `rehabtune bench bws`: time the walking scenario (recording off).
+/// `rehabtune bench bws`: time the walking scenario (recording off), one configuration at a
+/// time (`--lanes 1`, the scalar path) and as a batch of `lanes` copies in lockstep
+/// ([`crate::bws::simulate_batch`]), the batch time amortised per evaluation.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
+    let lanes = super::study::parse_lanes(args.lanes)?;
     let cfg = build(Some(BwsPreset::Walk), false, &args.config)?;
     let repeat = args.repeat.max(1);
-    let mut times = Vec::with_capacity(repeat);
+    let mut scalar = Vec::with_capacity(repeat);
+    let mut batch = Vec::with_capacity(repeat);
     let mut last = None;
+    let copies = vec![&cfg; lanes];
     for _ in 0..repeat {
         let t0 = Instant::now();
         let run = match simulate_bws(&cfg, false) {
@@ -191,25 +199,41 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
                 return Ok(2);
             }
         };
-        times.push(t0.elapsed().as_secs_f64());
+        scalar.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let runs = crate::bws::simulate_batch(&copies, lanes);
+        batch.push(t0.elapsed().as_secs_f64() / lanes as f64);
+        // The batch's lanes are the scalar run, bit for bit.
+        for r in runs {
+            anyhow::ensure!(
+                r.is_ok_and(|r| r.metrics == run.metrics),
+                "a batch lane differs from the scalar run"
+            );
+        }
         last = Some(run);
     }
-    times.sort_by(f64::total_cmp);
     let run = last.expect("at least one repetition");
     let sim = run.metrics.end_time;
-    let min = times[0];
-    let median = times[times.len() / 2];
     println!(
         "bws {} ({} s simulated, plant step {} s, control {} Hz), {repeat} runs:",
         run.metrics.scenario, sim, cfg.control.plant_step, cfg.control.rate
     );
-    println!(
-        "  min {:.2} ms, median {:.2} ms; simulated/wall time {:.0}× (min), {:.0}× (median)",
-        min * 1e3,
-        median * 1e3,
-        sim / min,
-        sim / median
-    );
+    let line = |name: &str, times: &mut Vec<f64>| {
+        times.sort_by(f64::total_cmp);
+        let (min, median) = (times[0], times[times.len() / 2]);
+        println!(
+            "  {name}: min {:.2} ms, median {:.2} ms per evaluation; simulated/wall time {:.0}× \
+             (min), {:.0}× (median)",
+            min * 1e3,
+            median * 1e3,
+            sim / min,
+            sim / median
+        );
+        median
+    };
+    let s = line("scalar (--lanes 1)", &mut scalar);
+    let b = line(&format!("batch (--lanes {lanes})"), &mut batch);
+    println!("  batch speed-up per evaluation {:.2}× (median)", s / b);
     println!("  status {:?}", run.metrics.status);
     Ok(0)
 }

@@ -362,7 +362,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
     }
     report::write(&study, &records, stop, &a.out, run)?;
     if !a.no_sensitivity {
-        write_sensitivity(&study, &records, &a.out, &pool)?;
+        write_sensitivity(&study, &records, &a.out, &pool, crate::core::lane_width())?;
     }
     if !a.no_plots {
         draw_figures(&a.out);

@@ -187,6 +187,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
                 gait::bench(20)?;
                 bws::bench(&bws::BenchArgs {
                     repeat: 10,
+                    lanes: None,
                     config: ConfigArgs::default(),
                 })?;
                 full::bench(&full::BenchArgs {

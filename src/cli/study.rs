@@ -1,5 +1,5 @@
-//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N]`: run a study, or
-//! one shard (sampling) or restart (solver) of it.
+//! `rehabtune study FILE [--out DIR] [--threads N] [--lanes N] [--resume] [--shard K/N]`: run a
+//! study, or one shard (sampling) or restart (solver) of it.
 
 use std::path::{Path, PathBuf};
 
@@ -28,6 +28,10 @@ pub struct StudyArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Configurations simulated together in lockstep, 1, 2 or 4 (1: one by one; default: what
+    /// the CPU runs in SIMD registers, 4 with AVX2). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub lanes: Option<usize>,
     /// Continue the study in `--out` from its evaluation log.
     #[arg(long)]
     pub resume: bool,
@@ -116,6 +120,15 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     Ok(b.build()?)
 }
 
+/// `--lanes N`: one of [`crate::core::LANE_WIDTHS`]; default [`crate::core::lane_width`].
+pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
+    match lanes {
+        None => Ok(crate::core::lane_width()),
+        Some(n) if crate::core::LANE_WIDTHS.contains(&n) => Ok(n),
+        Some(n) => Err(UsageError(format!("--lanes {n}: allowed: 1, 2 or 4"))),
+    }
+}
+
 /// Run `rehabtune study`.
 pub fn run(a: StudyArgs) -> Result<i32> {
     let t0 = std::time::Instant::now();
@@ -135,6 +148,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     check_out(&out)?;
     // Everything that can be refused is refused before the log is created.
     let pool = pool(a.threads)?;
+    let lanes = parse_lanes(a.lanes)?;
     let log_path = out.join(LOG_FILE);
     let header = Header {
         format: log::FORMAT.into(),
@@ -182,7 +196,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     let resumed = cache.len();
     let budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
     let progress = Progress::new(!a.quiet, solver::planned(&study, shard));
-    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress);
+    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress).with_lanes(lanes);
     let stop = pool.install(|| solver::run(&ev, shard))?;
     let records = ev.finish();
     report::write(
@@ -195,7 +209,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     )?;
     // A shard's best is not the study's: `merge` analyses the merged best.
     if shard.is_none() && !a.no_sensitivity {
-        write_sensitivity(&study, &records, &out, &pool)?;
+        write_sensitivity(&study, &records, &out, &pool, lanes)?;
     }
     if !a.no_plots {
         draw_figures(&out);
@@ -213,11 +227,12 @@ pub fn write_sensitivity(
     records: &[log::Record],
     out: &Path,
     pool: &rayon::ThreadPool,
+    lanes: usize,
 ) -> Result<()> {
     if let Some(b) = report::best(records) {
         // Its own evaluator: the sensitivity points are not study evaluations (not logged,
         // outside the budget), and depend only on the best point and the study's seed.
-        let sev = Evaluator::unlogged(study);
+        let sev = Evaluator::unlogged(study).with_lanes(lanes);
         let pts = pool.install(|| {
             sensitivity::analyse(
                 &sev,

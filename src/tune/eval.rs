@@ -149,8 +149,9 @@ impl<'s> Evaluator<'s> {
         out.into_inner().unwrap().expect("one record")
     }
 
-    /// Run the items' (item, patient) configurations in chunks of `lanes`, the chunks in
-    /// parallel on the current rayon pool, and call `done(index, record)` for each item as soon
+    /// Run the items' (item, patient) configurations in chunks of up to `lanes` (fewer when
+    /// there are too few jobs to keep every thread busy), the chunks in parallel on the current
+    /// rayon pool, and call `done(index, record)` for each item as soon
     /// as all its patients have run (from the worker that finished it).
     fn evaluate_items(
         &self,
@@ -192,7 +193,11 @@ impl<'s> Evaluator<'s> {
             }
         }
         let slots = Mutex::new(slots);
-        jobs.par_chunks(self.lanes.max(1))
+        // Chunks of the lane width, but no fewer chunks than threads while there are jobs for
+        // them (the results do not depend on the chunking).
+        let threads = rayon::current_num_threads().max(1);
+        let chunk = self.lanes.min(jobs.len().div_ceil(threads)).max(1);
+        jobs.par_chunks(chunk)
             .map(|chunk| {
                 let t = Instant::now();
                 let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();

@@ -16,6 +16,7 @@ pub mod full;
 pub mod gait;
 pub mod merge;
 pub mod plot;
+pub mod race;
 pub mod report;
 pub mod reproduce;
 pub mod study;
@@ -37,6 +38,8 @@ enum Command {
     },
     /// Run a tuning study (a TOML file in `studies/`).
     Study(study::StudyArgs),
+    /// Race solvers on a study: each solver and seed at the same evaluation budget, compared.
+    Race(race::RaceArgs),
     /// Join the shards of a study into one result.
     Merge(merge::MergeArgs),
     /// Run one evaluation and print its metrics (and objective) as JSON.
@@ -170,6 +173,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             Ok(0)
         }
         Command::Study(a) => study::run(a),
+        Command::Race(a) => race::run(a),
         Command::Merge(a) => merge::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Check(a) => check::run(a),

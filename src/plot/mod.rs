@@ -4,7 +4,7 @@
 //! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
 //! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
 //! [`heatmap`], [`scatter`] (scatter and Pareto charts), [`figure`] (titled panel grids and
-//! file output) and [`raster`] (text rasterisation for PNG). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`]. Like [`crate::output`], this module
+//! file output) and [`raster`] (text rasterisation for PNG). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`] and of solver races in [`race`]. Like [`crate::output`], this module
 //! only reads what the models wrote; the models never depend on it.
 
 pub mod bws;
@@ -14,6 +14,7 @@ pub mod figure;
 pub mod full;
 pub mod gait;
 pub mod heatmap;
+pub mod race;
 pub mod raster;
 pub mod scatter;
 pub mod study;
@@ -47,6 +48,9 @@ pub fn draw_folder(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     }
     if study::is_study(dir) {
         files.extend(study::draw(dir, &out)?);
+    }
+    if race::is_race(dir) {
+        files.extend(race::draw(dir, &out)?);
     }
     Ok(files)
 }

@@ -127,6 +127,16 @@ pub struct RefLine {
     pub color: RGBColor,
 }
 
+/// A shaded band between a lower and an upper curve (a spread over seeds, a confidence band),
+/// drawn under the data series and lines.
+#[derive(Debug, Clone)]
+pub struct Band {
+    /// (x, lower, upper) in data units, in increasing x; non-finite rows are dropped.
+    pub points: Vec<(f64, f64, f64)>,
+    /// Colour (drawn translucent).
+    pub color: RGBColor,
+}
+
 /// An x–y chart, one panel of a [`super::Figure`].
 #[derive(Debug, Clone, Default)]
 pub struct XyChart {
@@ -140,6 +150,8 @@ pub struct XyChart {
     pub series: Vec<Series>,
     /// Reference lines, drawn under the data.
     pub refs: Vec<RefLine>,
+    /// Shaded bands, drawn under the reference lines and the data.
+    pub bands: Vec<Band>,
     /// Fixed x range (else from the data).
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range (else from the data and reference lines, padded).
@@ -169,6 +181,12 @@ impl XyChart {
     /// Add a series.
     pub fn series(mut self, s: Series) -> Self {
         self.series.push(s);
+        self
+    }
+
+    /// Add a shaded band between the lower and upper values at each x ([`Band`]).
+    pub fn band(mut self, points: Vec<(f64, f64, f64)>, color: RGBColor) -> Self {
+        self.bands.push(Band { points, color });
         self
     }
 
@@ -247,6 +265,19 @@ impl XyChart {
             Mark::Line(_) => decimate(&pts, 1500),
             _ => pts,
         }
+    }
+
+    /// A band's outline in plot coordinates: the upper curve forward, the lower one back.
+    fn band_outline(&self, b: &Band) -> Vec<(f64, f64)> {
+        let rows: Vec<(f64, f64, f64)> = b
+            .points
+            .iter()
+            .map(|&(x, lo, hi)| (self.tx(x), self.ty(lo), self.ty(hi)))
+            .filter(|p| p.0.is_finite() && p.1.is_finite() && p.2.is_finite())
+            .collect();
+        let upper = rows.iter().map(|p| (p.0, p.2));
+        let lower = rows.iter().rev().map(|p| (p.0, p.1));
+        upper.chain(lower).collect()
     }
 
     fn ranges(&self, data: &[Vec<(f64, f64)>]) -> ((f64, f64), (f64, f64)) {
@@ -345,7 +376,9 @@ impl XyChart {
         let (plot_area, legend_area) = area.split_horizontally(w - legend_w.min(w / 2));
 
         let data: Vec<Vec<(f64, f64)>> = self.series.iter().map(|s| self.plot_points(s)).collect();
-        let ((x0, x1), (y0, y1)) = self.ranges(&data);
+        let bands: Vec<Vec<(f64, f64)>> = self.bands.iter().map(|b| self.band_outline(b)).collect();
+        let extent: Vec<Vec<(f64, f64)>> = data.iter().chain(&bands).cloned().collect();
+        let ((x0, x1), (y0, y1)) = self.ranges(&extent);
 
         let mut builder = ChartBuilder::on(&plot_area);
         builder
@@ -402,6 +435,16 @@ impl XyChart {
             .draw()
             .map_err(err)?;
 
+        for (b, outline) in self.bands.iter().zip(&bands) {
+            if outline.len() >= 3 {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        outline.clone(),
+                        b.color.mix(0.18).filled(),
+                    )))
+                    .map_err(err)?;
+            }
+        }
         for r in &self.refs {
             let pts = if r.vertical {
                 let v = self.tx(r.value);

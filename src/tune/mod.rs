@@ -20,6 +20,8 @@
 //! - [`study`]: the study TOML file and its validation.
 //! - [`report`]: the tables and files a study leaves (`evaluations.parquet`, `best.toml`, …).
 //! - [`sensitivity`]: the local sensitivity analysis of a study's best point.
+//! - [`race`]: a study run with several solvers and seeds at one budget, and the tables that
+//!   compare them.
 
 pub mod budget;
 pub mod eval;
@@ -28,6 +30,7 @@ pub mod objective;
 pub mod population;
 pub mod preset;
 pub mod progress;
+pub mod race;
 pub mod report;
 pub mod schema;
 pub mod sensitivity;

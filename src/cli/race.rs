@@ -1,0 +1,112 @@
+//! `rehabtune race STUDY --solvers LIST --budget B --seeds S [--out DIR] [--threads N]`: run a
+//! study with each solver and seed at the same evaluation budget and compare them
+//! ([`crate::tune::race`]).
+//!
+//! The runs go one after another, each a `rehabtune study` of its derived file in its own folder
+//! with every worker thread for its batches (and patients); so the tables do not depend on the
+//! thread count or on scheduling, only the wall times do. A re-run re-uses finished runs and
+//! resumes unfinished ones from their logs.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use clap::Args;
+
+use super::study::{self, check_out, create_out, StudyArgs, UsageError};
+use crate::tune::race::{self, RunState, RUN_STUDY};
+use crate::tune::Study;
+
+/// Arguments of `rehabtune race`.
+#[derive(Debug, Args)]
+pub struct RaceArgs {
+    /// The study file (TOML).
+    pub file: PathBuf,
+    /// Comma-separated solvers: grid, random, lhs, nelder-mead, pso, annealing, cmaes. The
+    /// study's own solver keeps its settings, the others take their defaults.
+    #[arg(long, value_name = "LIST")]
+    pub solvers: String,
+    /// Evaluations per run (`budget.max_evaluations`; random and lhs take it as `samples`).
+    #[arg(long, value_name = "B")]
+    pub budget: u64,
+    /// `S` for the seeds 1..=S, or a list such as `1,2,5`.
+    #[arg(long, value_name = "S|LIST")]
+    pub seeds: String,
+    /// Output folder (default `results/race/<file stem>`); run folders `<solver>/seed-<k>/`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores). The tables do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bars.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Do not draw `DIR/figures/race.png` and `.svg`.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Run `rehabtune race`.
+pub fn run(a: RaceArgs) -> Result<i32> {
+    let study = Study::load(&a.file)?;
+    let solvers = race::parse_solvers(&a.solvers).map_err(UsageError)?;
+    race::check_budget(a.budget).map_err(UsageError)?;
+    let seeds = race::parse_seeds(&a.seeds).map_err(UsageError)?;
+    let out = a.out.clone().unwrap_or_else(|| {
+        let stem = a
+            .file
+            .file_stem()
+            .map_or("study".into(), |s| s.to_string_lossy().to_string());
+        Path::new("results/race").join(stem)
+    });
+    check_out(&out)?;
+    study::pool(a.threads)?;
+    // Every run is validated, and every run folder that exists is checked, before any output.
+    let runs = race::plan(&study, &solvers, &seeds, a.budget, &out).map_err(UsageError)?;
+    let states = runs
+        .iter()
+        .map(race::RaceRun::state)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(UsageError)?;
+    create_out(&out)?;
+    for (r, state) in runs.iter().zip(states) {
+        println!(
+            "race: {} seed {} ({})",
+            r.solver,
+            r.seed,
+            match state {
+                RunState::New => "new",
+                RunState::Partial => "resumed",
+                RunState::Finished => "finished: re-used",
+            }
+        );
+        if state == RunState::Finished {
+            continue;
+        }
+        let file = r.dir.join(RUN_STUDY);
+        crate::output::write_text(&file, &r.text)?;
+        study::run(StudyArgs {
+            file,
+            out: Some(r.dir.clone()),
+            threads: a.threads,
+            resume: state == RunState::Partial,
+            shard: None,
+            quiet: a.quiet,
+            no_plots: true,
+            no_sensitivity: true,
+        })?;
+    }
+    let results = runs
+        .iter()
+        .map(race::read_run)
+        .collect::<Result<Vec<_>>>()?;
+    let result = race::summarise(&study, a.budget, results);
+    race::write(&study, &result, &seeds, &out)?;
+    if !a.no_plots {
+        if let Err(e) = crate::plot::race::draw(&out, &crate::plot::figures_dir(&out)) {
+            eprintln!("warning: race figure not drawn: {e:#} (retry with `rehabtune plot`)");
+        }
+    }
+    print!("{}", race::markdown(&study, &result));
+    println!("race results in {}", out.display());
+    Ok(0)
+}

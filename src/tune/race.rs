@@ -1,0 +1,657 @@
+//! The solver race: one study run with several solvers and seeds at the same evaluation budget,
+//! and the tables that compare them.
+//!
+//! Each (solver, seed) run is an ordinary study of its own: the study's text rewritten
+//! ([`derive_text`]) with `[solver]` set to that solver, `seed` to that seed and
+//! `budget.max_evaluations` to the race's budget, written as `study.toml` into the run's folder
+//! `<out>/<solver>/seed-<k>/` and run there exactly as `rehabtune study` runs that file (so
+//! `rehabtune study <run>/study.toml --out <run> --resume` reproduces or continues it). The
+//! rewriting:
+//!
+//! - the study's own solver keeps its settings; another solver takes its defaults, and the
+//!   study's `batch` if both are sampling solvers; `random` and `lhs` take `samples` = the budget
+//!   (a 600-point hypercube, not the first 600 points of a larger one);
+//! - `budget.wall_clock` is dropped (a race compares solvers at an equal number of evaluations,
+//!   which a clock would make depend on the machine); `budget.target` is kept;
+//! - a `[population]` without its own `seed` gets the study's seed, so every run of the race
+//!   minimises the same objective over the same patients (the race's seed seeds the solver).
+//!
+//! The tables are computed from the runs' logs only ([`read_run`], [`summarise`]): a run's best
+//! is the lowest first objective of its `ok` evaluations (as in its `best.toml`; a run without a
+//! feasible evaluation scores the study's penalty), and its evaluations to 1 % the number of
+//! evaluations, in id order, after which its best so far is within 1 % of the best any run of
+//! the race found (b ≤ b* + 0.01·|b*|). Everything but the wall-time columns is a pure function
+//! of the logs, which depend on the study file and the seed only: the tables do not depend on
+//! the thread count or on how often a run was interrupted and resumed.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde_json::json;
+
+use super::budget::MAX_EVALUATIONS;
+use super::log::{self, EvalStatus, LOG_FILE};
+use super::solver::SOLVERS;
+use super::Study;
+use crate::output::{write_json, write_text, Column, Table};
+
+/// The study file of a run, in its folder.
+pub const RUN_STUDY: &str = "study.toml";
+
+/// The most seeds per solver in one race.
+pub const MAX_SEEDS: u64 = 1000;
+
+/// The fraction of the best objective within which a run counts as having reached it.
+pub const WITHIN: f64 = 0.01;
+
+/// Parse `--solvers`: comma-separated solver names, each once.
+pub fn parse_solvers(list: &str) -> Result<Vec<String>, String> {
+    let mut names: Vec<String> = Vec::new();
+    for name in list.split(',').map(str::trim) {
+        if !SOLVERS.contains(&name) {
+            return Err(format!(
+                "--solvers {list}: unknown solver `{name}`; allowed: a comma-separated list of {}",
+                SOLVERS.join(", ")
+            ));
+        }
+        if names.iter().any(|n| n == name) {
+            return Err(format!("--solvers {list}: `{name}` is given twice"));
+        }
+        names.push(name.to_string());
+    }
+    Ok(names)
+}
+
+/// Check `--budget`: an integer in [1, [`MAX_EVALUATIONS`]].
+pub fn check_budget(budget: u64) -> Result<(), String> {
+    if (1..=MAX_EVALUATIONS).contains(&budget) {
+        Ok(())
+    } else {
+        Err(format!(
+            "--budget {budget}: allowed: an integer in [1, {MAX_EVALUATIONS}] (evaluations per run)"
+        ))
+    }
+}
+
+/// Parse `--seeds`: `S` for the seeds 1..=S (S in [1, [`MAX_SEEDS`]]), or a comma-separated
+/// list of distinct seeds (`1,2,5`; a single seed `5,`), each in [0, 2^63 − 1].
+pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
+    let allowed = format!(
+        "allowed: S in [1, {MAX_SEEDS}] for the seeds 1..=S, or a comma-separated list of \
+         distinct seeds in [0, {}] such as 1,2,5",
+        i64::MAX
+    );
+    let bad = || format!("--seeds {s}: {allowed}");
+    if !s.contains(',') {
+        let n: u64 = s.trim().parse().map_err(|_| bad())?;
+        if !(1..=MAX_SEEDS).contains(&n) {
+            return Err(bad());
+        }
+        return Ok((1..=n).collect());
+    }
+    let mut seeds: Vec<u64> = Vec::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let k: u64 = part.parse().map_err(|_| bad())?;
+        if k > i64::MAX as u64 || seeds.contains(&k) {
+            return Err(bad());
+        }
+        seeds.push(k);
+    }
+    if seeds.is_empty() || seeds.len() as u64 > MAX_SEEDS {
+        return Err(bad());
+    }
+    Ok(seeds)
+}
+
+/// The text of the run of `study` with `solver`, `seed` and `budget` evaluations (the rules in
+/// the module's doc).
+pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Result<String, String> {
+    use toml::Value;
+    let mut doc: toml::Table = study
+        .text
+        .parse()
+        .map_err(|e| format!("{}: {e}", study.path.display()))?;
+    let own = doc
+        .get("solver")
+        .and_then(Value::as_table)
+        .cloned()
+        .unwrap_or_default();
+    let sampling = |name: &str| matches!(name, "grid" | "random" | "lhs");
+    let mut table = if own.get("name").and_then(Value::as_str) == Some(solver) {
+        own.clone()
+    } else {
+        let mut t = toml::Table::new();
+        t.insert("name".into(), solver.into());
+        if let (true, true, Some(b)) = (
+            sampling(solver),
+            sampling(study.solver.name()),
+            own.get("batch"),
+        ) {
+            t.insert("batch".into(), b.clone());
+        }
+        t
+    };
+    if matches!(solver, "random" | "lhs") {
+        table.insert("samples".into(), Value::Integer(budget as i64));
+    }
+    doc.insert("solver".into(), Value::Table(table));
+    doc.insert("seed".into(), Value::Integer(seed as i64));
+    if let Some(Value::Table(pop)) = doc.get_mut("population") {
+        pop.entry("seed")
+            .or_insert(Value::Integer(study.seed as i64));
+    }
+    let b = doc
+        .entry("budget")
+        .or_insert_with(|| Value::Table(toml::Table::new()));
+    if let Value::Table(b) = b {
+        b.insert("max_evaluations".into(), Value::Integer(budget as i64));
+        b.remove("wall_clock");
+    }
+    let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
+    Ok(format!(
+        "# A run of `rehabtune race`: solver {solver}, seed {seed}, max_evaluations {budget}.\n\
+         # `rehabtune study` of this file reproduces it (`--resume` in this folder continues it).\n\
+         {body}"
+    ))
+}
+
+/// One (solver, seed) run of a race.
+#[derive(Debug)]
+pub struct RaceRun {
+    /// The solver's name.
+    pub solver: String,
+    /// The study seed of the run.
+    pub seed: u64,
+    /// The run's study folder.
+    pub dir: PathBuf,
+    /// The run's study text (written as `dir/study.toml`).
+    pub text: String,
+    /// The run's study, validated.
+    pub study: Study,
+}
+
+/// What a run's folder holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunState {
+    /// No log: the run starts.
+    New,
+    /// A log that the run's last session did not finish: `--resume`.
+    Partial,
+    /// A finished run (its summary counts every record of its log): re-used as it is.
+    Finished,
+}
+
+/// The folder of the run of `solver` with `seed` below `out`.
+pub fn run_dir(out: &Path, solver: &str, seed: u64) -> PathBuf {
+    out.join(solver).join(format!("seed-{seed}"))
+}
+
+/// Every run of the race, solver by solver, seed by seed; each derived study is validated, so
+/// a combination the study cannot run (a budget smaller than a simplex, a grid without points)
+/// is refused before anything runs, naming the flags.
+pub fn plan(
+    study: &Study,
+    solvers: &[String],
+    seeds: &[u64],
+    budget: u64,
+    out: &Path,
+) -> Result<Vec<RaceRun>, String> {
+    let mut runs = Vec::new();
+    for solver in solvers {
+        for &seed in seeds {
+            let dir = run_dir(out, solver, seed);
+            let text = derive_text(study, solver, seed, budget)?;
+            let run_study = Study::from_text(&dir.join(RUN_STUDY), &text).map_err(|e| {
+                format!(
+                    "--solvers {solver} --budget {budget} (seed {seed}): the derived study is \
+                     refused: {}",
+                    e.message
+                )
+            })?;
+            runs.push(RaceRun {
+                solver: solver.clone(),
+                seed,
+                dir,
+                text,
+                study: run_study,
+            });
+        }
+    }
+    Ok(runs)
+}
+
+impl RaceRun {
+    /// The state of the run's folder; a folder holding another study (another version of the
+    /// study file, or of the race's flags) is refused, never mixed or overwritten.
+    pub fn state(&self) -> Result<RunState, String> {
+        let other = |what: &str| {
+            format!(
+                "{}: {what} of another study than this race's run (the study file changed?); \
+                 refusing to mix them: use another --out or remove the folder",
+                self.dir.display()
+            )
+        };
+        let file = self.dir.join(RUN_STUDY);
+        if file.exists() && std::fs::read_to_string(&file).ok().as_deref() != Some(&self.text) {
+            return Err(other(&format!("{RUN_STUDY} is the file")));
+        }
+        let log_path = self.dir.join(LOG_FILE);
+        if !log_path.exists() {
+            return Ok(RunState::New);
+        }
+        let (header, records, _) = log::read(&log_path).map_err(|e| format!("{e:#}"))?;
+        if header.study_text != self.text || header.shard.is_some() {
+            return Err(other(&format!("{LOG_FILE} is the log")));
+        }
+        let summary = std::fs::read_to_string(self.dir.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+        let finished = summary.is_some_and(|s| {
+            s["study_hash"].as_str() == Some(self.study.hash.as_str())
+                && s["evaluations"].as_u64() == Some(records.len() as u64)
+        });
+        Ok(if finished {
+            RunState::Finished
+        } else {
+            RunState::Partial
+        })
+    }
+}
+
+/// What a finished run contributes to the race, from its folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// The solver.
+    pub solver: String,
+    /// The seed.
+    pub seed: u64,
+    /// The lowest first objective of its `ok` evaluations (the penalty if none).
+    pub best: f64,
+    /// Evaluations in its log.
+    pub evaluations: u64,
+    /// The best so far after each evaluation in id order (`None` before the first `ok` one).
+    pub trace: Vec<Option<f64>>,
+    /// Evaluations until its best so far is within 1 % of the race's best (`None`: never).
+    pub to_within: Option<u64>,
+    /// The wall time of the session that finished the run, s (`summary.json`).
+    pub wall_time: Option<f64>,
+}
+
+/// Read a run's log (and its summary's wall time); `to_within` is filled by [`summarise`].
+pub fn read_run(run: &RaceRun) -> Result<RunResult> {
+    let (_, mut records, _) = log::read(&run.dir.join(LOG_FILE))?;
+    records.sort_by_key(|r| (r.restart, r.id));
+    let mut cur: Option<f64> = None;
+    let trace: Vec<Option<f64>> = records
+        .iter()
+        .map(|r| {
+            if r.status == EvalStatus::Ok {
+                let v = r.objectives[0];
+                cur = Some(cur.map_or(v, |c: f64| c.min(v)));
+            }
+            cur
+        })
+        .collect();
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(run.dir.join("summary.json"))
+            .with_context(|| format!("{}: no summary.json", run.dir.display()))?,
+    )?;
+    Ok(RunResult {
+        solver: run.solver.clone(),
+        seed: run.seed,
+        best: cur.unwrap_or(run.study.penalty),
+        evaluations: records.len() as u64,
+        trace,
+        to_within: None,
+        wall_time: summary["run"]["wall_time"].as_f64(),
+    })
+}
+
+/// The median of `v` (the mean of the middle two for an even count); `None` if empty.
+pub fn median(v: &[f64]) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(s[n / 2]),
+        _ => Some(0.5 * (s[n / 2 - 1] + s[n / 2])),
+    }
+}
+
+/// One solver's row of the race table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverRow {
+    /// The solver.
+    pub solver: String,
+    /// Its runs (seeds).
+    pub seeds: u64,
+    /// Median, min and max of its runs' best.
+    pub best: [f64; 3],
+    /// Median over seeds of the evaluations to 1 % (`None` if a seed never gets there).
+    pub to_within: Option<f64>,
+    /// Median wall time of its runs, s.
+    pub wall_time: Option<f64>,
+    /// Best so far over seeds (median, min, max) after each evaluation count, where every seed
+    /// has a feasible evaluation (a run that ended holds its last value).
+    pub history: Vec<(u64, [f64; 3])>,
+}
+
+/// A race's results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Race {
+    /// The first objective's name.
+    pub objective: String,
+    /// Evaluations per run.
+    pub budget: u64,
+    /// The best objective any run found (`None`: no run found a feasible point).
+    pub best: Option<f64>,
+    /// The level counted as reaching it: b* + 0.01·|b*|.
+    pub threshold: Option<f64>,
+    /// One row per solver, by median best (ties in the order given).
+    pub solvers: Vec<SolverRow>,
+    /// Every run, in the order of `solvers`, then seed.
+    pub runs: Vec<RunResult>,
+}
+
+/// The race's tables from its runs' results (in the order the solvers were given).
+pub fn summarise(study: &Study, budget: u64, mut runs: Vec<RunResult>) -> Race {
+    let feasible = |r: &RunResult| r.trace.last().copied().flatten();
+    let best = runs
+        .iter()
+        .filter_map(feasible)
+        .min_by(|a, b| a.total_cmp(b));
+    let threshold = best.map(|b| b + WITHIN * b.abs());
+    for r in &mut runs {
+        r.to_within = threshold.and_then(|t| {
+            r.trace
+                .iter()
+                .position(|v| v.is_some_and(|v| v <= t))
+                .map(|i| i as u64 + 1)
+        });
+    }
+    let mut names: Vec<String> = Vec::new();
+    for r in &runs {
+        if !names.contains(&r.solver) {
+            names.push(r.solver.clone());
+        }
+    }
+    let mut solvers: Vec<SolverRow> = names
+        .into_iter()
+        .map(|name| {
+            let of: Vec<&RunResult> = runs.iter().filter(|r| r.solver == name).collect();
+            let bests: Vec<f64> = of.iter().map(|r| r.best).collect();
+            let to: Option<Vec<f64>> = of.iter().map(|r| r.to_within.map(|n| n as f64)).collect();
+            let walls: Option<Vec<f64>> = of.iter().map(|r| r.wall_time).collect();
+            let longest = of.iter().map(|r| r.trace.len()).max().unwrap_or(0);
+            let history = (1..=longest)
+                .filter_map(|k| {
+                    let at: Option<Vec<f64>> = of
+                        .iter()
+                        .map(|r| r.trace.get(k.min(r.trace.len()).checked_sub(1)?).copied()?)
+                        .collect();
+                    let at = at?;
+                    let lo = at.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = at.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    Some((k as u64, [median(&at)?, lo, hi]))
+                })
+                .collect();
+            SolverRow {
+                solver: name,
+                seeds: of.len() as u64,
+                best: [
+                    median(&bests).unwrap_or(f64::NAN),
+                    bests.iter().copied().fold(f64::INFINITY, f64::min),
+                    bests.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ],
+                to_within: to.and_then(|v| median(&v)),
+                wall_time: walls.and_then(|v| median(&v)),
+                history,
+            }
+        })
+        .collect();
+    // A stable sort: equal medians keep the order the solvers were given in.
+    solvers.sort_by(|a, b| a.best[0].total_cmp(&b.best[0]));
+    Race {
+        objective: study.objectives[0].name.clone(),
+        budget,
+        best,
+        threshold,
+        solvers,
+        runs,
+    }
+}
+
+/// The per-solver table (`race.parquet`).
+pub fn solver_table(race: &Race) -> Table {
+    let s = &race.solvers;
+    Table::new()
+        .with(
+            "solver",
+            Column::Str(s.iter().map(|r| r.solver.clone()).collect()),
+        )
+        .with(
+            "seeds",
+            Column::I64(s.iter().map(|r| r.seeds as i64).collect()),
+        )
+        .f64("best_median", s.iter().map(|r| r.best[0]).collect())
+        .f64("best_min", s.iter().map(|r| r.best[1]).collect())
+        .f64("best_max", s.iter().map(|r| r.best[2]).collect())
+        .with(
+            "evaluations_to_1pct_median",
+            Column::OptF64(s.iter().map(|r| r.to_within).collect()),
+        )
+        .with(
+            "wall_time_median",
+            Column::OptF64(s.iter().map(|r| r.wall_time).collect()),
+        )
+}
+
+/// The per-run table (`race_runs.parquet`).
+pub fn run_table(race: &Race) -> Table {
+    let r = &race.runs;
+    Table::new()
+        .with(
+            "solver",
+            Column::Str(r.iter().map(|r| r.solver.clone()).collect()),
+        )
+        .with(
+            "seed",
+            Column::I64(r.iter().map(|r| r.seed as i64).collect()),
+        )
+        .f64("best", r.iter().map(|r| r.best).collect())
+        .with(
+            "evaluations_to_1pct",
+            Column::OptF64(r.iter().map(|r| r.to_within.map(|n| n as f64)).collect()),
+        )
+        .with(
+            "evaluations",
+            Column::I64(r.iter().map(|r| r.evaluations as i64).collect()),
+        )
+        .with(
+            "wall_time",
+            Column::OptF64(r.iter().map(|r| r.wall_time).collect()),
+        )
+}
+
+/// The best-so-far band of every solver (`race_history.parquet`, the figure's data).
+pub fn history_table(race: &Race) -> Table {
+    let rows: Vec<(&str, u64, [f64; 3])> = race
+        .solvers
+        .iter()
+        .flat_map(|s| s.history.iter().map(|(k, v)| (s.solver.as_str(), *k, *v)))
+        .collect();
+    Table::new()
+        .with(
+            "solver",
+            Column::Str(rows.iter().map(|r| r.0.to_string()).collect()),
+        )
+        .with(
+            "evaluations",
+            Column::I64(rows.iter().map(|r| r.1 as i64).collect()),
+        )
+        .f64("best_median", rows.iter().map(|r| r.2[0]).collect())
+        .f64("best_min", rows.iter().map(|r| r.2[1]).collect())
+        .f64("best_max", rows.iter().map(|r| r.2[2]).collect())
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.filter(|v| v.is_finite())
+        .map_or("—".to_string(), |v| format!("{v}"))
+}
+
+fn seconds(v: Option<f64>) -> String {
+    v.map_or("—".to_string(), |v| format!("{v:.2}"))
+}
+
+/// `race.md`: the study, the budget and the race's best, the solver table and the run table.
+pub fn markdown(study: &Study, race: &Race) -> String {
+    let mut md = format!(
+        "# Solver race: {}\n\nStudy `{}` (hash {}), objective `{}`, {} evaluations per run. ",
+        study
+            .path
+            .file_stem()
+            .map_or("study".into(), |s| s.to_string_lossy()),
+        study.path.display(),
+        study.hash,
+        race.objective,
+        race.budget
+    );
+    match (race.best, race.threshold) {
+        (Some(b), Some(t)) => md.push_str(&format!(
+            "Best found by any run: {b}; \"to 1 %\" counts the evaluations until a run's best so \
+             far is at most {t} (— : never).\n\n"
+        )),
+        _ => md.push_str("No run found a feasible point.\n\n"),
+    }
+    md.push_str(
+        "| solver | seeds | median best | min best | max best | evaluations to 1 % (median) | \
+         median wall time (s) |\n|---|---|---|---|---|---|---|\n",
+    );
+    for s in &race.solvers {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            s.solver,
+            s.seeds,
+            cell(Some(s.best[0])),
+            cell(Some(s.best[1])),
+            cell(Some(s.best[2])),
+            cell(s.to_within),
+            seconds(s.wall_time)
+        ));
+    }
+    md.push_str(
+        "\n## Runs\n\n| solver | seed | best | evaluations to 1 % | evaluations | wall time (s) |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for r in &race.runs {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            r.solver,
+            r.seed,
+            cell(Some(r.best)),
+            r.to_within.map_or("—".to_string(), |n| n.to_string()),
+            r.evaluations,
+            seconds(r.wall_time)
+        ));
+    }
+    md.push_str(
+        "\nEach run is a study folder `<solver>/seed-<k>/` with its `study.toml`; wall time is \
+         that of the session that finished the run.\n",
+    );
+    md
+}
+
+/// Write the race's tables into `out`: `race.parquet`, `race_runs.parquet`,
+/// `race_history.parquet`, `race.md` and `race.json` (the race's settings and best).
+pub fn write(study: &Study, race: &Race, seeds: &[u64], out: &Path) -> Result<()> {
+    solver_table(race).write_parquet(&out.join("race.parquet"))?;
+    run_table(race).write_parquet(&out.join("race_runs.parquet"))?;
+    history_table(race).write_parquet(&out.join("race_history.parquet"))?;
+    write_text(&out.join("race.md"), &markdown(study, race))?;
+    write_json(
+        &out.join("race.json"),
+        &json!({
+            "study_file": study.path.display().to_string(),
+            "study_hash": study.hash,
+            "system": study.system.name(),
+            "objective": race.objective,
+            "budget": race.budget,
+            "seeds": seeds,
+            "solvers": race.solvers.iter().map(|s| s.solver.clone()).collect::<Vec<_>>(),
+            "best": race.best,
+            "threshold": race.threshold,
+        }),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_are_a_count_or_a_list() {
+        assert_eq!(parse_seeds("3").unwrap(), vec![1, 2, 3]);
+        assert_eq!(parse_seeds("1,2,5").unwrap(), vec![1, 2, 5]);
+        assert_eq!(parse_seeds("7,").unwrap(), vec![7]);
+        for bad in ["0", "-1", "x", "1,1", ",", "1001"] {
+            assert!(parse_seeds(bad).unwrap_err().contains("--seeds"), "{bad}");
+        }
+    }
+
+    #[test]
+    fn solvers_are_known_names_each_once() {
+        assert_eq!(parse_solvers("lhs, pso").unwrap(), vec!["lhs", "pso"]);
+        let e = parse_solvers("lhs,simplex").unwrap_err();
+        assert!(e.contains("`simplex`") && e.contains("cmaes"), "{e}");
+        assert!(parse_solvers("pso,pso").is_err());
+        assert!(check_budget(0).is_err() && check_budget(MAX_EVALUATIONS + 1).is_err());
+        assert!(check_budget(1).is_ok());
+    }
+
+    /// Every shipped study (every system, population and constraint set they have) derives a
+    /// valid run for every solver; a grid needs `points` on every parameter.
+    #[test]
+    fn every_shipped_study_derives_a_valid_run_for_every_solver() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 5, "{files:?}");
+        for f in files {
+            let study = Study::load(&f).unwrap();
+            for solver in SOLVERS {
+                let text = derive_text(&study, solver, 7, 600).unwrap();
+                let grid_ok = study.space.grid_size().is_some();
+                match Study::from_text(&f, &text) {
+                    Ok(run) => {
+                        assert_eq!(run.solver.name(), *solver);
+                        assert_eq!((run.seed, run.budget.max_evaluations), (7, Some(600)));
+                        assert_eq!(run.budget.wall_clock, None);
+                        assert_eq!(run.patients, study.patients, "{}", f.display());
+                        assert_eq!(run.objectives, study.objectives);
+                        assert_eq!(run.space.params, study.space.params);
+                        if *solver == study.solver.name() && !study.solver.is_sampling() {
+                            assert_eq!(run.solver, study.solver, "own settings kept");
+                        }
+                    }
+                    Err(e) => assert!(
+                        *solver == "grid" && !grid_ok,
+                        "{} with {solver}: {e}",
+                        f.display()
+                    ),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), Some(2.5));
+        assert_eq!(median(&[]), None);
+    }
+}

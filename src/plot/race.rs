@@ -35,7 +35,14 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let positive = lo.iter().all(|v| *v > 0.0);
     let span = hi.iter().copied().fold(f64::NEG_INFINITY, f64::max)
         / lo.iter().copied().fold(f64::INFINITY, f64::min);
-    let mut c = XyChart::new("evaluations", &format!("best {objective} so far")).caption(&format!(
+    let mut c = XyChart::new(
+        "evaluations",
+        &format!(
+            "best {objective} so far ({})",
+            super::study::objective_unit(objective)
+        ),
+    )
+    .caption(&format!(
         "median over {seeds} seeds, band: lowest to highest seed; {} evaluations per run",
         meta["budget"]
     ));

@@ -65,6 +65,17 @@ fn unit(key: &str) -> &'static str {
     }
 }
 
+/// The unit of an objective, guessed from its name: RRMSE is dimensionless, a force error in N.
+pub(crate) fn objective_unit(name: &str) -> &'static str {
+    if name.contains("rrmse") {
+        "–"
+    } else if name.contains("force") {
+        "N"
+    } else {
+        "study units"
+    }
+}
+
 /// What the figures need from a study folder.
 struct StudyData {
     name: String,
@@ -175,14 +186,7 @@ impl StudyData {
 
     fn obj_label(&self, k: usize) -> String {
         let n = &self.objectives[k];
-        let u = if n.contains("rrmse") {
-            "–"
-        } else if n.contains("force") {
-            "N"
-        } else {
-            "study units"
-        };
-        format!("{n} ({u})")
+        format!("{n} ({})", objective_unit(n))
     }
 
     /// Is a log scale better for objective `k` (all feasible values positive, > 2 decades)?

@@ -353,8 +353,15 @@ fn bad_input_is_exit_2_with_nothing_created() {
             "--quiet".into(),
         ]
     };
-    let ok = bin().args(args("10")).output().unwrap();
+    let mut first = args("10");
+    first.push("--no-plots".into());
+    let ok = bin().args(&first).output().unwrap();
     assert_eq!(ok.status.code(), Some(0));
+    // `plot` redraws the race's figure from its tables.
+    let figure = out.join("figures/race.png");
+    assert!(!figure.exists());
+    run_expect(&["plot", out.to_str().unwrap()], 0);
+    assert!(figure.is_file() && out.join("figures/race.svg").is_file());
     let log = out.join("lhs/seed-1/evaluations.jsonl");
     let before = std::fs::read(&log).unwrap();
     let o = bin().args(args("12")).output().unwrap();

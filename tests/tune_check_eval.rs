@@ -139,3 +139,98 @@ fn wall_clock_budget_and_no_progress_bar_off_a_terminal() {
     assert!(n > 0 && n < 80_000, "{n}");
     assert_eq!(parquet(&out.join("evaluations.parquet")).height() as u64, n);
 }
+
+/// x's optimum (0.3) lies below its box [0.5, 1], y's (0.6) above its log-scale box [0.1, 0.4],
+/// n's (4) inside [1, 8]: the best point is flagged at x's lower and y's upper bound in the
+/// closing lines, `summary.json`, `best.toml` (which `check` still accepts) and the report.
+#[test]
+fn a_best_point_at_the_bounds_is_flagged_everywhere() {
+    let dir = tmp("bounds");
+    let params = "[[parameter]]\nkey = \"gait.waveform.gains.hip.k_s\"\nlower = 0.5\nupper = 1.0\n\
+        [[parameter]]\nkey = \"gait.waveform.gains.knee.k_s\"\nlower = 0.1\nupper = 0.4\nscale = \"log\"\n\
+        [[parameter]]\nkey = \"gait.period.n_win\"\nlower = 1\nupper = 8\nkind = \"integer\"\n";
+    let file = write(
+        &dir,
+        "b.toml",
+        &synthetic(
+            params,
+            "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 150\n",
+        ),
+    );
+    let out = dir.join("out");
+    let o = run_expect(
+        &[
+            "study",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--no-plots",
+        ],
+        0,
+    );
+    let x = "gait.waveform.gains.hip.k_s";
+    let y = "gait.waveform.gains.knee.k_s";
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!("  {x} = 0.5: at lower bound: widen the range")),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains(&format!("  {y} = 0.4: at upper bound: widen the range")),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("n_win = "), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        summary["best"]["at_bound"],
+        serde_json::json!({x: "lower", y: "upper"})
+    );
+    let best = std::fs::read_to_string(out.join("best.toml")).unwrap();
+    let doc: toml::Table = best.parse().unwrap();
+    let at: toml::Table =
+        toml::from_str(&format!("\"{x}\" = \"lower\"\n\"{y}\" = \"upper\"\n")).unwrap();
+    assert_eq!(doc["at_bound"].as_table(), Some(&at));
+    assert!(best.contains(&format!("# {x} = 0.5: at lower bound: widen the range")));
+    run_expect(&["check", out.join("best.toml").to_str().unwrap()], 0);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    for advice in [
+        "at lower bound: widen the range",
+        "at upper bound: widen the range",
+    ] {
+        assert_eq!(html.matches(advice).count(), 1, "{advice}");
+    }
+    // An interior best carries no flag: the same study with boxes around the optimum.
+    let inside = params
+        .replace("lower = 0.5", "lower = 0.1")
+        .replace("upper = 0.4", "upper = 1.0");
+    let file = write(
+        &dir,
+        "i.toml",
+        &synthetic(
+            &inside,
+            "[solver]\nname = \"nelder-mead\"\n[budget]\nmax_evaluations = 150\n",
+        ),
+    );
+    let out = dir.join("inside");
+    let o = run_expect(
+        &[
+            "study",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--no-plots",
+        ],
+        0,
+    );
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("widen the range"));
+    let best = std::fs::read_to_string(out.join("best.toml")).unwrap();
+    assert!(!best
+        .parse::<toml::Table>()
+        .unwrap()
+        .contains_key("at_bound"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(!html.contains("widen the range"));
+}

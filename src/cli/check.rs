@@ -28,6 +28,8 @@ fn get<'a>(doc: &'a toml::Table, key: &str, path: &Path) -> Result<&'a toml::Val
 }
 
 /// The top-level keys of a `best.toml` (as [`crate::tune::report::best_toml`] writes them).
+/// `at_bound` (the parameters at a bound of their range) is information for the reader: it is
+/// accepted and not checked.
 const BEST_KEYS: &[&str] = &[
     "study_file",
     "study_hash",
@@ -38,6 +40,7 @@ const BEST_KEYS: &[&str] = &[
     "study_text",
     "parameters",
     "objectives",
+    "at_bound",
 ];
 
 /// A `best.toml` read and validated, ready to re-evaluate.

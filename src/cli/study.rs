@@ -240,7 +240,8 @@ pub fn draw_figures(out: &Path) {
     }
 }
 
-/// Print the closing line: the number of evaluations, how the study ended and its best.
+/// Print the closing line: the number of evaluations, how the study ended and its best; then
+/// one line per parameter of the best at a bound of its range.
 pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
     match report::best(records) {
         Some(b) => {
@@ -260,6 +261,9 @@ pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
                 b.objectives[0],
                 params.join(" ")
             );
+            for note in report::bound_notes(study, &b.params) {
+                println!("  {note}");
+            }
         }
         None => println!(
             "{} evaluations ({how}); no feasible evaluation",

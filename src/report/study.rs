@@ -1,5 +1,6 @@
 //! The study page: the answer first (the best gains against the start point, each scored by the
-//! study's objectives, and the commands that re-check and resume it), what ran, every
+//! study's objectives, a note beside each parameter at a bound of its range, and the commands
+//! that re-check and resume it), what ran, every
 //! evaluation, the figures and the sensitivity of the best point.
 
 use std::path::Path;
@@ -138,9 +139,22 @@ fn answer(page: &mut Page, dir: &Path, study: &Study, summary: &Value, data: &Va
     };
     let start: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
     let s = start_score(study, &start, data);
+    let values: Vec<f64> = study
+        .space
+        .params
+        .iter()
+        .map(|p| best["parameters"][&p.key].as_f64().unwrap_or(f64::NAN))
+        .collect();
+    let bounds = crate::tune::report::at_bounds(study, &values);
     let mut rows = Vec::new();
-    for (p, v0) in study.space.params.iter().zip(&start) {
-        let b = best["parameters"][&p.key].as_f64().unwrap_or(f64::NAN);
+    for (i, (p, v0)) in study.space.params.iter().zip(&start).enumerate() {
+        let b = values[i];
+        let flag = bounds
+            .iter()
+            .find(|(j, _)| *j == i)
+            .map_or(String::new(), |(_, bound)| {
+                format!(" <span class=\"warn\">{}</span>", esc(bound.advice()))
+            });
         let origin = if p.start.is_some() {
             "study start"
         } else {
@@ -149,13 +163,23 @@ fn answer(page: &mut Page, dir: &Path, study: &Study, summary: &Value, data: &Va
         rows.push(vec![
             format!("<code>{}</code>", esc(&p.key)),
             format!("{} <small>({origin})</small>", num(*v0)),
-            format!("<b>{}</b>", num(b)),
+            format!("<b>{}</b>{flag}", num(b)),
             num(b - v0),
             format!("[{}, {}]", num(p.lower), num(p.upper)),
         ]);
     }
     let head = |h: &[&str]| h.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     page.raw(&format!("<p>Best: evaluation <b>#{best_id}</b>.</p>\n"));
+    if !bounds.is_empty() {
+        page.raw(&format!(
+            "<p class=\"warn\">{} of the best point within 1 % of a bound of its range \
+             (on its scale): the optimum may lie outside the box.</p>\n",
+            match bounds.len() {
+                1 => "One parameter".to_string(),
+                n => format!("{n} parameters"),
+            }
+        ));
+    }
     page.raw(&table(
         "answer",
         &head(&["parameter", "start", "best", "change", "range"]),

@@ -1,7 +1,8 @@
 //! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id
 //! (and, merged from restarts of a solver study, the restart), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
-//! best feasible parameters with their objective(s), the study file's hash and text, and the
-//! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
+//! best feasible parameters with their objective(s), the study file's hash and text, the
+//! tolerance for `rehabtune check`, and `[at_bound]`: each parameter of the best point that lies
+//! at a bound of its range, `"lower"` or `"upper"`), `pareto.parquet` (two objectives: the non-dominated `ok`
 //! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
 //! timing is a pure function of the records, which are in (restart, id) order: reproducible bit
 //! for bit.
@@ -15,6 +16,8 @@ use serde_json::json;
 use super::budget::StopReason;
 use super::log::{EvalStatus, Record};
 use super::objective::pareto_front;
+use super::solver::SolverSpec;
+use super::space::Bound;
 use super::Study;
 use crate::output::{write_json, Column, Table};
 
@@ -28,6 +31,25 @@ pub fn best(records: &[Record]) -> Option<&Record> {
                 .total_cmp(&b.objectives[0])
                 .then((a.restart, a.id).cmp(&(b.restart, b.id)))
         })
+}
+
+/// The parameters of the point `values` that lie at a bound of the range the study searches
+/// (within 1 % of it on the parameter's scale: [`super::space::Parameter::at_bound`]; a grid study searches its
+/// grid values).
+pub fn at_bounds(study: &Study, values: &[f64]) -> Vec<(usize, Bound)> {
+    let grid = matches!(study.solver, SolverSpec::Grid(_));
+    study.space.at_bounds(values, grid)
+}
+
+/// One line per parameter of `values` at a bound: `key = value: at lower bound: widen the range`.
+pub fn bound_notes(study: &Study, values: &[f64]) -> Vec<String> {
+    at_bounds(study, values)
+        .into_iter()
+        .map(|(i, b)| {
+            let key = &study.space.params[i].key;
+            format!("{key} = {}: {}", values[i], b.advice())
+        })
+        .collect()
 }
 
 /// Records of restarts: the restarts' number, if any record has one.
@@ -112,7 +134,8 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
 }
 
 /// `best.toml` text: identification, the tolerance, the study's text, then the parameters and
-/// objectives.
+/// objectives, and `[at_bound]` when a parameter of the best point lies at a bound (also named
+/// in the opening comment).
 pub fn best_toml(study: &Study, best: &Record) -> String {
     #[derive(serde::Serialize)]
     struct BestFile {
@@ -126,6 +149,8 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         study_text: String,
         parameters: toml::Table,
         objectives: toml::Table,
+        #[serde(skip_serializing_if = "toml::Table::is_empty")]
+        at_bound: toml::Table,
     }
     let mut parameters = toml::Table::new();
     for (p, v) in study.space.params.iter().zip(&best.params) {
@@ -134,6 +159,14 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
     let mut objectives = toml::Table::new();
     for (o, v) in study.objectives.iter().zip(&best.objectives) {
         objectives.insert(o.name.clone(), (*v).into());
+    }
+    let mut at_bound = toml::Table::new();
+    for (i, b) in at_bounds(study, &best.params) {
+        at_bound.insert(study.space.params[i].key.clone(), b.as_str().into());
+    }
+    let mut notes = String::new();
+    for n in bound_notes(study, &best.params) {
+        notes.push_str(&format!("# {n}\n"));
     }
     let doc = BestFile {
         study_file: study.path.display().to_string(),
@@ -145,9 +178,10 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         study_text: study.text.clone(),
         parameters,
         objectives,
+        at_bound,
     };
     format!(
-        "# Best evaluation of a rehabtune study; `rehabtune check` re-evaluates it.\n{}",
+        "# Best evaluation of a rehabtune study; `rehabtune check` re-evaluates it.\n{notes}{}",
         toml::to_string(&doc).expect("best.toml serialises")
     )
 }
@@ -203,6 +237,7 @@ pub fn write(
                 "id": b.id,
                 "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
                 "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                "at_bound": at_bounds(study, &b.params).into_iter().map(|(i, b)| (study.space.params[i].key.clone(), json!(b.as_str()))).collect::<serde_json::Map<_, _>>(),
             });
             if let Some(k) = b.restart {
                 j["restart"] = json!(k);

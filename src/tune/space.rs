@@ -4,6 +4,9 @@
 //! Solvers work in the unit cube [0, 1]^d; [`Space::to_values`] maps a unit point to
 //! configuration values (clamping to the bounds, so no solver ever evaluates outside them, and
 //! rounding integers).
+//!
+//! [`Space::at_bounds`] says which parameters of a point lie at a bound of the searched range
+//! (within [`BOUND_MARGIN`] of it): the box is then likely too small there.
 
 use serde::Deserialize;
 
@@ -27,6 +30,37 @@ pub enum Kind {
     Real,
     /// An integer (e.g. `n_win`); values are rounded.
     Integer,
+}
+
+/// The share of a parameter's range (on its own scale) within which a value counts as at a
+/// bound.
+pub const BOUND_MARGIN: f64 = 0.01;
+
+/// Which end of a parameter's searched range a value lies at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bound {
+    /// At the lower end.
+    Lower,
+    /// At the upper end.
+    Upper,
+}
+
+impl Bound {
+    /// `lower` or `upper`, as written in `best.toml` and `summary.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Bound::Lower => "lower",
+            Bound::Upper => "upper",
+        }
+    }
+
+    /// The advice shown beside the value.
+    pub fn advice(self) -> &'static str {
+        match self {
+            Bound::Lower => "at lower bound: widen the range",
+            Bound::Upper => "at upper bound: widen the range",
+        }
+    }
 }
 
 /// One parameter as written in a study file (`[[parameter]]`).
@@ -188,6 +222,47 @@ impl Parameter {
             .map_or_else(|| self.value(0.5), |s| self.finish(s))
     }
 
+    /// The end of the searched range `v` lies at, if any.
+    ///
+    /// - A real parameter: within [`BOUND_MARGIN`] of the range from a bound, measured on its
+    ///   scale (a log-scale parameter in log space).
+    /// - An integer parameter: at the first or last integer of the range (a range holding a
+    ///   single integer is a fixed value, never flagged).
+    /// - With `grid` (a grid study, which searches only the grid) and explicit `values`: at the
+    ///   smallest or largest of the values (they are numbers, so ordered; a single value is
+    ///   never flagged). A grid of `points` spans the bounds, so the rules above apply.
+    pub fn at_bound(&self, v: f64, grid: bool) -> Option<Bound> {
+        let explicit = grid && self.values.is_some();
+        let (lo, hi) = if explicit {
+            let g = self.grid()?;
+            (g[0], g[g.len() - 1])
+        } else if self.kind == Kind::Integer {
+            (self.lower.ceil(), self.upper.floor())
+        } else {
+            (self.lower, self.upper)
+        };
+        if lo >= hi || !v.is_finite() {
+            return None;
+        }
+        if explicit || self.kind == Kind::Integer {
+            return if v <= lo {
+                Some(Bound::Lower)
+            } else if v >= hi {
+                Some(Bound::Upper)
+            } else {
+                None
+            };
+        }
+        let u = self.unit(v);
+        if u <= BOUND_MARGIN {
+            Some(Bound::Lower)
+        } else if u >= 1.0 - BOUND_MARGIN {
+            Some(Bound::Upper)
+        } else {
+            None
+        }
+    }
+
     /// The value as a TOML value of the right kind.
     pub fn toml(&self, v: f64) -> toml::Value {
         match self.kind {
@@ -229,6 +304,17 @@ impl Space {
         self.params
             .iter()
             .map(|p| p.unit(p.start_value()))
+            .collect()
+    }
+
+    /// The parameters (by index) of the point `values` that lie at a bound of their searched
+    /// range ([`Parameter::at_bound`]; `grid`: the study searches only its grid), in order.
+    pub fn at_bounds(&self, values: &[f64], grid: bool) -> Vec<(usize, Bound)> {
+        self.params
+            .iter()
+            .zip(values)
+            .enumerate()
+            .filter_map(|(i, (p, v))| p.at_bound(*v, grid).map(|b| (i, b)))
             .collect()
     }
 
@@ -298,5 +384,38 @@ mod tests {
         let s = Space { params: vec![q, n] };
         assert_eq!(s.grid().unwrap().len(), 9);
         assert_eq!(s.grid().unwrap()[1], vec![0.1, 5.0]);
+    }
+
+    #[test]
+    fn at_bound_within_one_percent_on_the_scale() {
+        let r = p(0.0, 10.0, Scale::Linear, Kind::Real);
+        assert_eq!(r.at_bound(0.1, false), Some(Bound::Lower));
+        assert_eq!(r.at_bound(0.11, false), None);
+        assert_eq!(r.at_bound(9.9, false), Some(Bound::Upper));
+        assert_eq!(r.at_bound(9.89, false), None);
+        // Log scale: 1 % of the log range [ln 0.01, ln 100] is a factor 10^0.04 ≈ 1.096.
+        let l = p(0.01, 100.0, Scale::Log, Kind::Real);
+        assert_eq!(l.at_bound(0.0109, false), Some(Bound::Lower));
+        assert_eq!(l.at_bound(0.0111, false), None);
+        assert_eq!(l.at_bound(91.5, false), Some(Bound::Upper));
+        assert_eq!(l.at_bound(90.0, false), None);
+        // Integers: at the bound value only (1 % of [0.5, 8.5] would be 0.08).
+        let n = p(0.5, 8.5, Scale::Linear, Kind::Integer);
+        assert_eq!(n.at_bound(1.0, false), Some(Bound::Lower));
+        assert_eq!(n.at_bound(2.0, false), None);
+        assert_eq!(n.at_bound(8.0, false), Some(Bound::Upper));
+        assert_eq!(
+            p(1.2, 1.8, Scale::Linear, Kind::Integer).at_bound(1.0, false),
+            None
+        );
+        // Explicit grid values: their ends in a grid study, the bounds otherwise.
+        let mut v = p(0.0, 10.0, Scale::Linear, Kind::Real);
+        v.values = Some(vec![5.0, 2.0, 4.0]);
+        assert_eq!(v.at_bound(2.0, true), Some(Bound::Lower));
+        assert_eq!(v.at_bound(4.0, true), None);
+        assert_eq!(v.at_bound(5.0, true), Some(Bound::Upper));
+        assert_eq!(v.at_bound(5.0, false), None);
+        v.values = Some(vec![3.0]);
+        assert_eq!(v.at_bound(3.0, true), None);
     }
 }

@@ -5,8 +5,13 @@
 //! `--objective METRIC[:REDUCE[:FROM[:TO]]]` (repeatable, summed), an objective. With
 //! `--study FILE`: the study's base configuration, objectives, constraints and population;
 //! `--set` on a study parameter sets that parameter, on any other key the base.
+//! `--space --study FILE` prints the study's search space instead and runs nothing.
+//!
+//! Exit status: 0 whenever a scored result is printed — `ok`, and also `infeasible`,
+//! `diverged` and `failed`, which carry the study's penalty as their objectives; 2 for bad input
+//! (nothing on stdout). The evaluation runs on `--threads` threads (default 1).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::Args;
@@ -17,19 +22,22 @@ use super::ConfigArgs;
 use crate::config::Origin;
 use crate::tune::budget::BudgetSpec;
 use crate::tune::eval::Evaluator;
-use crate::tune::log::EvalStatus;
 use crate::tune::objective::{Reduce, Term};
 use crate::tune::progress::Progress;
+use crate::tune::space::{Kind, Parameter, Scale};
 use crate::tune::{system_by_name, Study};
 
 /// Arguments of `rehabtune eval`.
 #[derive(Debug, Args)]
 #[command(
     after_help = "With --study, --set on a study parameter must lie within its bounds \
-(exit 2 otherwise); an integer parameter is rounded to the nearest integer, as the study's \
-solvers round it, and the JSON's `parameters` report the value that ran. --objective is checked \
-against the system's metrics before the run (exit 2 for an unknown metric or a reduction that \
-does not fit)."
+(exit 2 otherwise); an integer parameter is rounded as the study's solvers round it (to the \
+nearest integer, halves away from zero): the JSON's `parameters` hold the values that ran and \
+`given` the study parameters' values as given. Every scored result exits 0, the failed, \
+diverged and infeasible ones with `status`, `message` and the penalty as `objective`. \
+--space prints {parameters: [{key, lower, upper, scale, kind, start?, values?}], objectives: \
+[{name, direction}], penalty}. --objective is checked against the system's metrics before the \
+run (exit 2 for an unknown metric or a reduction that does not fit)."
 )]
 pub struct EvalArgs {
     /// `gait`, `bws`, `full` or `synthetic` (not with `--study`: the study names its system).
@@ -45,6 +53,14 @@ pub struct EvalArgs {
     /// Objective term `METRIC[:REDUCE[:FROM[:TO]]]`, e.g. `rrmse_hip:mean:8:15` (summed).
     #[arg(long)]
     pub objective: Vec<String>,
+    /// Print the study's search space as JSON (parameters with bounds, scale, kind and start;
+    /// objectives and their direction; the penalty) and run nothing.
+    #[arg(long, requires = "study", conflicts_with_all = ["set", "config", "threads"])]
+    pub space: bool,
+    /// Worker threads for the evaluation, its patient population included (default 1, so
+    /// that parallel outside workers do not oversubscribe the machine).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -81,60 +97,144 @@ fn preset_value(p: &str) -> toml::Value {
         .map_or_else(|_| toml::Value::String(p.into()), toml::Value::Integer)
 }
 
+/// The study's search space as JSON (`--space`): the parameters in study-file order, the
+/// objectives (all minimised) and the penalty.
+fn space_json(study: &Study) -> serde_json::Value {
+    let params: Vec<serde_json::Value> = study
+        .space
+        .params
+        .iter()
+        .map(|p| {
+            let integer = p.kind == Kind::Integer;
+            // An integer parameter's bounds are its first and last integer.
+            let (lower, upper) = if integer {
+                (json!(p.lower.ceil() as i64), json!(p.upper.floor() as i64))
+            } else {
+                (json!(p.lower), json!(p.upper))
+            };
+            let mut j = json!({
+                "key": p.key,
+                "lower": lower,
+                "upper": upper,
+                "scale": match p.scale { Scale::Linear => "linear", Scale::Log => "log" },
+                "kind": if integer { "integer" } else { "real" },
+            });
+            if p.start.is_some() {
+                j["start"] = value_json(p, p.start_value());
+            }
+            if p.values.is_some() {
+                let grid = p.grid().unwrap_or_default();
+                j["values"] = grid.iter().map(|v| value_json(p, *v)).collect();
+            }
+            j
+        })
+        .collect();
+    json!({
+        "parameters": params,
+        "objectives": study.objectives.iter().map(|o| json!({"name": o.name, "direction": "minimize"})).collect::<Vec<_>>(),
+        "penalty": study.penalty,
+    })
+}
+
+/// A parameter's value as JSON: an integer parameter's as an integer.
+fn value_json(p: &Parameter, v: f64) -> serde_json::Value {
+    match p.kind {
+        Kind::Integer => json!(v as i64),
+        Kind::Real => json!(v),
+    }
+}
+
 /// Run `rehabtune eval`.
 pub fn run(a: EvalArgs) -> Result<i32> {
-    if let Some(path) = &a.study {
-        let mut study = Study::load(path)?;
-        let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
-        let mut base = study.base.clone();
-        if let Some(f) = &a.config.config {
-            base.file(f)?;
-        }
-        for s in &a.config.set {
-            let (k, v) = s
-                .split_once('=')
-                .ok_or_else(|| UsageError(format!("--set {s}: expected dotted.key=value")))?;
-            match study.space.params.iter().position(|p| p.key == k.trim()) {
-                Some(i) => {
-                    let p = &study.space.params[i];
-                    let x = v
-                        .trim()
-                        .parse::<f64>()
-                        .map_err(|_| UsageError(format!("--set {s}: not a number")))?;
-                    if !(x >= p.lower && x <= p.upper) {
-                        return Err(UsageError(format!(
-                            "--set {s}: key `{}` = {x} is outside the study's bounds; \
-                             allowed: [{}, {}]",
-                            p.key, p.lower, p.upper
-                        ))
-                        .into());
-                    }
-                    // As the solvers round it; the value that ran is reported.
-                    values[i] = p.finish(x);
+    let pool = super::study::pool(Some(a.threads))?;
+    if a.space {
+        let path = a
+            .study
+            .as_deref()
+            .ok_or_else(|| UsageError("--space needs --study FILE".into()))?;
+        let study = Study::load(path)?;
+        println!("{}", serde_json::to_string_pretty(&space_json(&study))?);
+        return Ok(0);
+    }
+    let out = pool.install(|| match &a.study {
+        Some(path) => eval_study(&a, path),
+        None => eval_system(&a),
+    })?;
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(0)
+}
+
+/// One evaluation scored by a study, as JSON. Every scored result — ok, infeasible, diverged or
+/// failed (the last three with the study's penalty as objectives) — is a value; bad input an
+/// error (exit 2, before anything is printed).
+fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
+    let mut study = Study::load(path)?;
+    let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
+    let mut given = serde_json::Map::new();
+    let mut base = study.base.clone();
+    if let Some(f) = &a.config.config {
+        base.file(f)?;
+    }
+    for s in &a.config.set {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| UsageError(format!("--set {s}: expected dotted.key=value")))?;
+        let k = k.trim();
+        match study.space.params.iter().position(|p| p.key == k) {
+            Some(i) => {
+                let p = &study.space.params[i];
+                let x = v
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|_| UsageError(format!("--set {s}: not a number")))?;
+                if !(x >= p.lower && x <= p.upper) {
+                    return Err(UsageError(format!(
+                        "--set {s}: key `{}` = {x} is outside the study's bounds; \
+                         allowed: [{}, {}]",
+                        p.key, p.lower, p.upper
+                    ))
+                    .into());
                 }
-                None => {
-                    base.set(s)?;
+                // Rounded as the solvers round it (`Parameter::value` finishes every point).
+                values[i] = p.finish(x);
+                given.insert(p.key.clone(), json!(x));
+            }
+            None => {
+                let system = &study.system;
+                if !crate::tune::system::reads_key(system.keys(), k) {
+                    return Err(UsageError(format!(
+                        "--set {s}: `{k}` is not read by the {} system (its keys: {})",
+                        system.name(),
+                        system.keys().join(", ")
+                    ))
+                    .into());
                 }
+                base.set(s)?;
             }
         }
-        let built = base.build()?;
-        study.system.preflight(&built).map_err(UsageError)?;
-        study.base = base;
-        let budget = BudgetSpec::default().start(1);
-        let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
-        let r = ev.evaluate(0, &values);
-        let out = json!({
-            "status": r.status,
-            "message": r.message,
-            "objective": r.objectives[0],
-            "objectives": study.objectives.iter().zip(&r.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "parameters": study.space.params.iter().zip(&r.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "metrics": r.metrics,
-            "wall_time": r.wall_time,
-        });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(if r.status == EvalStatus::Failed { 1 } else { 0 });
     }
+    let built = base.build()?;
+    study.system.preflight(&built).map_err(UsageError)?;
+    study.base = base;
+    let budget = BudgetSpec::default().start(1);
+    let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
+    let r = ev.evaluate(0, &values);
+    let out = json!({
+        "status": r.status,
+        "message": r.message,
+        "objective": r.objectives[0],
+        "objectives": study.objectives.iter().zip(&r.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "parameters": study.space.params.iter().zip(&r.params).map(|(p, v)| (p.key.clone(), value_json(p, *v))).collect::<serde_json::Map<_, _>>(),
+        "given": given,
+        "metrics": r.metrics,
+        "threads": rayon::current_num_threads(),
+        "wall_time": r.wall_time,
+    });
+    Ok(out)
+}
+
+/// One run of a system as JSON: its metrics and, with `--objective`, the summed objective.
+fn eval_system(a: &EvalArgs) -> Result<serde_json::Value> {
     let name = a
         .system
         .as_deref()
@@ -191,8 +291,13 @@ pub fn run(a: EvalArgs) -> Result<i32> {
     }
     let t0 = std::time::Instant::now();
     let metrics = system.run(&config)?;
-    let mut out = json!({"system": system.name(), "metrics": metrics, "wall_time": t0.elapsed().as_secs_f64()});
-    if !terms.is_empty() {
+    let status = metrics["status"].as_str().unwrap_or("ok").to_string();
+    let mut out = json!({"system": system.name(), "status": status, "metrics": metrics,
+                         "threads": rayon::current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()});
+    if !terms.is_empty() && status != "ok" {
+        // A diverged or stopped run has no objective outside a study (no penalty): null.
+        out["objective"] = serde_json::Value::Null;
+    } else if !terms.is_empty() {
         let mut total = 0.0;
         for t in &terms {
             total += t
@@ -201,6 +306,5 @@ pub fn run(a: EvalArgs) -> Result<i32> {
         }
         out["objective"] = json!(total);
     }
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(0)
+    Ok(out)
 }

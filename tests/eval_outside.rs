@@ -174,6 +174,28 @@ fn failed_diverged_and_infeasible_results_exit_0_with_the_penalty() {
 }
 
 #[test]
+fn a_diverged_run_without_a_study_has_no_objective_and_exits_0() {
+    let o = run_expect(
+        &[
+            "eval",
+            "--system",
+            "synthetic",
+            "--set",
+            "gait.waveform.gains.hip.k_s=0.95",
+            "--set",
+            "gait.waveform.gains.knee.k_s=0.95",
+            "--objective",
+            "f",
+        ],
+        0,
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["status"], "diverged", "{v}");
+    assert!(v["objective"].is_null(), "{v}");
+    assert!(v["metrics"]["diverged_at"].as_f64().is_some(), "{v}");
+}
+
+#[test]
 fn an_integer_is_rounded_as_the_solvers_round_it() {
     let dir = tmp("eval-round");
     let given: [f64; 5] = [0.6, 2.5, 3.49, 3.5, 7.7];

@@ -1388,8 +1388,9 @@ fn eval_runs_an_integer_parameter_as_the_solvers_round_it() {
         0,
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    // 2.5 rounds to 3 (half away from zero), and 3 is what is reported.
-    assert_eq!(v["parameters"]["gait.period.n_win"], serde_json::json!(3.0));
+    // 2.5 rounds to 3 (half away from zero), and 3 is what is reported, as an integer.
+    assert_eq!(v["parameters"]["gait.period.n_win"], serde_json::json!(3));
+    assert_eq!(v["given"]["gait.period.n_win"], serde_json::json!(2.5));
     let f = v["objective"].as_f64().unwrap();
     let expected = rehabtune::tune::system::Synthetic::f(0.8, 0.2, 3.0);
     assert!((f - expected).abs() < 1e-12, "{f} vs {expected}");
@@ -1424,9 +1425,10 @@ fn check() {
         .find(|l| l.starts_with("f = "))
         .unwrap()
         .to_string();
+    // The line in `[parameters]` (a 2-point grid's best is at a bound: `[at_bound]` names it too).
     let param = best
         .lines()
-        .rev()
+        .skip_while(|l| *l != "[parameters]")
         .find(|l| l.starts_with("\"gait.waveform.gains.hip.k_s\""))
         .unwrap()
         .to_string();

@@ -57,6 +57,14 @@ fn expect(c: &Case, args: &[String], out: Option<&Path>) {
     }
 }
 
+/// A first `[[phase]]`: a small Latin hypercube.
+const LHS_PHASE: &str = "[[phase]]\nname = \"lhs\"\nsamples = 5\n";
+
+/// A synthetic chain: the Latin hypercube, then a `[[phase]]` with `second` in it.
+fn phases(second: &str) -> String {
+    synthetic(XY, &format!("{LHS_PHASE}[[phase]]\n{second}"))
+}
+
 fn s(x: &str) -> String {
     x.to_string()
 }
@@ -452,6 +460,75 @@ fn study_files() {
             ),
             &["objective", "need one or two"],
         ),
+        // Phase chains: [solver] or [[phase]], each phase a known solver with its own budget.
+        case(
+            "phase_and_solver",
+            synthetic(XY, &format!("[solver]\nname = \"grid\"\n{LHS_PHASE}")),
+            &["key `solver`", "not both"],
+        ),
+        case(
+            "no_solver_no_phase",
+            synthetic(XY, "[budget]\nmax_evaluations = 10\n"),
+            &["key `solver`", "no [solver] or [[phase]]"],
+        ),
+        case(
+            "phase_unknown_solver",
+            phases("name = \"simplex\"\nmax_evaluations = 10\n"),
+            &["phase[1].name", "unknown solver `simplex`", "nelder-mead"],
+        ),
+        case(
+            "phase_budget_0",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 0\n"),
+            &["phase[1].max_evaluations", "allowed: an integer in [1, 1000000]"],
+        ),
+        case(
+            "phase_budget_over_the_limit",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 2000000\n"),
+            &["phase[1].max_evaluations", "allowed: an integer in [1, 1000000]"],
+        ),
+        case(
+            "phase_budget_below_a_simplex",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 2\n"),
+            &["phase[1].max_evaluations", "needs at least 3"],
+        ),
+        case(
+            "phase_without_budget",
+            phases("name = \"cmaes\"\n"),
+            &["phase[1].name", "needs its own max_evaluations", "[3, 1000000]"],
+        ),
+        case(
+            "phase_setting_of_another_solver",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 10\nsigma = 0.2\n"),
+            &["phase[1].sigma", "initial_step", "max_evaluations"],
+        ),
+        case(
+            "phase_best_over_the_simplex",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 10\nbest = 4\n"),
+            &["phase[1].best", "allowed for `nelder-mead`: an integer in [1, 3]"],
+        ),
+        case(
+            "phase_best_of_cmaes",
+            phases("name = \"cmaes\"\nmax_evaluations = 10\nbest = 2\n"),
+            &["phase[1].best", "[1, 1]"],
+        ),
+        case(
+            "phase_best_of_the_first",
+            synthetic(XY, "[[phase]]\nname = \"nelder-mead\"\nmax_evaluations = 10\nbest = 2\n"),
+            &["phase[0].best", "the first phase starts from the study's start point"],
+        ),
+        case(
+            "phase_chain_over_the_limit",
+            synthetic(
+                XY,
+                "[[phase]]\nname = \"lhs\"\nsamples = 600000\n[[phase]]\nname = \"random\"\nsamples = 600000\n",
+            ),
+            &["phase[1].max_evaluations", "plan 1200000 evaluations", "1000000"],
+        ),
+        case(
+            "phase_beside_a_study_budget",
+            phases("name = \"nelder-mead\"\nmax_evaluations = 10\n[budget]\nmax_evaluations = 30\n"),
+            &["budget.max_evaluations", "give each phase its own max_evaluations"],
+        ),
     ];
     let dir = tmp("bad-study-files");
     for c in &cases {
@@ -492,6 +569,11 @@ fn study_errors_name_the_line() {
         ),
         ("sigma", sigma, "sigma = 0.3"),
         ("batch", batch, "batch = 0"),
+        (
+            "phase_budget",
+            phases("name = \"pso\"\nmax_evaluations = 0\n"),
+            "max_evaluations = 0",
+        ),
     ] {
         let line = text.lines().position(|l| l == needle).unwrap() + 1;
         let dir = tmp(&format!("bad-study-line-{name}"));
@@ -915,7 +997,7 @@ fn command_lines() {
     let dir = tmp("bad-cli");
     let study = small_study(&dir).display().to_string();
     let file = write(&dir, "a-file", "x").display().to_string();
-    let cases: Vec<(Case, Vec<String>, Option<PathBuf>)> = vec![
+    let mut cases: Vec<(Case, Vec<String>, Option<PathBuf>)> = vec![
         (
             case("threads_0", "--threads 0", &["--threads 0", "[1, 256]"]),
             vec![s("--threads"), s("0")],
@@ -963,6 +1045,22 @@ fn command_lines() {
             None,
         ),
     ];
+    cases.extend([
+        (
+            case("polish_0", "--polish 0", &["--polish 0", "[3, 1000000]"]),
+            vec![s("--polish"), s("0")],
+            Some(dir.join("polish_0")),
+        ),
+        (
+            case(
+                "polish_with_shard",
+                "--polish --shard 1/2",
+                &["--polish with --shard"],
+            ),
+            vec![s("--polish"), s("20"), s("--shard"), s("1/2")],
+            Some(dir.join("polish_with_shard")),
+        ),
+    ]);
     for (c, extra, out) in &cases {
         let target = match c.name {
             "out_is_a_file" => file.clone(),

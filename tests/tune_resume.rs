@@ -115,6 +115,12 @@ fn resumed_solvers_replay_their_random_state() {
             "cmaes",
             "[solver]\nname = \"cmaes\"\n[budget]\nmax_evaluations = 120\n",
         ),
+        // A phase chain, cut in its second phase.
+        (
+            "chain",
+            "[[phase]]\nname = \"lhs\"\nsamples = 20\n[[phase]]\nname = \"nelder-mead\"\n\
+             max_evaluations = 40\n[[phase]]\nname = \"cmaes\"\nmax_evaluations = 30\n",
+        ),
     ] {
         outputs_of_interrupted_run(&dir, name, &synthetic(XY, tail), 37);
     }

@@ -34,6 +34,7 @@ const BEST_KEYS: &[&str] = &[
     "system",
     "id",
     "restart",
+    "phase",
     "tolerance",
     "study_text",
     "parameters",

@@ -258,6 +258,14 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         .iter()
         .map(|d| read_input(d))
         .collect::<Result<Vec<_>>>()?;
+    if let Some(i) = inputs.iter().find(|i| i.header.polish.is_some()) {
+        return Err(UsageError(format!(
+            "{}: a polished study (`study --polish`), not a shard or restart; merge joins \
+             those",
+            i.dir.display()
+        ))
+        .into());
+    }
     let first = &inputs[0];
     let study = Study::from_text(
         Path::new(&first.header.study_file),
@@ -269,9 +277,9 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             Path::new(&input.header.study_file),
             &input.header.study_text,
         )?;
-        if other.solver.is_sampling() != study.solver.is_sampling() {
+        if other.is_sampling() != study.is_sampling() {
             let kind = |s: &Study| {
-                if s.solver.is_sampling() {
+                if s.is_sampling() {
                     format!("shards of a sampling study ({})", s.solver.name())
                 } else {
                     format!("restarts of a solver study ({})", s.solver.name())
@@ -298,7 +306,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
             .into());
         }
     }
-    if !study.solver.is_sampling() {
+    if !study.is_sampling() {
         if let Some(i) = inputs
             .iter()
             .find(|i| i.header.shard.is_none() && i.header.restarts.is_none())
@@ -317,7 +325,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
         restarts: None,
         ..first.header.clone()
     };
-    let (records, header, gaps) = if study.solver.is_sampling() {
+    let (records, header, gaps) = if study.is_sampling() {
         let (records, gaps) = merge_sampling(&study, inputs)?;
         (records, header, gaps)
     } else {
@@ -362,7 +370,12 @@ pub fn run(a: MergeArgs) -> Result<i32> {
     }
     report::write(&study, &records, stop, &a.out, run)?;
     if !a.no_sensitivity {
-        write_sensitivity(&study, &records, &a.out, &pool)?;
+        if let Some(b) = write_sensitivity(&study, &records, &a.out, &pool, None)? {
+            println!(
+                "{}",
+                crate::tune::sensitivity::better_note(&study, &b, false)
+            );
+        }
     }
     if !a.no_plots {
         draw_figures(&a.out);

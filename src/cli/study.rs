@@ -1,5 +1,6 @@
-//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N]`: run a study, or
-//! one shard (sampling) or restart (solver) of it.
+//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N] [--polish [N]]`:
+//! run a study, or one shard (sampling) or restart (solver) of it, and say when its sensitivity
+//! analysis finds a better point than its best (`--polish` then runs a local phase from there).
 
 use std::path::{Path, PathBuf};
 
@@ -7,9 +8,11 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
+use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
 use crate::tune::log::{self, Header, LogWriter, LOG_FILE};
 use crate::tune::progress::Progress;
+use crate::tune::solver::{PhaseRun, PhaseSpec, Restart};
 use crate::tune::{report, sensitivity, solver, Study};
 
 /// Bad command-line input (exit status 2).
@@ -49,6 +52,13 @@ pub struct StudyArgs {
     /// Skip the closing sensitivity analysis of the best point (`DIR/sensitivity.parquet`).
     #[arg(long)]
     pub no_sensitivity: bool,
+    /// After the study's phases, run a local polish: Nelder–Mead (default settings) for N
+    /// evaluations (default 200) from the sensitivity point that beats the best, if any, else
+    /// from the best, logged as one more phase of the same folder. On a folder that already
+    /// holds the study's log it continues that log (as `--resume`); `--resume` later goes on
+    /// polishing. Not with `--shard`, nor for two objectives.
+    #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "200")]
+    pub polish: Option<u64>,
 }
 
 /// Refuse an output folder that exists as something other than a folder.
@@ -116,11 +126,41 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     Ok(b.build()?)
 }
 
+/// Refuse `--polish N` where it cannot run: with `--shard`, for two objectives, or a budget
+/// outside [parameters + 1, the study limit].
+fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
+    let need = study.space.dim() as u64 + 1;
+    let max = crate::tune::budget::MAX_EVALUATIONS;
+    if shard.is_some() {
+        return Err(UsageError(
+            "--polish with --shard: polish the study itself (a restart's best is not the \
+             study's)"
+                .into(),
+        ));
+    }
+    if study.objectives.len() != 1 {
+        return Err(UsageError(format!(
+            "--polish: {} has two objectives (a Pareto front); Nelder–Mead minimises one",
+            study.path.display()
+        )));
+    }
+    if !(need..=max).contains(&n) {
+        return Err(UsageError(format!(
+            "--polish {n}: allowed: an integer in [{need}, {max}] (at least one simplex of \
+             {need} points)"
+        )));
+    }
+    Ok(())
+}
+
 /// Run `rehabtune study`.
 pub fn run(a: StudyArgs) -> Result<i32> {
     let t0 = std::time::Instant::now();
     let study = Study::load(&a.file)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    if let Some(n) = a.polish {
+        check_polish(&study, n, shard)?;
+    }
     let out = a.out.clone().unwrap_or_else(|| {
         let stem = a
             .file
@@ -143,93 +183,161 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         study_text: study.text.clone(),
         shard: shard.map(|(k, n)| [k, n]),
         restarts: None,
+        polish: a.polish,
     };
-    let (writer, cache) = if a.resume {
-        let accept = |h: &Header| -> Result<()> {
-            if h.study_hash != study.hash || h.study_text != study.text {
+    // `--polish` on a folder with the study's log continues it.
+    let resume = a.resume || (a.polish.is_some() && log_path.exists());
+    let accept = |h: &Header| -> Result<()> {
+        if h.study_hash != study.hash || h.study_text != study.text {
+            return Err(UsageError(format!(
+                "{} was written by a different version of the study file \
+                 (hash {} there, {} now); refusing to mix them",
+                log_path.display(),
+                h.study_hash,
+                study.hash
+            ))
+            .into());
+        }
+        if h.shard != header.shard {
+            let name = |s: Option<[u32; 2]>| {
+                s.map_or("the unsharded study".to_string(), |[k, n]| {
+                    format!("shard {k}/{n}")
+                })
+            };
+            return Err(UsageError(format!(
+                "{} is the log of {}, not of {}",
+                log_path.display(),
+                name(h.shard),
+                name(header.shard)
+            ))
+            .into());
+        }
+        if let (Some(m), Some(n)) = (h.polish, a.polish) {
+            if m != n {
                 return Err(UsageError(format!(
-                    "{} was written by a different version of the study file \
-                     (hash {} there, {} now); refusing to mix them",
-                    log_path.display(),
-                    h.study_hash,
-                    study.hash
+                    "{} is polished with --polish {m}, not {n}; resume it with --polish {m} \
+                     (or none)",
+                    log_path.display()
                 ))
                 .into());
             }
-            if h.shard != header.shard {
-                let name = |s: Option<[u32; 2]>| {
-                    s.map_or("the unsharded study".to_string(), |[k, n]| {
-                        format!("shard {k}/{n}")
-                    })
-                };
-                return Err(UsageError(format!(
-                    "{} is the log of {}, not of {}",
-                    log_path.display(),
-                    name(h.shard),
-                    name(header.shard)
-                ))
-                .into());
-            }
-            Ok(())
-        };
-        let (_, records, w) = log::open_resume(&log_path, accept)
-            .map_err(|e| UsageError(format!("--resume: {e:#}")))?;
-        (w, records)
+        }
+        Ok(())
+    };
+    let (writer, cache, polish) = if resume {
+        let resumed = |e: anyhow::Error| UsageError(format!("--resume: {e:#}"));
+        let (old, records, _) = log::read(&log_path).map_err(resumed)?;
+        accept(&old).map_err(resumed)?;
+        // A polish asked of a log without one: the header says so from now on (rewritten
+        // whole beside the log and renamed over it, so nothing logged is lost).
+        if a.polish.is_some() && old.polish.is_none() {
+            let new = Header {
+                polish: a.polish,
+                ..old.clone()
+            };
+            log::write_all(&log_path, &new, &records)?;
+        }
+        let (h, records, w) = log::open_resume(&log_path, accept).map_err(resumed)?;
+        (w, records, h.polish)
     } else {
         let w = LogWriter::create(&log_path, &header).map_err(|e| UsageError(format!("{e:#}")))?;
-        (w, Vec::new())
+        (w, Vec::new(), a.polish)
     };
     let resumed = cache.len();
-    let budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
-    let progress = Progress::new(!a.quiet, solver::planned(&study, shard));
+    let mut budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
+    budget.max_evaluations = budget.max_evaluations.saturating_add(polish.unwrap_or(0));
+    let planned = solver::planned(&study, shard) + polish.unwrap_or(0);
+    let progress = Progress::new(!a.quiet, planned);
     let ev = Evaluator::new(&study, Some(writer), cache, budget, progress);
-    let stop = pool.install(|| solver::run(&ev, shard))?;
+    let mut stop = pool.install(|| solver::run(&ev, shard))?;
+    let mut run_info = json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
+               "threads": pool.current_num_threads()});
+    // The sensitivity points of the best before the polish (reused when it keeps the best).
+    let mut before: Option<(u64, Vec<sensitivity::Point>)> = None;
+    if let Some(n) = polish {
+        if matches!(stop, StopReason::Target | StopReason::WallClock) {
+            eprintln!("note: no polish: the study stopped on its {stop:?} budget");
+        } else {
+            let records = ev.records();
+            let best = report::best(&records).cloned();
+            let pts = match (&best, a.no_sensitivity) {
+                (Some(b), false) => Some(pool.install(|| analyse(&study, &b.params))),
+                _ => None,
+            };
+            let better = pts.as_ref().zip(best.as_ref()).and_then(|(pts, b)| {
+                sensitivity::better(pts, b.objectives[0]).map(|p| p.record.params.clone())
+            });
+            let (start, from) = match &better {
+                Some(v) => (study.space.to_unit(v), "sensitivity"),
+                None => (
+                    ev.best_units(1).into_iter().next().unwrap_or_default(),
+                    "best",
+                ),
+            };
+            let index = study.phases().len() as u32;
+            let phase = PhaseRun::new(&study, Restart::FIRST, index, Some(n), vec![start]);
+            stop = pool.install(|| solver::run_phase(&ev, &PhaseSpec::polish(n), &phase, None))?;
+            run_info["polish"] = json!({"phase": index, "max_evaluations": n, "from": from,
+                "start": study.space.to_values(&phase.starts[0])});
+            before = best.zip(pts).map(|(b, p)| (b.id, p));
+        }
+    }
     let records = ev.finish();
-    report::write(
-        &study,
-        &records,
-        stop,
-        &out,
-        json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
-               "threads": pool.current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()}),
-    )?;
+    run_info["wall_time"] = json!(t0.elapsed().as_secs_f64());
+    report::write(&study, &records, stop, &out, run_info)?;
     // A shard's best is not the study's: `merge` analyses the merged best.
+    let mut better = None;
     if shard.is_none() && !a.no_sensitivity {
-        write_sensitivity(&study, &records, &out, &pool)?;
+        let reuse = before.filter(|(id, _)| report::best(&records).is_some_and(|b| b.id == *id));
+        better = write_sensitivity(&study, &records, &out, &pool, reuse.map(|(_, p)| p))?;
     }
     if !a.no_plots {
         draw_figures(&out);
     }
     crate::report::write_after_run(&out);
     print_best(&study, &records, &format!("{stop:?}"));
+    if let Some(b) = &better {
+        println!("{}", sensitivity::better_note(&study, b, polish.is_none()));
+    }
     println!("results in {}", out.display());
     Ok(0)
 }
 
+/// The sensitivity points of the study's best point `best` (parameter values), from their own
+/// evaluator: they are not study evaluations (not logged, outside the budget), and depend only
+/// on the best point and the study's seed.
+fn analyse(study: &Study, best: &[f64]) -> Vec<sensitivity::Point> {
+    let sev = Evaluator::unlogged(study);
+    sensitivity::analyse(
+        &sev,
+        best,
+        sensitivity::DELTA,
+        sensitivity::SAMPLES,
+        study.seed,
+    )
+}
+
 /// Write `out/sensitivity.parquet`: the local sensitivity analysis of the best of `records`
-/// (nothing without a feasible evaluation).
+/// (nothing without a feasible evaluation; `points`: already evaluated). A point that beats the
+/// best is noted in `out/summary.json` and returned.
 pub fn write_sensitivity(
     study: &Study,
     records: &[log::Record],
     out: &Path,
     pool: &rayon::ThreadPool,
-) -> Result<()> {
-    if let Some(b) = report::best(records) {
-        // Its own evaluator: the sensitivity points are not study evaluations (not logged,
-        // outside the budget), and depend only on the best point and the study's seed.
-        let sev = Evaluator::unlogged(study);
-        let pts = pool.install(|| {
-            sensitivity::analyse(
-                &sev,
-                &b.params,
-                sensitivity::DELTA,
-                sensitivity::SAMPLES,
-                study.seed,
-            )
-        });
-        sensitivity::table(&sev, &pts).write_parquet(&out.join("sensitivity.parquet"))?;
+    points: Option<Vec<sensitivity::Point>>,
+) -> Result<Option<sensitivity::Better>> {
+    let Some(b) = report::best(records) else {
+        return Ok(None);
+    };
+    let pts = points.unwrap_or_else(|| pool.install(|| analyse(study, &b.params)));
+    sensitivity::table(study, &pts).write_parquet(&out.join("sensitivity.parquet"))?;
+    let better =
+        sensitivity::better(&pts, b.objectives[0]).map(|p| sensitivity::Better::of(study, p, b));
+    if let Some(better) = &better {
+        sensitivity::note_summary(&out.join("summary.json"), better)?;
     }
-    Ok(())
+    Ok(better)
 }
 
 /// Draw the figures of the study folder `out`. The tables are written; a figure that cannot be
@@ -240,8 +348,29 @@ pub fn draw_figures(out: &Path) {
     }
 }
 
-/// Print the closing line: the number of evaluations, how the study ended and its best.
+/// Print the closing lines: per phase (of a chain or a polished study) its solver, evaluations
+/// and best; then the number of evaluations, how the study ended and its best.
 pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
+    if !study.chain.is_empty() || records.iter().any(|r| r.phase != 0) {
+        for p in report::phase_summary(study, records)
+            .as_array()
+            .into_iter()
+            .flatten()
+        {
+            let best = p["best"]
+                .as_object()
+                .map_or("no feasible evaluation".into(), |b| {
+                    let v = &b[&study.objectives[0].name];
+                    format!("best #{}: {} = {v}", b["id"], study.objectives[0].name)
+                });
+            println!(
+                "phase {} ({}): {} evaluations; {best}",
+                p["phase"],
+                p["solver"].as_str().unwrap_or(""),
+                p["evaluations"]
+            );
+        }
+    }
     match report::best(records) {
         Some(b) => {
             let params: Vec<String> = study
@@ -251,7 +380,10 @@ pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
                 .zip(&b.params)
                 .map(|(p, v)| format!("{}={v}", p.key))
                 .collect();
-            let restart = b.restart.map_or(String::new(), |k| format!("restart {k} "));
+            let mut restart = b.restart.map_or(String::new(), |k| format!("restart {k} "));
+            if b.phase != 0 {
+                restart.push_str(&format!("phase {} ", b.phase));
+            }
             println!(
                 "{} evaluations ({how}); best {restart}#{}: {} = {} at {}",
                 records.len(),

@@ -68,7 +68,12 @@ pub fn page(dir: &Path) -> anyhow::Result<String> {
     page.para(&format!(
         "{}{} on the {} system; study file {}.",
         description.map_or(String::new(), |d| format!("{d}: ")),
-        study.solver.name(),
+        study
+            .phases()
+            .iter()
+            .map(|p| p.solver.name())
+            .collect::<Vec<_>>()
+            .join(" then "),
         study.system.name(),
         study.path.display()
     ));
@@ -78,7 +83,9 @@ pub fn page(dir: &Path) -> anyhow::Result<String> {
               <a href=\"#sensitivity\">sensitivity</a></nav>\n",
     );
     answer(&mut page, dir, &study, &summary, &data);
+    page.raw(&not_a_local_optimum(&summary));
     what_ran(&mut page, &study, &doc, &summary, &data);
+    page.raw(&phases(&summary));
     page.section("evaluations", "Evaluations");
     page.raw(&evaluations::html(&data));
     page.section("figures", "Figures");
@@ -377,4 +384,73 @@ fn sensitivity(dir: &Path, params: &[String], objectives: &[String]) -> String {
         Ok(s)
     };
     read().unwrap_or_else(|e| format!("<p class=\"warn\">{}</p>\n", esc(&format!("{e:#}"))))
+}
+
+/// A visible note when the sensitivity analysis found a feasible point better than the best
+/// (`summary.json`'s `sensitivity_better`): the best is not a local optimum. Empty otherwise.
+fn not_a_local_optimum(summary: &Value) -> String {
+    let b = &summary["sensitivity_better"];
+    let (Some(value), Some(best)) = (b["value"].as_f64(), b["best"].as_f64()) else {
+        return String::new();
+    };
+    let at: Vec<String> = b["parameters"]
+        .as_object()
+        .map(|m| {
+            m.iter()
+                .map(|(k, v)| {
+                    format!(
+                        "<code>{}</code> = {}",
+                        esc(k),
+                        num(v.as_f64().unwrap_or(f64::NAN))
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let how = match b["kind"].as_str() {
+        Some("cloud") => "in the Monte-Carlo cloud".to_string(),
+        _ => format!(
+            "with <code>{}</code> moved {:+.1} % of its range",
+            esc(b["parameter"].as_str().unwrap_or("")),
+            100.0 * b["offset"].as_f64().unwrap_or(0.0)
+        ),
+    };
+    format!(
+        "<p class=\"warn\"><strong>The best is not a local optimum.</strong> The sensitivity \
+         analysis found {} = {} (the best: {}) {how}, at {}. Run <code>rehabtune study FILE \
+         --polish</code> to polish it with a local phase from there.</p>\n",
+        esc(b["objective"].as_str().unwrap_or("the objective")),
+        num(value),
+        num(best),
+        at.join(", ")
+    )
+}
+
+/// The phases of a `[[phase]]` chain or a polished study (`summary.json`'s `phases`): solver,
+/// evaluations and best, one row each. Empty for a single solver.
+fn phases(summary: &Value) -> String {
+    let Some(rows) = summary["phases"].as_array() else {
+        return String::new();
+    };
+    let header: Vec<String> = ["phase", "solver", "evaluations", "best id", "best"]
+        .map(String::from)
+        .to_vec();
+    let rows: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let best = r["best"].as_object();
+            let value = best
+                .and_then(|b| b.iter().find(|(k, _)| *k != "id"))
+                .and_then(|(_, v)| v.as_f64());
+            vec![
+                r["phase"].to_string(),
+                esc(r["solver"].as_str().unwrap_or("")),
+                r["evaluations"].to_string(),
+                best.and_then(|b| b.get("id"))
+                    .map_or("—".into(), |v| v.to_string()),
+                value.map_or("no feasible evaluation".into(), num),
+            ]
+        })
+        .collect();
+    format!("<h3>Phases</h3>\n{}", table("phases", &header, &rows))
 }

@@ -31,6 +31,14 @@ struct State {
     /// The lowest first objective of any evaluation finished so far, for the progress bar
     /// (`best` is updated per batch, in id order).
     best_seen: Option<f64>,
+    /// The running phase (0-based), written into its records.
+    phase: u32,
+    /// The first id of the running phase.
+    phase_first: u64,
+    /// The number of records at which the running phase's budget is spent.
+    phase_limit: u64,
+    /// The running phase's budget cut a batch.
+    phase_spent: bool,
 }
 
 /// Evaluates points of a study.
@@ -57,7 +65,10 @@ impl<'s> Evaluator<'s> {
             log: log.map(Mutex::new),
             cache: cache.into_iter().map(|r| (r.id, r)).collect(),
             budget,
-            state: Mutex::new(State::default()),
+            state: Mutex::new(State {
+                phase_limit: u64::MAX,
+                ..State::default()
+            }),
             progress,
         }
     }
@@ -82,6 +93,53 @@ impl<'s> Evaluator<'s> {
     /// The budget.
     pub fn budget(&self) -> &Budget {
         &self.budget
+    }
+
+    /// Start phase `phase` (0-based) with its own budget of `max` evaluations (`None`: only the
+    /// study's): its ids follow the last record's, its records carry its number.
+    pub fn begin_phase(&self, phase: u32, max: Option<u64>) {
+        let mut s = self.state.lock().unwrap();
+        let first = s.records.keys().next_back().map_or(0, |k| k + 1);
+        let done = s.records.len() as u64;
+        s.phase = phase;
+        s.phase_first = first;
+        s.next_id = first;
+        s.phase_limit = max.map_or(u64::MAX, |m| done.saturating_add(m));
+        s.phase_spent = false;
+    }
+
+    /// The first id of the running phase.
+    pub fn phase_first_id(&self) -> u64 {
+        self.state.lock().unwrap().phase_first
+    }
+
+    /// The unit points of the `k` best records so far (feasible first, then by first objective,
+    /// ties to the lowest id), best first: where a later phase starts.
+    pub fn best_units(&self, k: usize) -> Vec<Vec<f64>> {
+        let s = self.state.lock().unwrap();
+        let mut ranked: Vec<&Record> = s.records.values().collect();
+        ranked.sort_by(|a, b| {
+            (a.status != EvalStatus::Ok)
+                .cmp(&(b.status != EvalStatus::Ok))
+                .then(a.objectives[0].total_cmp(&b.objectives[0]))
+                .then(a.id.cmp(&b.id))
+        });
+        ranked
+            .iter()
+            .take(k)
+            .map(|r| self.study.space.to_unit(&r.params))
+            .collect()
+    }
+
+    /// Every record so far, in id order.
+    pub fn records(&self) -> Vec<Record> {
+        self.state
+            .lock()
+            .unwrap()
+            .records
+            .values()
+            .cloned()
+            .collect()
     }
 
     /// Build one patient's configuration with the parameter values and run the system. A
@@ -239,6 +297,7 @@ impl<'s> Evaluator<'s> {
             .collect();
         Record {
             restart: None,
+            phase: 0,
             id,
             params: values.to_vec(),
             status,
@@ -252,6 +311,7 @@ impl<'s> Evaluator<'s> {
     /// Evaluate `(id, values)` items in parallel (cached ones taken from the resumed log),
     /// logging each new record as it completes. Returns the records in input order.
     pub fn run_batch(&self, items: &[(u64, Vec<f64>)]) -> anyhow::Result<Vec<Record>> {
+        let phase = self.state.lock().unwrap().phase;
         let out: Vec<anyhow::Result<Record>> = items
             .par_iter()
             .map(|(id, values)| {
@@ -261,17 +321,19 @@ impl<'s> Evaluator<'s> {
                             .iter()
                             .zip(values)
                             .all(|(a, b)| a.to_bits() == b.to_bits());
-                    if !same {
+                    if !same || r.phase != phase {
                         return Err(super::log::LogMismatch(format!(
-                            "the log's evaluation {id} was at {:?}, the study now asks for \
-                             {:?}: the log belongs to another study or version",
-                            r.params, values
+                            "the log's evaluation {id} was at {:?} in phase {}, the study now \
+                             asks for {:?} in phase {phase}: the log belongs to another study \
+                             or version",
+                            r.params, r.phase, values
                         ))
                         .into());
                     }
                     return Ok(r.clone());
                 }
-                let r = self.evaluate(*id, values);
+                let mut r = self.evaluate(*id, values);
+                r.phase = phase;
                 if let Some(log) = &self.log {
                     log.lock().unwrap().write(&r)?;
                 }
@@ -311,7 +373,8 @@ impl<'s> Evaluator<'s> {
         if let Some(r) = s.stop {
             return Some(r);
         }
-        if s.records.len() as u64 >= self.budget.max_evaluations {
+        let done = s.records.len() as u64;
+        if done >= self.budget.max_evaluations || done >= s.phase_limit || s.phase_spent {
             return Some(StopReason::MaxEvaluations);
         }
         if self.budget.out_of_time() {
@@ -320,10 +383,15 @@ impl<'s> Evaluator<'s> {
         None
     }
 
-    /// Note why the study stopped (first reason wins).
+    /// Note why the study stopped (first reason wins); a spent budget ends the running phase
+    /// only (the study's budget is spent when its last phase's is).
     pub fn set_stop(&self, r: StopReason) {
         let mut s = self.state.lock().unwrap();
-        s.stop.get_or_insert(r);
+        if r == StopReason::MaxEvaluations {
+            s.phase_spent = true;
+        } else {
+            s.stop.get_or_insert(r);
+        }
     }
 
     /// For solver-driven studies: evaluate unit-cube points with fresh sequential ids, returning
@@ -341,10 +409,12 @@ impl<'s> Evaluator<'s> {
         }
         let (first, n) = {
             let mut s = self.state.lock().unwrap();
+            let done = s.records.len() as u64;
             let remaining = self
                 .budget
                 .max_evaluations
-                .saturating_sub(s.records.len() as u64);
+                .min(s.phase_limit)
+                .saturating_sub(done);
             let n = (units.len() as u64).min(remaining);
             let first = s.next_id;
             s.next_id += n;

@@ -39,6 +39,15 @@ pub struct Header {
     /// its own); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restarts: Option<u32>,
+    /// `study --polish N`: the budget of the polish phase appended after the study's phases;
+    /// absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish: Option<u64>,
+}
+
+/// Serde's test for an absent phase: phase 0.
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }
 
 /// A resumed log's record that the study would not have asked for: the log was edited or comes
@@ -98,8 +107,12 @@ pub struct Record {
     /// The restart (1-based) of a merged solver study's record; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub restart: Option<u32>,
+    /// The phase (0-based) of a `[[phase]]` chain or a `--polish`; written only when it is not
+    /// 0, so a log without it (every log of a single `[solver]`) is phase 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub phase: u32,
     /// Evaluation id (plan index for sampling solvers, call order within the restart for the
-    /// others).
+    /// others; a later phase's ids follow the earlier phases').
     pub id: u64,
     /// Parameter values, in study order.
     pub params: Vec<f64>,
@@ -122,6 +135,7 @@ impl Record {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         self.id == other.id
             && self.restart == other.restart
+            && self.phase == other.phase
             && bits(&self.params) == bits(&other.params)
             && self.status == other.status
             && self.message == other.message
@@ -267,4 +281,25 @@ pub fn open_resume(
         synced: Instant::now(),
     };
     Ok((header, records, writer))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_without_a_phase_is_phase_0_and_phase_0_is_not_written() {
+        let old = r#"{"id":3,"params":[0.5],"status":"ok","message":null,"objectives":[1.0],"metrics":{},"wall_time":0.1}"#;
+        let r: Record = serde_json::from_str(old).unwrap();
+        assert_eq!((r.phase, r.restart), (0, None));
+        assert!(!serde_json::to_string(&r).unwrap().contains("phase"));
+        let later = Record {
+            phase: 2,
+            ..r.clone()
+        };
+        let text = serde_json::to_string(&later).unwrap();
+        assert!(text.contains("\"phase\":2"), "{text}");
+        let back: Record = serde_json::from_str(&text).unwrap();
+        assert!(back.same_result(&later) && !back.same_result(&r));
+    }
 }

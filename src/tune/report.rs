@@ -1,5 +1,6 @@
 //! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id
-//! (and, merged from restarts of a solver study, the restart), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
+//! (and, merged from restarts of a solver study, the restart; of a phase chain or a polished
+//! study, the phase), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
 //! best feasible parameters with their objective(s), the study file's hash and text, and the
 //! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
 //! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
@@ -35,6 +36,40 @@ fn has_restarts(records: &[Record]) -> bool {
     records.iter().any(|r| r.restart.is_some())
 }
 
+/// A study of several phases (a `[[phase]]` chain, or polished): its tables have a `phase`
+/// column (0-based) and its summary a line per phase.
+fn has_phases(study: &Study, records: &[Record]) -> bool {
+    !study.chain.is_empty() || records.iter().any(|r| r.phase != 0)
+}
+
+/// Per phase (0-based, in order): its solver, its evaluations and its best feasible record —
+/// the study's phases, then a `--polish` phase (phase index past them) if it ran.
+pub fn phase_summary(study: &Study, records: &[Record]) -> serde_json::Value {
+    let phases = study.phases();
+    let last = records
+        .iter()
+        .map(|r| r.phase as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let rows: Vec<serde_json::Value> = (0..phases.len().max(last))
+        .map(|i| {
+            let of: Vec<Record> = records
+                .iter()
+                .filter(|r| r.phase as usize == i)
+                .cloned()
+                .collect();
+            let solver = phases.get(i).map_or("nelder-mead (polish)", |p| p.solver.name());
+            json!({
+                "phase": i,
+                "solver": solver,
+                "evaluations": of.len(),
+                "best": best(&of).map(|b| json!({"id": b.id, study.objectives[0].name.clone(): b.objectives[0]})),
+            })
+        })
+        .collect();
+    json!(rows)
+}
+
 /// The evaluations table.
 pub fn table(study: &Study, records: &[Record]) -> Table {
     let mut t = Table::new();
@@ -47,6 +82,12 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
                     .map(|r| r.restart.map_or(0, i64::from))
                     .collect(),
             ),
+        );
+    }
+    if has_phases(study, records) {
+        t = t.with(
+            "phase",
+            Column::I64(records.iter().map(|r| i64::from(r.phase)).collect()),
         );
     }
     t = t.with(
@@ -75,6 +116,7 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
         .map(|p| p.key.clone())
         .chain(study.objectives.iter().map(|o| o.name.clone()))
         .chain(["id", "restart", "status", "message", "wall_time"].map(String::from))
+        .chain(has_phases(study, records).then(|| "phase".to_string()))
         .collect();
     for name in names {
         let col = if reserved.contains(name) {
@@ -122,6 +164,8 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         id: i64,
         #[serde(skip_serializing_if = "Option::is_none")]
         restart: Option<i64>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        phase: Option<i64>,
         tolerance: f64,
         study_text: String,
         parameters: toml::Table,
@@ -141,6 +185,7 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         system: study.system.name().to_string(),
         id: best.id as i64,
         restart: best.restart.map(i64::from),
+        phase: (best.phase != 0).then_some(i64::from(best.phase)),
         tolerance: study.tolerance,
         study_text: study.text.clone(),
         parameters,
@@ -207,10 +252,17 @@ pub fn write(
             if let Some(k) = b.restart {
                 j["restart"] = json!(k);
             }
+            if b.phase != 0 {
+                j["phase"] = json!(b.phase);
+            }
             j
         }),
         "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
         "run": extra,
     });
+    let mut summary = summary;
+    if has_phases(study, records) {
+        summary["phases"] = phase_summary(study, records);
+    }
     write_json(&out.join("summary.json"), &summary)
 }

@@ -3,14 +3,25 @@
 //! with every parameter perturbed uniformly within ±δ. The table (`sensitivity.parquet`) says how
 //! sharp the optimum is and which gain matters, so a user can judge how precisely a tuned gain
 //! must be set on the robot.
+//!
+//! A feasible point of either kind with a lower first objective than the study's best means
+//! the best is not a local optimum ([`better`], [`Better`]): the study says so on stdout, in
+//! `summary.json` (`sensitivity_better`), its figure and its report, and `study --polish` runs
+//! a local phase from that point. It is information, not a failure: the exit status stays 0.
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Serialize;
+
 use super::eval::Evaluator;
-use super::log::Record;
-use crate::output::{Column, Table};
+use super::log::{EvalStatus, Record};
+use super::Study;
+use crate::output::{write_json, Column, Table};
 
 /// Default half-width of the perturbations, as a fraction of each parameter's range.
 pub const DELTA: f64 = 0.05;
@@ -63,10 +74,100 @@ pub fn analyse(ev: &Evaluator, best: &[f64], delta: f64, samples: usize, seed: u
         .collect()
 }
 
+/// The feasible point with the lowest first objective, if it is lower than `best` (the
+/// study's best): the best is then not a local optimum. Ties to the first in plan order.
+pub fn better(points: &[Point], best: f64) -> Option<&Point> {
+    points
+        .iter()
+        .filter(|p| p.record.status == EvalStatus::Ok && p.record.objectives[0] < best)
+        .min_by(|a, b| a.record.objectives[0].total_cmp(&b.record.objectives[0]))
+}
+
+/// A sensitivity point that beats the study's best, as the summary states it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Better {
+    /// `minus`, `plus` or `cloud`.
+    pub kind: String,
+    /// The moved parameter of a one-at-a-time point, else empty.
+    pub parameter: String,
+    /// Its offset, fraction of the range (0 for the cloud).
+    pub offset: f64,
+    /// Its parameter values, by key.
+    pub parameters: BTreeMap<String, f64>,
+    /// The first objective's name.
+    pub objective: String,
+    /// Its first objective.
+    pub value: f64,
+    /// The study's best first objective.
+    pub best: f64,
+}
+
+impl Better {
+    /// The point `p` against the study's best record `best`.
+    pub fn of(study: &Study, p: &Point, best: &Record) -> Better {
+        Better {
+            kind: p.kind.to_string(),
+            parameter: p.parameter.clone(),
+            offset: p.offset,
+            parameters: study
+                .space
+                .params
+                .iter()
+                .zip(&p.record.params)
+                .map(|(q, v)| (q.key.clone(), *v))
+                .collect(),
+            objective: study.objectives[0].name.clone(),
+            value: p.record.objectives[0],
+            best: best.objectives[0],
+        }
+    }
+}
+
+/// The line that tells the user (and whether to suggest `--polish`).
+pub fn better_note(study: &Study, b: &Better, suggest: bool) -> String {
+    let at: Vec<String> = b
+        .parameters
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let how = if b.kind == "cloud" {
+        "in the Monte-Carlo cloud".to_string()
+    } else {
+        format!(
+            "with {} moved {:+.1} % of its range",
+            b.parameter,
+            b.offset * 100.0
+        )
+    };
+    let polish = if suggest {
+        format!(
+            "; polish it with `rehabtune study {} --polish`",
+            study.path.display()
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "note: the best is not a local optimum: the sensitivity analysis found {} = {} (best {}) \
+         {how}, at {}{polish}",
+        b.objective,
+        b.value,
+        b.best,
+        at.join(" ")
+    )
+}
+
+/// Add `sensitivity_better` to the study's `summary.json`.
+pub fn note_summary(path: &Path, b: &Better) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(path)?;
+    let mut summary: serde_json::Value = serde_json::from_str(&text)?;
+    summary["sensitivity_better"] = serde_json::to_value(b)?;
+    write_json(path, &summary)
+}
+
 /// The points as a table: kind, parameter, offset, every parameter value, every objective,
 /// status.
-pub fn table(ev: &Evaluator, points: &[Point]) -> Table {
-    let study = ev.study();
+pub fn table(study: &Study, points: &[Point]) -> Table {
     let mut t = Table::new()
         .with(
             "kind",

@@ -118,7 +118,8 @@ impl StudyData {
             "{}: the study text names no parameter or objective",
             dir.display()
         );
-        let grid = matches!(outline.solver, SolverSpec::Grid(_));
+        // A single grid (a chain's grid phase is followed by off-grid points).
+        let grid = outline.chain.is_empty() && matches!(outline.solver, SolverSpec::Grid(_));
         let ev = Frame::read(&dir.join("evaluations.parquet"))?;
         let status = ev.str("status")?;
         let id = ev.f64("id")?;

@@ -1,7 +1,9 @@
 //! `study_sensitivity`: every one-parameter slice around the best point on one plot, each
 //! parameter's offset from the best as a fraction of its range (for non-grid studies: the
 //! evaluations whose other parameters lie within ±10 % of their range of the best); or, when
-//! the study left `sensitivity.parquet`, its one-at-a-time moves and Monte-Carlo cloud.
+//! the study left `sensitivity.parquet`, its one-at-a-time moves and Monte-Carlo cloud — with
+//! the feasible point that beats the best, if any, marked and named in the title and caption
+//! (the best is then not a local optimum).
 
 use super::slices::slice;
 use super::{short, StudyData};
@@ -93,10 +95,15 @@ pub(super) fn local_sensitivity(s: &StudyData, t: &Frame) -> anyhow::Result<Figu
     let moved = t.str("parameter")?;
     let offset = t.f64("offset")?;
     let obj = t.f64(&s.objectives[0])?;
+    let status = t.str("status")?;
     let best = kind
         .iter()
         .position(|k| k == "best")
         .map_or(f64::NAN, |i| obj[i]);
+    // The feasible point that beats the best, if any: the best is then not a local optimum.
+    let better = (0..kind.len())
+        .filter(|&i| status[i] == "ok" && obj[i] < best)
+        .min_by(|&i, &j| obj[i].total_cmp(&obj[j]));
     let markers = [Marker::Circle, Marker::Square, Marker::Triangle];
     let mut one = XyChart::new(
         "offset from the best (fraction of the range; log-scaled parameters in log)",
@@ -136,7 +143,7 @@ pub(super) fn local_sensitivity(s: &StudyData, t: &Frame) -> anyhow::Result<Figu
             Some((d, obj[i]))
         })
         .collect();
-    let mc = XyChart::new(
+    let mut mc = XyChart::new(
         "largest parameter offset from the best (fraction of the range)",
         &s.obj_label(0),
     )
@@ -144,10 +151,54 @@ pub(super) fn local_sensitivity(s: &StudyData, t: &Frame) -> anyhow::Result<Figu
     .series(Series::points("perturbed points", cloud, Marker::Circle).color(style::color(0)))
     .series(Series::points("best point", vec![(0.0, best)], Marker::Square).color(style::color(1)))
     .hline(best, "");
-    Ok(Figure::new(&format!(
-        "Study {}: sensitivity around the best point",
-        s.name
-    ))
-    .panel(one)
-    .panel(mc))
+    let mut title = format!("Study {}: sensitivity around the best point", s.name);
+    if let Some(i) = better {
+        // Marked where it is drawn: its offset (one at a time) or its distance (the cloud).
+        let mark = |x: f64| {
+            Series::points("better than the best", vec![(x, obj[i])], Marker::Triangle)
+                .color(style::color(3))
+                .size(6)
+        };
+        let at: Vec<String> = s
+            .params
+            .iter()
+            .zip(&values)
+            .map(|(p, v)| format!("{} = {}", short(p), num(v[i])))
+            .collect();
+        let note = format!(
+            "not a local optimum: {} = {} < {} at {}",
+            s.objectives[0],
+            num(obj[i]),
+            num(best),
+            at.join(", ")
+        );
+        if kind[i] == "cloud" {
+            let d = bi.map_or(0.0, |b| {
+                s.params
+                    .iter()
+                    .enumerate()
+                    .map(|(q, pq)| (pq.unit(values[q][i]) - pq.unit(values[q][b])).abs())
+                    .fold(0.0, f64::max)
+            });
+            mc = mc
+                .series(mark(d))
+                .caption(&format!("Monte-Carlo cloud, ±δ; {note}"));
+        } else {
+            one = one
+                .series(mark(offset[i]))
+                .caption(&format!("{}: one at a time, ±δ; {note}", s.objectives[0]));
+        }
+        title = format!("Study {}: the best point is not a local optimum", s.name);
+    }
+    Ok(Figure::new(&title).panel(one).panel(mc))
+}
+
+/// A number for a caption: four significant digits (scientific outside [1e-3, 1e5)).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !(1e-3..1e5).contains(&a) {
+        return format!("{v:.3e}");
+    }
+    let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
 }

@@ -6,21 +6,21 @@
 //! squared distance the solver stepped outside (so solvers are pushed back in). Its
 //! `bulk_cost` hands a whole swarm generation to the evaluator, which runs it in parallel with
 //! ids in particle order. All random state is seeded from the study's seed (a restart's own
-//! seed, [`Restart::seed`]), so a resumed study replays its solver exactly, reading finished
+//! seed, [`super::Restart::seed`], and a later phase's own, [`PhaseRun::seed`]), so a resumed study replays its solver exactly, reading finished
 //! evaluations from the log.
 
 use std::sync::Mutex;
 
 use argmin::core::{CostFunction, Error, Executor, SyncAlias};
 use argmin::solver::neldermead::NelderMead;
-use argmin::solver::particleswarm::ParticleSwarm;
+use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use argmin::solver::simulatedannealing::{Anneal, SimulatedAnnealing};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
 use super::cmaes::{CmaEs, CmaesSettings};
-use super::{count, positive, size, unit_step, Restart, SolverSpec, BOUNDS_WEIGHT};
+use super::{count, positive, size, unit_step, PhaseRun, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
 
@@ -269,13 +269,13 @@ fn ended<T>(ev: &Evaluator, r: Result<T, Error>) -> anyhow::Result<StopReason> {
     }
 }
 
-/// Run an argmin solver study: restart `restart` ([`Restart::FIRST`] unsharded).
-pub fn run(ev: &Evaluator, restart: Restart) -> anyhow::Result<StopReason> {
-    match &ev.study().solver {
-        SolverSpec::NelderMead(s) => nelder_mead(ev, s, restart),
-        SolverSpec::Pso(s) => pso(ev, s, restart),
-        SolverSpec::Annealing(s) => annealing(ev, s, restart),
-        SolverSpec::Cmaes(s) => cmaes(ev, s, restart),
+/// Run an argmin solver phase: its solver from the phase's start points with its seed.
+pub fn run(ev: &Evaluator, solver: &SolverSpec, phase: &PhaseRun) -> anyhow::Result<StopReason> {
+    match solver {
+        SolverSpec::NelderMead(s) => nelder_mead(ev, s, phase),
+        SolverSpec::Pso(s) => pso(ev, s, phase),
+        SolverSpec::Annealing(s) => annealing(ev, s, phase),
+        SolverSpec::Cmaes(s) => cmaes(ev, s, phase),
         other => anyhow::bail!("`{}` is not an argmin solver", other.name()),
     }
 }
@@ -284,17 +284,18 @@ fn iterations(max_iters: Option<u64>) -> u64 {
     max_iters.unwrap_or(u64::MAX)
 }
 
+/// The initial simplex: the phase's start points (the best first), then axis steps of
+/// `initial_step` from the best along the first axes until there are d + 1 vertices.
 fn nelder_mead(
     ev: &Evaluator,
     s: &NelderMeadSettings,
-    restart: Restart,
+    phase: &PhaseRun,
 ) -> anyhow::Result<StopReason> {
-    let study = ev.study();
-    let d = study.space.dim();
-    let x0 = restart.start(study);
+    let d = ev.study().space.dim();
+    let x0 = phase.starts[0].clone();
     let step = s.initial_step;
-    let mut simplex = vec![x0.clone()];
-    for i in 0..d {
+    let mut simplex: Vec<Vec<f64>> = phase.starts.iter().take(d + 1).cloned().collect();
+    for i in 0..(d + 1 - simplex.len()) {
         let mut v = x0.clone();
         v[i] = if v[i] + step <= 1.0 {
             v[i] + step
@@ -311,15 +312,47 @@ fn nelder_mead(
     ended(ev, r)
 }
 
-fn pso(ev: &Evaluator, s: &PsoSettings, restart: Restart) -> anyhow::Result<StopReason> {
-    let study = ev.study();
-    let d = study.space.dim();
+/// The swarm: argmin's seeded uniform particles in the first phase; in a later one, the
+/// phase's start points as the first particles and seeded uniform points (and velocities in
+/// [−1, 1] per coordinate, as argmin draws them) for the others.
+fn pso(ev: &Evaluator, s: &PsoSettings, phase: &PhaseRun) -> anyhow::Result<StopReason> {
+    let d = ev.study().space.dim();
     let n = s.particles.map_or(10 + 2 * d, |p| p as usize);
     let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
-        .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(restart.seed(study.seed)));
+        .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(phase.seed));
     let problem = TuneProblem::new(ev, 0, s.bounds_weight);
+    let population = if phase.index == 0 {
+        None
+    } else {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(phase.seed ^ 0x0009_5a27);
+        let mut positions: Vec<Vec<f64>> = phase.starts.iter().take(n).cloned().collect();
+        while positions.len() < n {
+            positions.push((0..d).map(|_| rng.random::<f64>()).collect());
+        }
+        let velocities: Vec<Vec<f64>> = (0..n)
+            .map(|_| (0..d).map(|_| 2.0 * rng.random::<f64>() - 1.0).collect())
+            .collect();
+        let costs = match problem.bulk_cost(&positions) {
+            Ok(c) => c,
+            Err(e) => return ended::<()>(ev, Err(e)),
+        };
+        Some(
+            positions
+                .into_iter()
+                .zip(velocities)
+                .zip(costs)
+                .map(|((p, v), c)| Particle::new(p, c, v))
+                .collect::<Vec<_>>(),
+        )
+    };
     let r = Executor::new(problem, solver)
-        .configure(|c| c.max_iters(iterations(s.max_iters)))
+        .configure(|c| {
+            let c = c.max_iters(iterations(s.max_iters));
+            match population {
+                Some(p) => c.population(p),
+                None => c,
+            }
+        })
         .run();
     ended(ev, r)
 }
@@ -327,11 +360,10 @@ fn pso(ev: &Evaluator, s: &PsoSettings, restart: Restart) -> anyhow::Result<Stop
 fn annealing(
     ev: &Evaluator,
     s: &AnnealingSettings,
-    restart: Restart,
+    phase: &PhaseRun,
 ) -> anyhow::Result<StopReason> {
-    let study = ev.study();
-    let x0 = restart.start(study);
-    let seed = restart.seed(study.seed);
+    let x0 = phase.starts[0].clone();
+    let seed = phase.seed;
     let mut problem = TuneProblem::new(ev, 0, s.bounds_weight);
     // Default T0: the objective at the start point, so that acceptance does not depend on the
     // objective's units (argmin accepts an uphill Δ with 1/(1 + e^(Δ/T))). That first
@@ -362,17 +394,16 @@ fn annealing(
     ended(ev, r)
 }
 
-fn cmaes(ev: &Evaluator, s: &CmaesSettings, restart: Restart) -> anyhow::Result<StopReason> {
+fn cmaes(ev: &Evaluator, s: &CmaesSettings, phase: &PhaseRun) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let base = s
         .lambda
         .map_or_else(|| CmaEs::default_lambda(study.space.dim()), |l| l as usize);
-    let max_evaluations = study.budget.max_evaluations.map(|m| m.max(0) as u64);
     let solver = CmaEs::new(
-        restart.start(study),
+        phase.starts[0].clone(),
         s.sigma,
-        Some(restart.cmaes_lambda(base, max_evaluations)),
-        restart.seed(study.seed),
+        Some(phase.restart.cmaes_lambda(base, phase.max_evaluations)),
+        phase.seed,
     );
     let problem = TuneProblem::new(ev, 0, s.bounds_weight);
     let r = Executor::new(problem, solver)

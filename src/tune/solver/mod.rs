@@ -9,7 +9,12 @@
 //! checks in one place, as argmin gives each solver its own `with_*` settings). A setting of
 //! another solver (`sigma` under `nelder-mead`) is refused, naming the solver's own settings.
 //!
-//! `--shard K/N` slices a sampling study's plan ([`sampling::items`]); on a solver study it runs
+//! A study runs one or more phases ([`PhaseSpec`], [`run`]): its `[solver]`, or its `[[phase]]`
+//! chain, each phase a solver with its own budget, a later one starting from the best points of
+//! the earlier ones; evaluation ids run on across phases and each record names its phase.
+//!
+//! `--shard K/N` slices a sampling study's plan ([`sampling::items`]); on a solver study (or a
+//! phase chain) it runs
 //! restart K of N ([`Restart`]): an independent run of the solver with its own seed and start
 //! and the study's whole budget, so N restarts spread over a cluster and `merge` keeps the best.
 
@@ -261,21 +266,123 @@ impl Restart {
     }
 }
 
-/// Run the study's solver on `ev` until it finishes or the budget stops it: slice `shard` of a
-/// sampling plan, or restart `shard.0` of a solver study.
+/// One phase of a study ([`super::Study::phases`]): a solver with its settings, its own budget,
+/// and how many of the best points of the earlier phases it starts from (the `[[phase]]`
+/// table's `best`; see `tune::study` for what each solver does with them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseSpec {
+    /// The solver and its settings.
+    pub solver: SolverSpec,
+    /// The phase's budget (`None`: a sampling phase's plan, or the study's limit).
+    pub max_evaluations: Option<u64>,
+    /// Start from this many of the best earlier points (1 unless a chain says otherwise).
+    pub best: usize,
+}
+
+impl PhaseSpec {
+    /// The local polish of `study --polish N`: Nelder–Mead with its default settings and a
+    /// budget of `n` evaluations.
+    pub fn polish(n: u64) -> PhaseSpec {
+        PhaseSpec {
+            solver: SolverSpec::NelderMead(NelderMeadSettings::default()),
+            max_evaluations: Some(n),
+            best: 1,
+        }
+    }
+}
+
+/// What one phase of one restart runs with: its index (0-based), its seed, its budget and the
+/// points it starts from in the unit cube, best first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseRun {
+    /// The phase, 0-based.
+    pub index: u32,
+    /// The restart.
+    pub restart: Restart,
+    /// The seed of the phase's random state: the restart's seed for the first phase (so a
+    /// one-phase study is the `[solver]` study), else a SplitMix64 mix of it and the index.
+    pub seed: u64,
+    /// The phase's budget.
+    pub max_evaluations: Option<u64>,
+    /// Start points (unit cube), best first; at least one.
+    pub starts: Vec<Vec<f64>>,
+}
+
+impl PhaseRun {
+    /// Phase `index` of `restart` of `study`, starting from `starts` (empty: the restart's
+    /// start point).
+    pub fn new(
+        study: &super::Study,
+        restart: Restart,
+        index: u32,
+        max_evaluations: Option<u64>,
+        mut starts: Vec<Vec<f64>>,
+    ) -> PhaseRun {
+        let seed = restart.seed(study.seed);
+        let seed = if index == 0 {
+            seed
+        } else {
+            splitmix64(seed ^ splitmix64(0x7068_6173_6500_0000 | u64::from(index)))
+        };
+        if starts.is_empty() {
+            starts.push(restart.start(study));
+        }
+        PhaseRun {
+            index,
+            restart,
+            seed,
+            max_evaluations,
+            starts,
+        }
+    }
+}
+
+/// Run one phase on `ev` until it finishes or its budget stops it; `shard` slices a sampling
+/// plan (only a single sampling phase is sliced).
+pub fn run_phase(
+    ev: &Evaluator,
+    spec: &PhaseSpec,
+    phase: &PhaseRun,
+    shard: Option<Shard>,
+) -> anyhow::Result<StopReason> {
+    ev.begin_phase(phase.index, phase.max_evaluations);
+    if spec.solver.is_sampling() {
+        sampling::run(ev, &spec.solver, phase, shard)
+    } else {
+        local::run(ev, &spec.solver, phase)
+    }
+}
+
+/// Run the study's phases on `ev` until the last finishes or the budget stops the study: slice
+/// `shard` of a single sampling plan, or restart `shard.0` of a solver study or phase chain.
+/// A later phase starts from the best `best` points of the earlier ones
+/// ([`Evaluator::best_units`]); a reached target or wall-clock limit ends the chain.
 pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     let study = ev.study();
-    if study.solver.is_sampling() {
-        sampling::run(ev, shard)
-    } else {
-        let restart = shard.map_or(Restart::FIRST, |(k, _)| Restart { k });
-        local::run(ev, restart)
+    let restart = match shard {
+        Some((k, _)) if !study.is_sampling() => Restart { k },
+        _ => Restart::FIRST,
+    };
+    let slice = shard.filter(|_| study.is_sampling());
+    let mut stop = StopReason::Completed;
+    for (i, spec) in study.phases().iter().enumerate() {
+        let starts = if i == 0 {
+            Vec::new()
+        } else {
+            ev.best_units(spec.best)
+        };
+        let phase = PhaseRun::new(study, restart, i as u32, spec.max_evaluations, starts);
+        stop = run_phase(ev, spec, &phase, slice)?;
+        if matches!(stop, StopReason::Target | StopReason::WallClock) {
+            break;
+        }
     }
+    Ok(stop)
 }
 
 /// Planned number of evaluations (for progress and ETA).
 pub fn planned(study: &super::Study, shard: Option<Shard>) -> u64 {
-    if study.solver.is_sampling() {
+    if study.is_sampling() {
         sampling::plan(study)
             .map(|p| sampling::items(study, p, shard).len() as u64)
             .unwrap_or(0)

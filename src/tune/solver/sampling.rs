@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
-use super::{count, size, Shard, SolverSpec};
+use super::{count, size, PhaseRun, Shard, SolverSpec};
 use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
 use crate::tune::Study;
@@ -69,17 +69,25 @@ impl SamplingSettings {
     }
 }
 
-/// Every point of the study's sampling plan, in value space.
+/// Every point of the study's sampling plan (a single `[solver]`'s), in value space.
 pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {
+    let max = study.budget.max_evaluations.map(|m| m.max(0) as u64);
+    plan_of(study, &study.solver, max, study.seed)
+}
+
+/// Every point of the plan of sampling solver `solver` with budget `max` (the default number of
+/// samples) and seed `seed`, in value space.
+pub fn plan_of(
+    study: &Study,
+    solver: &SolverSpec,
+    max: Option<u64>,
+    seed: u64,
+) -> anyhow::Result<Vec<Vec<f64>>> {
     let space = &study.space;
     let d = space.dim();
-    let samples = |s: &SamplingSettings| {
-        s.samples
-            .or(study.budget.max_evaluations.map(|m| m.max(0) as u64))
-            .unwrap_or(0) as usize
-    };
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(study.seed);
-    Ok(match &study.solver {
+    let samples = |s: &SamplingSettings| s.samples.or(max).unwrap_or(0) as usize;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    Ok(match solver {
         SolverSpec::Grid(_) => space.grid().map_err(|(_, m)| anyhow::anyhow!(m))?,
         SolverSpec::Random(s) => (0..samples(s))
             .map(|_| {
@@ -116,10 +124,20 @@ pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {
 
 /// The (id, point) items of this run: the plan cut to the budget and sliced for the shard.
 pub fn items(study: &Study, plan: Vec<Vec<f64>>, shard: Option<Shard>) -> Vec<(u64, Vec<f64>)> {
-    let max = study
-        .budget
-        .max_evaluations
-        .map_or(u64::MAX, |m| m.max(0) as u64);
+    items_of(
+        plan,
+        study.budget.max_evaluations.map(|m| m.max(0) as u64),
+        shard,
+    )
+}
+
+/// The (plan index, point) items of a plan cut to `max` and sliced for the shard.
+pub fn items_of(
+    plan: Vec<Vec<f64>>,
+    max: Option<u64>,
+    shard: Option<Shard>,
+) -> Vec<(u64, Vec<f64>)> {
+    let max = max.unwrap_or(u64::MAX);
     plan.into_iter()
         .enumerate()
         .map(|(i, p)| (i as u64, p))
@@ -128,13 +146,23 @@ pub fn items(study: &Study, plan: Vec<Vec<f64>>, shard: Option<Shard>) -> Vec<(u
         .collect()
 }
 
-/// Run a sampling study.
-pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
+/// Run a sampling phase: its plan (seeded with the phase's seed) cut to the phase's budget,
+/// sliced for `shard`, with ids from the phase's first id on.
+pub fn run(
+    ev: &Evaluator,
+    solver: &SolverSpec,
+    phase: &PhaseRun,
+    shard: Option<Shard>,
+) -> anyhow::Result<StopReason> {
     let study = ev.study();
-    let plan = plan(study)?;
+    let plan = plan_of(study, solver, phase.max_evaluations, phase.seed)?;
     let full = plan.len();
-    let items = items(study, plan, shard);
-    let batch = match &study.solver {
+    let first = ev.phase_first_id();
+    let items: Vec<(u64, Vec<f64>)> = items_of(plan, phase.max_evaluations, shard)
+        .into_iter()
+        .map(|(i, p)| (first + i, p))
+        .collect();
+    let batch = match solver {
         SolverSpec::Grid(s) => s.batch,
         SolverSpec::Random(s) | SolverSpec::Lhs(s) => s.batch,
         other => anyhow::bail!("`{}` is not a sampling solver", other.name()),
@@ -150,10 +178,7 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     if let Some(r @ (StopReason::Target | StopReason::WallClock)) = ev.stop_reason() {
         return Ok(r);
     }
-    let max = study
-        .budget
-        .max_evaluations
-        .map_or(u64::MAX, |m| m.max(0) as u64);
+    let max = phase.max_evaluations.unwrap_or(u64::MAX);
     Ok(if (full as u64) > max {
         StopReason::MaxEvaluations
     } else {

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use crate::tune::budget::BudgetSpec;
 use crate::tune::objective::{Constraint, Objective};
 use crate::tune::population::PopulationSpec;
-use crate::tune::solver::SolverSpec;
+use crate::tune::solver::{PhaseSpec, SolverSpec};
 use crate::tune::space::{Parameter, Space};
 
 /// The `[check]` table.
@@ -35,7 +35,10 @@ pub(super) struct StudyFile {
     pub(super) constraint: Vec<Constraint>,
     pub(super) population: Option<PopulationSpec>,
     /// Read by [`SolverSpec::from_table`], which names the refused key.
-    pub(super) solver: toml::Table,
+    pub(super) solver: Option<toml::Table>,
+    /// A chain of phases instead of `[solver]` ([`super::phase`]).
+    #[serde(default)]
+    pub(super) phase: Vec<toml::Table>,
     #[serde(default)]
     pub(super) budget: BudgetSpec,
     pub(super) check: Option<CheckSpec>,
@@ -51,8 +54,10 @@ pub struct StudyOutline {
     pub space: Space,
     /// The objectives.
     pub objectives: Vec<Objective>,
-    /// The solver and its settings.
+    /// The solver and its settings (the first phase's of a chain).
     pub solver: SolverSpec,
+    /// The phases of a `[[phase]]` chain; empty for a single `[solver]`.
+    pub chain: Vec<PhaseSpec>,
 }
 
 impl StudyOutline {
@@ -60,14 +65,16 @@ impl StudyOutline {
     pub fn parse(text: &str) -> Result<StudyOutline, String> {
         let file: StudyFile =
             toml::from_str(text).map_err(|e| e.message().trim_end().to_string())?;
-        let solver = SolverSpec::from_table(&file.solver)
-            .map_err(|e| format!("solver.{}: {}", e.key, e.message))?;
+        let dim = file.parameter.len();
+        let (solver, chain) =
+            super::phase::read(&file, dim).map_err(|e| format!("{}: {}", e.key, e.message))?;
         Ok(StudyOutline {
             space: Space {
                 params: file.parameter,
             },
             objectives: file.objective,
             solver,
+            chain,
         })
     }
 }

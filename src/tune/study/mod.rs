@@ -36,6 +36,7 @@
 
 mod error;
 mod file;
+mod phase;
 
 use std::path::{Path, PathBuf};
 
@@ -43,7 +44,7 @@ use super::budget::{BudgetSpec, MAX_EVALUATIONS};
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
 use super::schema::check_study;
-use super::solver::{SamplingSettings, SolverSpec};
+use super::solver::{PhaseSpec, SamplingSettings, SolverSpec};
 use super::space::Space;
 use super::system::{reads_key, system_by_name, system_names, System};
 use crate::config::{Layers, Origin};
@@ -76,9 +77,11 @@ pub struct Study {
     pub population: Option<PopulationSpec>,
     /// The patients drawn from the population.
     pub patients: Vec<Patient>,
-    /// The solver.
+    /// The solver (of a chain: its first phase's).
     pub solver: SolverSpec,
-    /// The budget.
+    /// The `[[phase]]` chain; empty for a single `[solver]` ([`Study::phases`]).
+    pub chain: Vec<PhaseSpec>,
+    /// The budget (of a chain: `max_evaluations` is the sum of its phases').
     pub budget: BudgetSpec,
     /// The seed.
     pub seed: u64,
@@ -183,6 +186,26 @@ fn find_case_line(text: &str, table: &str, n: usize) -> Option<usize> {
 }
 
 impl Study {
+    /// The phases the study runs, in order: its `[[phase]]` chain, or the one phase of its
+    /// `[solver]` with the study's `max_evaluations`.
+    pub fn phases(&self) -> Vec<PhaseSpec> {
+        if self.chain.is_empty() {
+            vec![PhaseSpec {
+                solver: self.solver.clone(),
+                max_evaluations: self.budget.max_evaluations.map(|m| m.max(0) as u64),
+                best: 1,
+            }]
+        } else {
+            self.chain.clone()
+        }
+    }
+
+    /// A single sampling solver (grid, random, lhs), whose shards slice its plan? A chain of
+    /// phases is sharded as restarts, like a solver study.
+    pub fn is_sampling(&self) -> bool {
+        self.chain.is_empty() && self.solver.is_sampling()
+    }
+
     /// Read and validate a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
         let text = std::fs::read_to_string(path).map_err(|e| StudyError {
@@ -225,8 +248,22 @@ impl Study {
                 ),
             )
         })?;
-        let solver = SolverSpec::from_table(&file.solver)
-            .map_err(|e| err("solver", 0, &e.key, format!("solver.{}", e.key), e.message))?;
+        let (solver, chain) = phase::read(&file, file.parameter.len()).map_err(|e| StudyError {
+            file: path.to_path_buf(),
+            line: find_line(text, e.table, e.n, &e.field)
+                .or_else(|| (e.table == "phase").then(|| find_case_line(text, "phase", e.n))?),
+            key: Some(e.key),
+            message: e.message,
+        })?;
+        let phases: Vec<PhaseSpec> = if chain.is_empty() {
+            vec![PhaseSpec {
+                solver: solver.clone(),
+                max_evaluations: file.budget.max_evaluations.map(|m| m.max(0) as u64),
+                best: 1,
+            }]
+        } else {
+            chain.clone()
+        };
         let base_config = system
             .base(file.preset.as_ref())
             .map_err(|m| err("", 0, "preset", "preset".into(), m))?;
@@ -350,7 +387,10 @@ impl Study {
         let space = Space {
             params: file.parameter.clone(),
         };
-        if let SolverSpec::Grid(_) = solver {
+        if phases
+            .iter()
+            .any(|p| matches!(p.solver, SolverSpec::Grid(_)))
+        {
             if let Some(i) = space.params.iter().position(|p| p.grid().is_none()) {
                 return Err(err(
                     "parameter",
@@ -362,27 +402,65 @@ impl Study {
             }
         }
         // The plan must fit before anything is allocated.
-        let planned = match &solver {
-            SolverSpec::Grid(_) => space.grid_size(),
-            SolverSpec::Random(s) | SolverSpec::Lhs(s) => s.samples,
-            _ => None,
-        };
-        if let Some(n) = planned.filter(|n| *n > MAX_EVALUATIONS) {
-            let (table, key, full) = if let SolverSpec::Grid(_) = solver {
-                ("", "", "parameter".to_string())
-            } else {
-                ("solver", "samples", "solver.samples".to_string())
+        let mut total = 0u64;
+        for (i, ph) in phases.iter().enumerate() {
+            let planned = match &ph.solver {
+                SolverSpec::Grid(_) => space.grid_size(),
+                SolverSpec::Random(s) | SolverSpec::Lhs(s) => s.samples,
+                _ => None,
             };
-            return Err(err(
-                table,
-                0,
-                key,
-                full,
-                format!(
-                    "the plan has {n} points; the limit is {MAX_EVALUATIONS} evaluations per study \
-                     (split the search into several studies)"
-                ),
-            ));
+            if let Some(n) = planned.filter(|n| *n > MAX_EVALUATIONS) {
+                let (table, key, full) = match (&ph.solver, chain.is_empty()) {
+                    (SolverSpec::Grid(_), _) => ("", "", "parameter".to_string()),
+                    (_, true) => ("solver", "samples", "solver.samples".to_string()),
+                    (_, false) => ("phase", "samples", format!("phase[{i}].samples")),
+                };
+                return Err(err(
+                    table,
+                    i,
+                    key,
+                    full,
+                    format!(
+                        "the plan has {n} points; the limit is {MAX_EVALUATIONS} evaluations per \
+                         study (split the search into several studies)"
+                    ),
+                ));
+            }
+            let n = match (ph.max_evaluations, planned) {
+                (Some(m), Some(n)) => m.min(n),
+                (Some(m), None) | (None, Some(m)) => m,
+                (None, None) => MAX_EVALUATIONS,
+            };
+            total = total.saturating_add(n);
+            if !chain.is_empty() && total > MAX_EVALUATIONS {
+                return Err(err(
+                    "phase",
+                    i,
+                    "max_evaluations",
+                    format!("phase[{i}].max_evaluations"),
+                    format!(
+                        "the phases up to this one plan {total} evaluations; the limit is \
+                         {MAX_EVALUATIONS} per study"
+                    ),
+                ));
+            }
+        }
+        let mut budget_spec = file.budget.clone();
+        if !chain.is_empty() {
+            if let Some(m) = file.budget.max_evaluations {
+                return Err(err(
+                    "budget",
+                    0,
+                    "max_evaluations",
+                    "budget.max_evaluations".into(),
+                    format!(
+                        "max_evaluations = {m} beside [[phase]] tables: give each phase its own \
+                         max_evaluations (the study's is their sum; [budget] keeps target and \
+                         wall_clock)"
+                    ),
+                ));
+            }
+            budget_spec.max_evaluations = Some(total as i64);
         }
 
         // Objectives and constraints.
@@ -430,9 +508,16 @@ impl Study {
                 ));
             }
         }
-        let local = !solver.is_sampling();
-        if local && file.objective.len() == 2 {
-            return Err(err("solver", 0, "name", "solver.name".into(), format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", solver.name())));
+        let local = chain.is_empty() && !solver.is_sampling();
+        if let Some(i) = phases.iter().position(|p| !p.solver.is_sampling()) {
+            if file.objective.len() == 2 {
+                let (table, full) = if chain.is_empty() {
+                    ("solver", "solver.name".to_string())
+                } else {
+                    ("phase", format!("phase[{i}].name"))
+                };
+                return Err(err(table, i, "name", full, format!("two objectives (a Pareto front) need a sampling solver (grid, random, lhs), not `{}`", phases[i].solver.name())));
+            }
         }
         check_study(
             system.name(),
@@ -454,8 +539,9 @@ impl Study {
         }
 
         // Solver settings that depend on the rest of the study.
-        if let SolverSpec::Random(SamplingSettings { samples: None, .. })
-        | SolverSpec::Lhs(SamplingSettings { samples: None, .. }) = solver
+        if let (true, SolverSpec::Random(SamplingSettings { samples: None, .. }))
+        | (true, SolverSpec::Lhs(SamplingSettings { samples: None, .. })) =
+            (chain.is_empty(), &solver)
         {
             if file.budget.max_evaluations.is_none() {
                 return Err(err(
@@ -654,7 +740,8 @@ impl Study {
             population: file.population,
             patients,
             solver,
-            budget: file.budget,
+            chain,
+            budget: budget_spec,
             seed,
             penalty,
             tolerance,

@@ -1,0 +1,190 @@
+//! The solver part of a study file: one `[solver]` table, or a chain of `[[phase]]` tables —
+//! never both. Each `[[phase]]` is a `[solver]` table (the same `name` and settings,
+//! [`SolverSpec`]) with two keys of its own:
+//!
+//! - `max_evaluations`: the phase's own budget, an integer in [1, 1 000 000]; needed by
+//!   nelder-mead, pso, annealing and cmaes (at least one simplex: parameters + 1); a random or
+//!   lhs phase may give `samples` instead, a grid phase defaults to its plan;
+//! - `best`: how many of the best points of the earlier phases a later local phase starts from
+//!   (default 1; not for the first phase, nor for sampling phases, which plan their points):
+//!   nelder-mead — that many vertices of its simplex (at most parameters + 1; the others are
+//!   the usual axis steps from the best); pso — that many particles (at most its particles; the
+//!   others start at seeded uniform points); cmaes (mean at the best) and annealing (start at the
+//!   best) use one point, so `best` must be 1.
+//!
+//! `[budget] max_evaluations` is refused beside phases (each phase has its own; the study's is
+//! their sum); `[budget] target` and `wall_clock` apply to the whole chain.
+
+use super::file::StudyFile;
+use crate::tune::budget::MAX_EVALUATIONS;
+use crate::tune::solver::{PhaseSpec, SolverSpec};
+
+/// A refused solver or phase table: its table and occurrence (for the line), the key inside it,
+/// the full key and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct PhaseError {
+    /// `solver`, `phase` or empty (top level).
+    pub table: &'static str,
+    /// Occurrence of the table.
+    pub n: usize,
+    /// The key inside the table (for its line).
+    pub field: String,
+    /// The full key, e.g. `phase[1].max_evaluations`.
+    pub key: String,
+    /// What is wrong, with what is allowed.
+    pub message: String,
+}
+
+/// Read an integer key of a phase table in [lo, hi].
+fn integer(
+    table: &toml::Table,
+    i: usize,
+    key: &str,
+    lo: i64,
+    hi: i64,
+) -> Result<Option<u64>, PhaseError> {
+    let refuse = |message: String| PhaseError {
+        table: "phase",
+        n: i,
+        field: key.into(),
+        key: format!("phase[{i}].{key}"),
+        message,
+    };
+    match table.get(key) {
+        None => Ok(None),
+        Some(toml::Value::Integer(v)) if (lo..=hi).contains(v) => Ok(Some(*v as u64)),
+        Some(v) => Err(refuse(format!(
+            "{key} = {v}; allowed: an integer in [{lo}, {hi}]"
+        ))),
+    }
+}
+
+/// The solver of the study (a chain's first phase's) and its chain (empty for `[solver]`), for
+/// a study of `dim` parameters.
+pub(super) fn read(
+    file: &StudyFile,
+    dim: usize,
+) -> Result<(SolverSpec, Vec<PhaseSpec>), PhaseError> {
+    match (&file.solver, file.phase.is_empty()) {
+        (Some(_), false) => Err(PhaseError {
+            table: "solver",
+            n: 0,
+            field: "name".into(),
+            key: "solver".into(),
+            message: "give either one [solver] or one or more [[phase]] tables, not both".into(),
+        }),
+        (None, true) => Err(PhaseError {
+            table: "",
+            n: 0,
+            field: String::new(),
+            key: "solver".into(),
+            message: "no [solver] or [[phase]] given".into(),
+        }),
+        (Some(t), true) => {
+            let spec = SolverSpec::from_table(t).map_err(|e| PhaseError {
+                table: "solver",
+                n: 0,
+                key: format!("solver.{}", e.key),
+                field: e.key,
+                message: e.message,
+            })?;
+            Ok((spec, Vec::new()))
+        }
+        (None, false) => {
+            let mut chain = Vec::with_capacity(file.phase.len());
+            for (i, t) in file.phase.iter().enumerate() {
+                chain.push(read_phase(t, i, dim)?);
+            }
+            Ok((chain[0].solver.clone(), chain))
+        }
+    }
+}
+
+/// One `[[phase]]` table, the `i`-th.
+fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseError> {
+    let refuse = |field: &str, message: String| PhaseError {
+        table: "phase",
+        n: i,
+        field: field.into(),
+        key: format!("phase[{i}].{field}"),
+        message,
+    };
+    let max = integer(t, i, "max_evaluations", 1, MAX_EVALUATIONS as i64)?;
+    let best = integer(t, i, "best", 1, MAX_EVALUATIONS as i64)?;
+    let mut settings = t.clone();
+    settings.remove("max_evaluations");
+    settings.remove("best");
+    let solver = SolverSpec::from_table(&settings).map_err(|e| PhaseError {
+        table: "phase",
+        n: i,
+        key: format!("phase[{i}].{}", e.key),
+        field: e.key,
+        message: format!("{} (or `max_evaluations`, `best` of the phase)", e.message),
+    })?;
+    let name = solver.name();
+    if !solver.is_sampling() {
+        let need = dim as u64 + 1;
+        match max {
+            None => {
+                return Err(refuse(
+                    "name",
+                    format!(
+                        "a `{name}` phase needs its own max_evaluations (an integer in \
+                         [{need}, {MAX_EVALUATIONS}])"
+                    ),
+                ))
+            }
+            Some(m) if m < need => {
+                return Err(refuse(
+                    "max_evaluations",
+                    format!(
+                        "max_evaluations = {m}; `{name}` needs at least {need} (one simplex or \
+                         generation)"
+                    ),
+                ))
+            }
+            _ => {}
+        }
+    }
+    if let SolverSpec::Random(s) | SolverSpec::Lhs(s) = &solver {
+        if s.samples.is_none() && max.is_none() {
+            return Err(refuse(
+                "name",
+                format!("a `{name}` phase needs `samples` or max_evaluations"),
+            ));
+        }
+    }
+    if let Some(k) = best {
+        let limit = match &solver {
+            _ if i == 0 => Err(
+                "the first phase starts from the study's start point; `best` \
+                                applies to later phases"
+                    .to_string(),
+            ),
+            s if s.is_sampling() => Err(format!(
+                "a `{name}` phase plans its own points; `best` applies to local phases"
+            )),
+            SolverSpec::NelderMead(_) => Ok(dim as u64 + 1),
+            SolverSpec::Pso(p) => Ok(p.particles.unwrap_or(10 + 2 * dim as u64)),
+            _ => Ok(1),
+        };
+        match limit {
+            Err(m) => return Err(refuse("best", m)),
+            Ok(l) if k > l => {
+                return Err(refuse(
+                    "best",
+                    format!(
+                        "best = {k}; allowed for `{name}`: an integer in [1, {l}] (the points \
+                         it can start from)"
+                    ),
+                ))
+            }
+            _ => {}
+        }
+    }
+    Ok(PhaseSpec {
+        solver,
+        max_evaluations: max,
+        best: best.unwrap_or(1) as usize,
+    })
+}

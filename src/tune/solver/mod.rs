@@ -13,10 +13,10 @@
 //! chain, each phase a solver with its own budget, a later one starting from the best points of
 //! the earlier ones; evaluation ids run on across phases and each record names its phase.
 //!
-//! `--shard K/N` slices a sampling study's plan ([`sampling::items`]); on a solver study (or a
-//! phase chain) it runs
-//! restart K of N ([`Restart`]): an independent run of the solver with its own seed and start
-//! and the study's whole budget, so N restarts spread over a cluster and `merge` keeps the best.
+//! `--shard K/N` slices a sampling study's plan ([`sampling::items`]); on a solver study or a
+//! phase chain it runs restart K of N ([`Restart`]): an independent run of the solver (of every
+//! phase) with its own seed and start and the study's whole budget, so N restarts spread over a
+//! cluster and `merge` keeps the best.
 
 pub mod cmaes;
 pub mod local;

@@ -33,6 +33,21 @@
 //! [check]
 //! tolerance = 1e-9         # stored in best.toml for `rehabtune check`
 //! ```
+//!
+//! Instead of `[solver]` (never beside it), a chain of phases (`phase.rs`): each a solver with
+//! its settings and its own `max_evaluations`, a later one starting from the best point (or the
+//! best `best = k` points) of the earlier ones; `[budget]` then keeps `target` and
+//! `wall_clock`. A Latin hypercube, then Nelder–Mead from its best:
+//!
+//! ```toml
+//! [[phase]]
+//! name = "lhs"
+//! samples = 512            # or max_evaluations
+//! [[phase]]
+//! name = "nelder-mead"
+//! initial_step = 0.05
+//! max_evaluations = 200    # this phase's budget
+//! ```
 
 mod error;
 mod file;

@@ -84,7 +84,13 @@ fn a_chain_logs_its_phases_and_each_phase_starts_from_the_best() {
     let x = column_f64(&a, "gait.waveform.gains.hip.k_s");
     let lhs_best = (0..20).min_by(|&i, &j| f[i].total_cmp(&f[j])).unwrap();
     assert_eq!(x[20].to_bits(), x[lhs_best].to_bits());
-    // The local phase improves on the sample; the swarm never loses the best.
+    // The swarm's first three particles are the three best points of the earlier phases.
+    let mut ranked: Vec<usize> = (0..50).collect();
+    ranked.sort_by(|&i, &j| f[i].total_cmp(&f[j]).then(i.cmp(&j)));
+    for (k, &i) in ranked[..3].iter().enumerate() {
+        assert_eq!(x[50 + k].to_bits(), x[i].to_bits(), "particle {k}");
+    }
+    // The local phase improves on the sample.
     let best_of = |k: i64| {
         (0..f.len())
             .filter(|&i| phase[i] == k)

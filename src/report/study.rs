@@ -235,7 +235,7 @@ fn what_ran(page: &mut Page, study: &Study, doc: &toml::Table, summary: &Value, 
         ),
         (
             "solver and settings".into(),
-            esc(&t("solver").unwrap_or_default()),
+            esc(&t("solver").or_else(|| t("phase")).unwrap_or_default()),
         ),
         (
             "budget".into(),

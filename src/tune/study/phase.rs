@@ -188,3 +188,55 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
         best: best.unwrap_or(1) as usize,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(text: &str) -> Result<(SolverSpec, Vec<PhaseSpec>), PhaseError> {
+        let file: StudyFile = toml::from_str(&format!("system = \"synthetic\"\n{text}")).unwrap();
+        read(&file, 2)
+    }
+
+    #[test]
+    fn a_chain_reads_each_phase_with_its_budget_and_best() {
+        let (first, c) = chain(
+            "[[phase]]\nname = \"lhs\"\nsamples = 8\n[[phase]]\nname = \"nelder-mead\"\n\
+             initial_step = 0.05\nmax_evaluations = 30\nbest = 3\n[[phase]]\nname = \"cmaes\"\n\
+             max_evaluations = 40\n",
+        )
+        .unwrap();
+        assert_eq!(first.name(), "lhs");
+        let names: Vec<&str> = c.iter().map(|p| p.solver.name()).collect();
+        assert_eq!(names, ["lhs", "nelder-mead", "cmaes"]);
+        assert_eq!(
+            c.iter()
+                .map(|p| (p.max_evaluations, p.best))
+                .collect::<Vec<_>>(),
+            [(None, 1), (Some(30), 3), (Some(40), 1)]
+        );
+        let SolverSpec::NelderMead(nm) = &c[1].solver else {
+            panic!("not nelder-mead");
+        };
+        assert_eq!(nm.initial_step, 0.05);
+        // A single [solver] has no chain.
+        let (s, c) = chain("[solver]\nname = \"pso\"\n").unwrap();
+        assert_eq!((s.name(), c.len()), ("pso", 0));
+    }
+
+    #[test]
+    fn refused_phases_name_their_key() {
+        let e = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\n[[phase]]\nname = \"pso\"\nmax_evaluations = 20\nbest = 15\n")
+            .unwrap_err();
+        assert_eq!((e.key.as_str(), e.n), ("phase[1].best", 1));
+        assert!(e.message.contains("[1, 14]"), "{}", e.message);
+        let e = chain("[[phase]]\nname = \"random\"\n").unwrap_err();
+        assert_eq!(e.key, "phase[0].name");
+        assert!(e.message.contains("`samples` or max_evaluations"));
+        let e = chain("[[phase]]\nname = \"grid\"\nbest = 2\n").unwrap_err();
+        assert_eq!(e.key, "phase[0].best");
+        let e = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\nmax_evaluations = \"many\"\n")
+            .unwrap_err();
+        assert!(e.message.contains("allowed: an integer in [1, 1000000]"));
+    }
+}

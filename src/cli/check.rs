@@ -36,6 +36,7 @@ const BEST_KEYS: &[&str] = &[
     "system",
     "id",
     "restart",
+    "phase",
     "tolerance",
     "study_text",
     "parameters",

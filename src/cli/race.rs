@@ -93,6 +93,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
             quiet: a.quiet,
             no_plots: true,
             no_sensitivity: true,
+            polish: None,
         })?;
     }
     let results = runs

@@ -11,6 +11,9 @@
 //! - the study's own solver keeps its settings; another solver takes its defaults, and the
 //!   study's `batch` if both are sampling solvers; `random` and `lhs` take `samples` = the budget
 //!   (a 600-point hypercube, not the first 600 points of a larger one);
+//! - a chain candidate `a+b` (e.g. `lhs+nelder-mead`) becomes `[[phase]]` tables: the last phase
+//!   gets ⌊budget/4⌋ evaluations, the earlier ones the rest ([`chain_budgets`]); a study that is
+//!   itself a chain, raced with a single solver, loses its phases;
 //! - `budget.wall_clock` is dropped (a race compares solvers at an equal number of evaluations,
 //!   which a clock would make depend on the machine); `budget.target` is kept;
 //! - a `[population]` without its own `seed` gets the study's seed, so every run of the race
@@ -44,15 +47,19 @@ pub const MAX_SEEDS: u64 = 1000;
 /// The fraction of the best objective within which a run counts as having reached it.
 pub const WITHIN: f64 = 0.01;
 
-/// Parse `--solvers`: comma-separated solver names, each once.
+/// Parse `--solvers`: comma-separated candidates, each once: a solver name, or a phase chain of
+/// names joined by `+` (`lhs+nelder-mead`: a Latin hypercube, then Nelder–Mead from its best).
 pub fn parse_solvers(list: &str) -> Result<Vec<String>, String> {
     let mut names: Vec<String> = Vec::new();
     for name in list.split(',').map(str::trim) {
-        if !SOLVERS.contains(&name) {
-            return Err(format!(
-                "--solvers {list}: unknown solver `{name}`; allowed: a comma-separated list of {}",
-                SOLVERS.join(", ")
-            ));
+        for part in name.split('+') {
+            if !SOLVERS.contains(&part) {
+                return Err(format!(
+                    "--solvers {list}: unknown solver `{part}`; allowed: a comma-separated list \
+                     of {} or chains of them joined by `+` (e.g. lhs+nelder-mead)",
+                    SOLVERS.join(", ")
+                ));
+            }
         }
         if names.iter().any(|n| n == name) {
             return Err(format!("--solvers {list}: `{name}` is given twice"));
@@ -60,6 +67,21 @@ pub fn parse_solvers(list: &str) -> Result<Vec<String>, String> {
         names.push(name.to_string());
     }
     Ok(names)
+}
+
+/// The budgets of a chain's phases out of `budget` evaluations: the last (local) phase
+/// ⌊budget/4⌋, the earlier ones equal shares of the rest (the first takes the remainder).
+pub fn chain_budgets(phases: usize, budget: u64) -> Vec<u64> {
+    if phases <= 1 {
+        return vec![budget];
+    }
+    let last = budget / 4;
+    let rest = budget - last;
+    let each = rest / (phases as u64 - 1);
+    let mut v = vec![each; phases - 1];
+    v[0] += rest - each * (phases as u64 - 1);
+    v.push(last);
+    v
 }
 
 /// Check `--budget`: an integer in [1, [`MAX_EVALUATIONS`]].
@@ -111,30 +133,62 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
         .text
         .parse()
         .map_err(|e| format!("{}: {e}", study.path.display()))?;
-    let own = doc
-        .get("solver")
-        .and_then(Value::as_table)
-        .cloned()
-        .unwrap_or_default();
-    let sampling = |name: &str| matches!(name, "grid" | "random" | "lhs");
-    let mut table = if own.get("name").and_then(Value::as_str) == Some(solver) {
-        own.clone()
-    } else {
-        let mut t = toml::Table::new();
-        t.insert("name".into(), solver.into());
-        if let (true, true, Some(b)) = (
-            sampling(solver),
-            sampling(study.solver.name()),
-            own.get("batch"),
-        ) {
-            t.insert("batch".into(), b.clone());
-        }
-        t
+    // The study's own phase tables: its `[solver]`, or its `[[phase]]` chain.
+    let own: Vec<toml::Table> = match (doc.remove("solver"), doc.remove("phase")) {
+        (Some(Value::Table(t)), _) => vec![t],
+        (_, Some(Value::Array(a))) => a
+            .into_iter()
+            .filter_map(|v| v.as_table().cloned())
+            .collect(),
+        _ => Vec::new(),
     };
-    if matches!(solver, "random" | "lhs") {
-        table.insert("samples".into(), Value::Integer(budget as i64));
+    let own_names: Vec<&str> = own
+        .iter()
+        .map(|t| t.get("name").and_then(Value::as_str).unwrap_or(""))
+        .collect();
+    let names: Vec<&str> = solver.split('+').collect();
+    let sampling = |name: &str| matches!(name, "grid" | "random" | "lhs");
+    let own_batch = own.iter().find_map(|t| t.get("batch")).cloned();
+    let budgets = chain_budgets(names.len(), budget);
+    let mut tables = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        // The study's own candidate keeps its settings; another takes its solvers' defaults.
+        let mut t = if own_names == names {
+            own[i].clone()
+        } else {
+            let mut t = toml::Table::new();
+            t.insert("name".into(), (*name).into());
+            if let (true, true, Some(b)) = (
+                sampling(name),
+                study.phases().iter().any(|p| p.solver.is_sampling()),
+                &own_batch,
+            ) {
+                t.insert("batch".into(), b.clone());
+            }
+            t
+        };
+        if matches!(*name, "random" | "lhs") {
+            t.insert("samples".into(), Value::Integer(budgets[i] as i64));
+        }
+        if names.len() > 1 {
+            t.remove("samples");
+            t.remove("best");
+            if matches!(*name, "random" | "lhs") {
+                t.insert("samples".into(), Value::Integer(budgets[i] as i64));
+            } else {
+                t.insert("max_evaluations".into(), Value::Integer(budgets[i] as i64));
+            }
+        }
+        tables.push(t);
     }
-    doc.insert("solver".into(), Value::Table(table));
+    if tables.len() == 1 {
+        doc.insert("solver".into(), Value::Table(tables.remove(0)));
+    } else {
+        doc.insert(
+            "phase".into(),
+            Value::Array(tables.into_iter().map(Value::Table).collect()),
+        );
+    }
     doc.insert("seed".into(), Value::Integer(seed as i64));
     if let Some(Value::Table(pop)) = doc.get_mut("population") {
         pop.entry("seed")
@@ -144,7 +198,12 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
         .entry("budget")
         .or_insert_with(|| Value::Table(toml::Table::new()));
     if let Value::Table(b) = b {
-        b.insert("max_evaluations".into(), Value::Integer(budget as i64));
+        // A chain's budget is the sum of its phases'.
+        if solver.contains('+') {
+            b.remove("max_evaluations");
+        } else {
+            b.insert("max_evaluations".into(), Value::Integer(budget as i64));
+        }
         b.remove("wall_clock");
     }
     let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
@@ -646,6 +705,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A chain candidate derives a `[[phase]]` study whose phase budgets add up to the race's
+    /// budget, the local phase last with a quarter of it; a chain study raced with one solver
+    /// loses its phases.
+    #[test]
+    fn a_chain_candidate_derives_a_phase_chain_of_the_budget() {
+        assert_eq!(chain_budgets(2, 600), vec![450, 150]);
+        assert_eq!(chain_budgets(3, 601), vec![226, 225, 150]);
+        assert_eq!(parse_solvers("lhs+nelder-mead,pso").unwrap().len(), 2);
+        assert!(parse_solvers("lhs+simplex").is_err());
+        let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/bws_force.toml");
+        let study = Study::load(&f).unwrap();
+        let text = derive_text(&study, "lhs+nelder-mead", 3, 600).unwrap();
+        let run = Study::from_text(&f, &text).unwrap();
+        let phases = run.phases();
+        assert_eq!(phases.len(), 2);
+        assert_eq!(phases[0].solver.name(), "lhs");
+        assert_eq!(phases[1].solver.name(), "nelder-mead");
+        assert_eq!(run.budget.max_evaluations, Some(600));
+        assert_eq!(run.seed, 3);
+        let single = derive_text(&run, "pso", 3, 600).unwrap();
+        let back = Study::from_text(&f, &single).unwrap();
+        assert!(back.chain.is_empty());
+        assert_eq!(back.solver.name(), "pso");
     }
 
     #[test]

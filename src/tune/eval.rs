@@ -218,7 +218,7 @@ impl<'s> Evaluator<'s> {
     ) -> anyhow::Result<()> {
         let patients = self.patients();
         let t0 = Instant::now();
-        // Every item's patients, item-major; the refused configurations fail at once.
+        // Every item's patients; the refused configurations fail at once.
         let mut slots: Vec<Slot> = Vec::with_capacity(items.len());
         let mut jobs: Vec<(usize, usize, Config)> = Vec::new();
         for (ii, (_, values)) in items.iter().enumerate() {
@@ -238,6 +238,9 @@ impl<'s> Evaluator<'s> {
             }
             slots.push(slot);
         }
+        // Patient-major: a chunk holds the same patient (the same scenario, typically) of
+        // consecutive items, so that a batch simulator can run it in one lockstep group.
+        jobs.sort_by_key(|&(ii, pi, _)| (pi, ii));
         let setup = t0.elapsed().as_secs_f64() / items.len().max(1) as f64;
         let finish = |ii: usize, slot: Slot| {
             let runs = slot.runs.into_iter().map(|r| r.expect("run")).collect();

@@ -121,23 +121,9 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
 
 #[test]
 fn a_bws_study_is_identical_at_every_lane_width_and_thread_count() {
-    // The shipped rope-force study (walk and squat patients: a batch mixes two scenarios), cut
-    // to 24 samples of short runs.
+    // The shipped rope-force study (two scenarios), 24 samples of short runs.
     let dir = tmp("determinism-lanes");
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/studies/bws_force.toml"
-    ))
-    .unwrap()
-    .replace("samples = 2048", "samples = 24")
-    .replacen(
-        "\n[[parameter]]",
-        "\n[config]\nbws.scenario.pretension = 0.5\nbws.scenario.walk.duration = 0.8\n\
-         bws.scenario.walk.onset = 0.1\nbws.scenario.squat.down = 0.3\n\
-         bws.scenario.squat.hold = 0.1\nbws.scenario.squat.up = 0.3\n\
-         bws.scenario.squat.hold_end = 0.1\nbws.scenario.squat.depth = 0.2\n\n[[parameter]]",
-        1,
-    );
+    let text = short_bws_force(24);
     let file = write(&dir, "force.toml", &text);
     let f = file.to_str().unwrap();
     let runs = [("1", "1"), ("2", "2"), ("4", "1"), ("4", "2")];

@@ -226,3 +226,60 @@ fn real_kill_then_resume_equals_uninterrupted() {
     );
     eprintln!("killed child exited with {status:?}");
 }
+
+#[test]
+fn a_bws_study_cut_mid_batch_resumes_at_another_lane_width() {
+    // Run in batches of 16 points × 2 patients at 4 lanes; the log cut inside the first batch
+    // (7 records and half a line kept), resumed at 1 lane: the rows of the uninterrupted run.
+    let dir = tmp("resume-lanes");
+    let file = write(&dir, "force.toml", &short_bws_force(40));
+    let f = file.to_str().unwrap();
+    let full = dir.join("full");
+    let part = dir.join("part");
+    for out in [&full, &part] {
+        run_expect(
+            &[
+                "study",
+                f,
+                "--out",
+                out.to_str().unwrap(),
+                "--lanes",
+                "4",
+                "--threads",
+                "2",
+                "-q",
+                "--no-plots",
+                "--no-sensitivity",
+            ],
+            0,
+        );
+    }
+    cut_log(&part.join("evaluations.jsonl"), 7);
+    for t in ["evaluations.parquet", "best.toml", "summary.json"] {
+        std::fs::remove_file(part.join(t)).unwrap();
+    }
+    run_expect(
+        &[
+            "study",
+            f,
+            "--out",
+            part.to_str().unwrap(),
+            "--resume",
+            "--lanes",
+            "1",
+            "--threads",
+            "1",
+            "-q",
+            "--no-plots",
+            "--no-sensitivity",
+        ],
+        0,
+    );
+    let a = parquet_no_wall(&full.join("evaluations.parquet"));
+    assert_eq!(a.height(), 40);
+    assert_frames_equal(&a, &parquet_no_wall(&part.join("evaluations.parquet")));
+    assert_eq!(
+        std::fs::read(full.join("best.toml")).unwrap(),
+        std::fs::read(part.join("best.toml")).unwrap()
+    );
+}

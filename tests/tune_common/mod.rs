@@ -108,3 +108,22 @@ pub fn assert_frames_equal(a: &DataFrame, b: &DataFrame) {
         }
     }
 }
+
+/// The shipped rope-force study of the BWS (walk and squat patients, so that a batch mixes two
+/// scenarios), cut to `samples` Latin-hypercube samples of short runs.
+pub fn short_bws_force(samples: usize) -> String {
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/bws_force.toml"
+    ))
+    .unwrap()
+    .replace("samples = 2048", &format!("samples = {samples}"))
+    .replacen(
+        "\n[[parameter]]",
+        "\n[config]\nbws.scenario.pretension = 0.5\nbws.scenario.walk.duration = 0.8\n\
+         bws.scenario.walk.onset = 0.1\nbws.scenario.squat.down = 0.3\n\
+         bws.scenario.squat.hold = 0.1\nbws.scenario.squat.up = 0.3\n\
+         bws.scenario.squat.hold_end = 0.1\nbws.scenario.squat.depth = 0.2\n\n[[parameter]]",
+        1,
+    )
+}

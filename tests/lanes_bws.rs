@@ -1,6 +1,7 @@
 //! The batch simulator of the body-weight support equals the scalar one bit for bit: 64 seeded
-//! random configurations (tuned gains, patient and plant parameters, three scenarios, position
-//! control on and off, two control rates — so that `simulate_batch` has to group them) run
+//! random configurations (tuned gains, patient and plant parameters, the laws' switches, three
+//! scenarios, position control on and off, two control rates, both switching functions and
+//! bounds — so that `simulate_batch` has to group them) run
 //! through `bws::simulate_batch` at every lane width and through `bws::simulate` one by one.
 //! The metrics JSON, the safety and slack events, the final state and torques must be equal.
 //! The set contains runs that diverge and runs halted by an emergency stop mid-run, next to runs
@@ -8,6 +9,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
+use rehabtune::bws::config::{Bounds, Switching};
 use rehabtune::bws::{simulate, simulate_batch, BwsConfig, BwsRun, ScenarioKind, Status};
 use rehabtune::core::LANE_WIDTHS;
 
@@ -53,6 +55,18 @@ fn configs() -> Vec<BwsConfig> {
             c.rope_angle.k_r = u(10.0, 80.0);
             c.position_control.k_i = u(0.0, 30.0);
             c.position_control.enabled = i % 5 != 4;
+            // The per-lane switches of the laws, and the shared ones (a lockstep group each).
+            c.position_control.deadband = if i % 4 == 1 { u(0.0005, 0.003) } else { 0.0 };
+            c.rope_angle.feedforward = i % 11 != 6;
+            if i % 13 == 0 {
+                c.rope_force.k_i = 0.0;
+            }
+            if i % 9 == 2 {
+                c.control.switching = Switching::Sign;
+            }
+            if i % 10 == 7 {
+                c.control.bounds = Bounds::Literal;
+            }
             if i % 7 == 3 {
                 // 2.5 kHz: two plant steps per control tick.
                 c.control.rate = 2500.0;

@@ -5,17 +5,25 @@
 //! Stepped once per control tick from rest by semi-implicit Euler:
 //! a = ω²(u − y) − 2ωv,  v ← v + T_c a,  y ← y + T_c v.
 
-/// A critically damped 2nd-order filter: state (y, v), last output a.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ReferenceFilter {
+use crate::core::Real;
+
+/// A critically damped 2nd-order filter: state (y, v), last output a; per lane for a batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceFilter<F: Real = f64> {
     /// Natural frequency ω, rad/s.
-    pub omega: f64,
+    pub omega: F,
     /// Output y.
-    pub y: f64,
+    pub y: F,
     /// Output ẏ.
-    pub v: f64,
+    pub v: F,
     /// Output ÿ of the last step.
-    pub a: f64,
+    pub a: F,
+}
+
+impl Default for ReferenceFilter {
+    fn default() -> Self {
+        Self::new(0.0)
+    }
 }
 
 impl ReferenceFilter {
@@ -23,7 +31,9 @@ impl ReferenceFilter {
     pub fn new(omega: f64) -> Self {
         ReferenceFilter {
             omega,
-            ..Default::default()
+            y: 0.0,
+            v: 0.0,
+            a: 0.0,
         }
     }
 
@@ -31,14 +41,34 @@ impl ReferenceFilter {
     pub fn reset(&mut self) {
         *self = Self::new(self.omega);
     }
+}
+
+impl<F: Real> ReferenceFilter<F> {
+    /// Lane `i` of the batch is `lane(i)`.
+    pub fn gather(lane: impl Fn(usize) -> ReferenceFilter) -> Self {
+        ReferenceFilter {
+            omega: F::from_fn(|i| lane(i).omega),
+            y: F::from_fn(|i| lane(i).y),
+            v: F::from_fn(|i| lane(i).v),
+            a: F::from_fn(|i| lane(i).a),
+        }
+    }
+
+    /// `old`'s state in the lanes not in `m`.
+    #[inline(always)]
+    pub fn keep(&mut self, m: F::Mask, old: &Self) {
+        self.y = F::select(m, self.y, old.y);
+        self.v = F::select(m, self.v, old.v);
+        self.a = F::select(m, self.a, old.a);
+    }
 
     /// One step of length `dt` toward the input `u`; returns (y, ẏ, ÿ).
-    #[inline]
-    pub fn update(&mut self, dt: f64, u: f64) -> (f64, f64, f64) {
+    #[inline(always)]
+    pub fn update(&mut self, dt: f64, u: F) -> (F, F, F) {
         let w = self.omega;
-        self.a = w * w * (u - self.y) - 2.0 * w * self.v; // docs/model.md §3: a = ω²(u − y) − 2ωv
-        self.v += dt * self.a; // v ← v + T_c a
-        self.y += dt * self.v; // y ← y + T_c v
+        self.a = w * w * (u - self.y) - w * 2.0 * self.v; // docs/model.md §3: a = ω²(u − y) − 2ωv
+        self.v += self.a * dt; // v ← v + T_c a
+        self.y += self.v * dt; // y ← y + T_c v
         (self.y, self.v, self.a)
     }
 }

@@ -140,25 +140,25 @@ struct Derived<F: Real> {
     inv_j_m2: F,
 }
 
-/// The plant's outputs at one instant (what the sensors measure).
+/// The plant's outputs at one instant (what the sensors measure), per lane for a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Outputs {
+pub struct Outputs<F: Real = f64> {
     /// tan θ_x = (x_p − x)/(H − z_p) (θ_x itself by [`Outputs::theta`]).
-    pub tan: f64,
+    pub tan: F,
     /// sin θ_x.
-    pub sin: f64,
+    pub sin: F,
     /// cos θ_x.
-    pub cos: f64,
+    pub cos: F,
     /// Hanging length L_h, m (1).
-    pub hang: f64,
+    pub hang: F,
     /// Spring compression Δs, m (5).
-    pub ds: f64,
+    pub ds: F,
     /// Spring force F_s (each spring), N (5).
-    pub f_s: f64,
+    pub f_s: F,
     /// Rope stretch Δs2, m (6).
-    pub ds2: f64,
+    pub ds2: F,
     /// Rope force F_r, N (5).
-    pub f_r: f64,
+    pub f_r: F,
 }
 
 impl Outputs {
@@ -241,31 +241,6 @@ impl Plant {
         s[ix::XR] = self.x_r0;
         s
     }
-
-    /// Rope geometry, springs and rope force for the state `s` and patient position (x_p, z_p).
-    #[inline]
-    pub fn outputs(&self, s: &PlantState, x_p: f64, z_p: f64) -> Outputs {
-        let dx = x_p - s[ix::X];
-        let dz = self.height - z_p;
-        let hang = (dx * dx + dz * dz).sqrt(); // (1) L_h
-        let inv = 1.0 / hang;
-        let sin = dx * inv;
-        let cos = dz * inv;
-        let ds = self.s0 - (s[ix::XR] - s[ix::XL]); // (5) Δs = s0 − (x_r − x_l)
-        let f_s = self.k_s1 * ds.max(0.0); // (5) compression only
-        let ds2 = 2.0 * (s[ix::XR] - self.x_r0) + (hang - self.hang0) + self.k_r * s[ix::TH2]; // (6)
-        let f_r = self.k_s2 * ds2.max(0.0); // (5) the rope pulls only
-        Outputs {
-            tan: dx / dz,
-            sin,
-            cos,
-            hang,
-            ds,
-            f_s,
-            ds2,
-            f_r,
-        }
-    }
 }
 
 impl<F: Real> Plant<F> {
@@ -315,6 +290,33 @@ impl<F: Real> Plant<F> {
                 inv_winch_gain: g(&|p| p.k.inv_winch_gain),
                 inv_j_m2: g(&|p| p.k.inv_j_m2),
             },
+        }
+    }
+
+    /// Rope geometry, springs and rope force for the state `s` and patient position (x_p, z_p),
+    /// per lane.
+    #[inline(always)]
+    pub fn outputs(&self, s: &[F; N], x_p: F, z_p: F) -> Outputs<F> {
+        let zero = F::splat(0.0);
+        let dx = x_p - s[ix::X];
+        let dz = self.height - z_p;
+        let hang = (dx * dx + dz * dz).sqrt(); // (1) L_h
+        let inv = F::splat(1.0) / hang;
+        let sin = dx * inv;
+        let cos = dz * inv;
+        let ds = self.s0 - (s[ix::XR] - s[ix::XL]); // (5) Δs = s0 − (x_r − x_l)
+        let f_s = self.k_s1 * ds.max(zero); // (5) compression only
+        let ds2 = (s[ix::XR] - self.x_r0) * 2.0 + (hang - self.hang0) + self.k_r * s[ix::TH2]; // (6)
+        let f_r = self.k_s2 * ds2.max(zero); // (5) the rope pulls only
+        Outputs {
+            tan: dx / dz,
+            sin,
+            cos,
+            hang,
+            ds,
+            f_s,
+            ds2,
+            f_r,
         }
     }
 

@@ -8,7 +8,7 @@
 
 use serde::Serialize;
 
-use super::config::BwsConfig;
+use super::config::{Bounds, BwsConfig, Switching};
 use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
@@ -94,152 +94,38 @@ impl BwsRun {
     }
 }
 
-/// The discrete side of one configuration's closed loop: its three controllers (sampled at
-/// their own rate, zero-order hold), the safety monitor and the metrics. A batch has one per lane;
-/// a control tick runs them lane by lane on the lane's state.
+/// The per-lane discrete state of one configuration's closed loop that is not arithmetic: the
+/// safety monitor and its events, the metrics, the recorded series and how the run ended. A
+/// control tick updates it lane by lane.
 #[derive(Clone)]
 struct Control {
-    plant: Plant,
-    tau: Torques,
-    rope_angle: RopeAngleController,
-    rope_force: RopeForceController,
-    plate_position: PlatePositionController,
-    tc: f64,
-    f_d: f64,
     safety: SafetyMonitor,
     halt: bool,
     metrics: Accumulator,
     series: Option<BwsSeries>,
-    runaway_force: f64,
-    runaway_tan: f64,
-    runaway_torque: f64,
     runaway_at: Option<f64>,
     halted_at: Option<f64>,
 }
 
-impl Control {
-    /// One control tick at time `t` on the measured state `s` with the patient at `p`: safety,
-    /// the three laws, hold.
-    fn tick(&mut self, t: f64, p: &PatientSample, s: &PlantState, out: &Outputs) -> bool {
-        let force_error = out.f_r * out.cos - self.f_d;
-        let event = self.safety.check(t, out.tan, force_error, s[ix::XR]);
-
-        let tau3 = self.rope_angle.update(
-            self.tc,
-            &RopeAngleMeasurement {
-                x_p: p.x,
-                xd_p: p.xd,
-                xdd_p: p.xdd,
-                x: s[ix::X],
-                xd: s[ix::XD],
-                f_r: out.f_r,
-                sin_theta: out.sin,
-            },
-        );
-        let tau1 = self.rope_force.update(
-            self.tc,
-            &RopeForceMeasurement {
-                f_d: self.f_d,
-                cos_theta: out.cos,
-                f_r: out.f_r,
-                ds: out.ds,
-                xd_l: s[ix::XLD],
-                xd_r: s[ix::XRD],
-            },
-        );
-        let tau2 = if self.plant.winch_braked {
-            0.0
-        } else {
-            self.plate_position.update(
-                self.tc,
-                &PlatePositionMeasurement {
-                    x_r: s[ix::XR],
-                    xd_r: s[ix::XRD],
-                    theta2: s[ix::TH2],
-                    theta2_d: s[ix::TH2D],
-                    f_r: out.f_r,
-                },
-            )
-        };
-        let lim = self.plant.limits;
-        // A non-finite or absurd command means the discrete loop has gone unstable (e.g. the
-        // reference filter at ω·T_c ≥ 0.83, or the sliding gains at too slow a rate): diverged.
-        let runaway = |v: f64, l: f64| !v.is_finite() || v.abs() > self.runaway_torque * l;
-        if runaway(tau1, lim.cylinder) || runaway(tau2, lim.winch) || runaway(tau3, lim.gantry) {
-            self.runaway_at = Some(t);
-            return false;
-        }
-        let sat = |v: f64, l: f64| (v.clamp(-l, l), v.abs() >= l);
-        let (c1, s1) = sat(tau1, lim.cylinder);
-        let (c2, s2) = sat(tau2, lim.winch);
-        let (c3, s3) = sat(tau3, lim.gantry);
-        self.tau = Torques {
-            cylinder: c1,
-            winch: c2,
-            gantry: c3,
-        };
-        self.metrics.tick([s1, s2 && !self.plant.winch_braked, s3]);
-
-        if let Some(r) = &mut self.series {
-            r.t.push(t);
-            r.x_p.push(p.x);
-            r.z_p.push(p.z);
-            r.x.push(s[ix::X]);
-            r.theta.push(out.theta());
-            r.f_r.push(out.f_r);
-            r.f_d.push(self.f_d);
-            r.f_s.push(out.f_s);
-            r.x_l.push(s[ix::XL]);
-            r.x_r.push(s[ix::XR]);
-            r.theta2.push(s[ix::TH2]);
-            r.tau1.push(self.tau.cylinder);
-            r.tau2.push(self.tau.winch);
-            r.tau3.push(self.tau.gantry);
-        }
-        event
-    }
-
-    /// The step that ends on a control tick at `t1` in state `x1`, the patient at (x_p, z_p)
-    /// and `p`: sensors, metrics (sampled at the control rate), safety, the laws. True: the
-    /// run stops here (runaway or a halting safety event).
-    fn control_tick(
-        &mut self,
-        t1: f64,
-        x1: &PlantState,
-        (x_p, z_p): (f64, f64),
-        p: &PatientSample,
-    ) -> bool {
-        let out = self.plant.outputs(x1, x_p, z_p);
-        self.metrics
-            .observe(t1, self.tc, out.f_r, out.cos, out.tan, x1[ix::XR], out.ds2);
-        // Runaway: forces or rope angle far beyond anything physical → diverged.
-        if out.f_r > self.runaway_force
-            || out.f_s > self.runaway_force
-            || out.tan.abs() > self.runaway_tan
-        {
-            self.runaway_at = Some(t1);
-            return true;
-        }
-        let event = self.tick(t1, p, x1, &out);
-        if self.runaway_at.is_some() {
-            return true;
-        }
-        if event && self.halt {
-            self.halted_at = Some(t1);
-            return true;
-        }
-        false
-    }
-}
-
-/// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant of
-/// each lane integrated together, the discrete side ([`Control`]) lane by lane between steps.
-/// The lanes share the scenario (the patient's motion is computed once and splatted), the plant
-/// step, the control rate and the winch brake.
+/// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant and
+/// the three controllers of each lane computed together, the safety monitor and metrics lane by
+/// lane ([`Control`]). The lanes share the scenario (the patient's motion is computed once and
+/// splatted), the plant step, the control rate, the switching function, the bounds and the winch
+/// brake.
 struct Loop<'a, F: Real> {
     plant: Plant<F>,
     scenario: &'a Scenario,
     tau: Torques<F>,
+    rope_angle: RopeAngleController<F>,
+    rope_force: RopeForceController<F>,
+    plate_position: PlatePositionController<F>,
+    /// Desired vertical force after the safety clamp F_d, N.
+    f_d: F,
+    runaway_force: F,
+    runaway_tan: F,
+    runaway_torque: F,
+    /// Control period T_c, s.
+    tc: f64,
     steps_per_tick: usize,
     /// Plant steps left until the next control tick.
     until_tick: usize,
@@ -271,31 +157,178 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
         u1: &(F, F),
         active: F::Mask,
     ) -> F::Mask {
-        // Inlined into the driver's loop: only a control tick is a call.
+        // Inlined into the driver's loop, the control tick too (so that the 4-lane instance runs
+        // it in AVX2 registers).
         self.until_tick -= 1;
         if self.until_tick != 0 {
             return F::Mask::splat(false);
         }
         self.until_tick = self.steps_per_tick;
-        self.control_tick(t1, x1, u1, active)
+        self.control_tick(t1, x1, *u1, active)
     }
 }
 
 impl<F: Real> Loop<'_, F> {
-    /// A control tick of the lanes in `active`; returns the lanes that stop.
-    #[inline(never)]
-    fn control_tick(&mut self, t1: f64, x1: &[F; N], u1: &(F, F), active: F::Mask) -> F::Mask {
-        let p = self.scenario.sample(t1);
+    /// The step that ends on a control tick at `t1` in state `x1`, the patient at `u1`: sensors,
+    /// metrics (sampled at the control rate), then [`Loop::tick`]. Returns the lanes that stop
+    /// (runaway or a halting safety event).
+    #[inline(always)]
+    fn control_tick(&mut self, t1: f64, x1: &[F; N], u1: (F, F), active: F::Mask) -> F::Mask {
+        let out = self.plant.outputs(x1, u1.0, u1.1);
+        // Runaway: forces or rope angle far beyond anything physical → diverged.
+        let runaway = out
+            .f_r
+            .gt(self.runaway_force)
+            .or(out.f_s.gt(self.runaway_force))
+            .or(out.tan.abs().gt(self.runaway_tan));
         let mut stop = F::Mask::splat(false);
         for (i, lane) in self.lanes.iter_mut().enumerate() {
             if !active.lane(i) {
                 continue;
             }
-            let s = PlantState::from_fn(|k, _| x1[k].lane(i));
-            if lane.control_tick(t1, &s, (u1.0.lane(i), u1.1.lane(i)), &p) {
+            lane.metrics.observe(
+                t1,
+                self.tc,
+                out.f_r.lane(i),
+                out.cos.lane(i),
+                out.tan.lane(i),
+                x1[ix::XR].lane(i),
+                out.ds2.lane(i),
+            );
+            if runaway.lane(i) {
+                lane.runaway_at = Some(t1);
                 stop.set_lane(i, true);
             }
-            self.tau.set_lane(i, &lane.tau);
+        }
+        let live = active.and(stop.not());
+        if live.any() {
+            let p = self.scenario.sample(t1);
+            stop = stop.or(self.tick(t1, &p, x1, &out, live));
+        }
+        stop
+    }
+
+    /// One control tick at time `t` of the lanes in `live` on the measured state `s` with the
+    /// patient at `p`: safety, the three laws, hold. Returns the lanes that stop.
+    #[inline(always)]
+    fn tick(
+        &mut self,
+        t: f64,
+        p: &PatientSample,
+        s: &[F; N],
+        out: &Outputs<F>,
+        live: F::Mask,
+    ) -> F::Mask {
+        let force_error = out.f_r * out.cos - self.f_d;
+        let mut event = F::Mask::splat(false);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if live.lane(i)
+                && lane
+                    .safety
+                    .check(t, out.tan.lane(i), force_error.lane(i), s[ix::XR].lane(i))
+            {
+                event.set_lane(i, true);
+            }
+        }
+
+        let (rope_force, plate_position) = (self.rope_force, self.plate_position);
+        let tau3 = self.rope_angle.update(
+            self.tc,
+            &RopeAngleMeasurement {
+                x_p: F::splat(p.x),
+                xd_p: F::splat(p.xd),
+                xdd_p: F::splat(p.xdd),
+                x: s[ix::X],
+                xd: s[ix::XD],
+                f_r: out.f_r,
+                sin_theta: out.sin,
+            },
+        );
+        let tau1 = self.rope_force.update(
+            self.tc,
+            &RopeForceMeasurement {
+                f_d: self.f_d,
+                cos_theta: out.cos,
+                f_r: out.f_r,
+                ds: out.ds,
+                xd_l: s[ix::XLD],
+                xd_r: s[ix::XRD],
+            },
+        );
+        let tau2 = if self.plant.winch_braked {
+            F::splat(0.0)
+        } else {
+            self.plate_position.update(
+                self.tc,
+                &PlatePositionMeasurement {
+                    x_r: s[ix::XR],
+                    xd_r: s[ix::XRD],
+                    theta2: s[ix::TH2],
+                    theta2_d: s[ix::TH2D],
+                    f_r: out.f_r,
+                },
+            )
+        };
+        if !live.all() {
+            // The lanes that ended keep their controllers' state.
+            self.rope_force.keep(live, &rope_force);
+            self.plate_position.keep(live, &plate_position);
+        }
+        let lim = self.plant.limits;
+        // A non-finite or absurd command means the discrete loop has gone unstable (e.g. the
+        // reference filter at ω·T_c ≥ 0.83, or the sliding gains at too slow a rate): diverged.
+        let runaway = |v: F, l: F| v.is_finite().not().or(v.abs().gt(self.runaway_torque * l));
+        let runaway = runaway(tau1, lim.cylinder)
+            .or(runaway(tau2, lim.winch))
+            .or(runaway(tau3, lim.gantry));
+        let ok = live.and(runaway.not());
+        let sat = |v: F, l: F| (v.clamp(-l, l), v.abs().ge(l));
+        let (c1, s1) = sat(tau1, lim.cylinder);
+        let (c2, s2) = sat(tau2, lim.winch);
+        let (c3, s3) = sat(tau3, lim.gantry);
+        self.tau = Torques {
+            cylinder: F::select(ok, c1, self.tau.cylinder),
+            winch: F::select(ok, c2, self.tau.winch),
+            gantry: F::select(ok, c3, self.tau.gantry),
+        };
+        let braked = self.plant.winch_braked;
+        let mut stop = F::Mask::splat(false);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if !live.lane(i) {
+                continue;
+            }
+            if runaway.lane(i) {
+                lane.runaway_at = Some(t);
+                stop.set_lane(i, true);
+                continue;
+            }
+            lane.metrics
+                .tick([s1.lane(i), s2.lane(i) && !braked, s3.lane(i)]);
+            if let Some(r) = &mut lane.series {
+                let o = Outputs {
+                    sin: out.sin.lane(i),
+                    cos: out.cos.lane(i),
+                    ..Outputs::default()
+                };
+                r.t.push(t);
+                r.x_p.push(p.x);
+                r.z_p.push(p.z);
+                r.x.push(s[ix::X].lane(i));
+                r.theta.push(o.theta());
+                r.f_r.push(out.f_r.lane(i));
+                r.f_d.push(self.f_d.lane(i));
+                r.f_s.push(out.f_s.lane(i));
+                r.x_l.push(s[ix::XL].lane(i));
+                r.x_r.push(s[ix::XR].lane(i));
+                r.theta2.push(s[ix::TH2].lane(i));
+                r.tau1.push(self.tau.cylinder.lane(i));
+                r.tau2.push(self.tau.winch.lane(i));
+                r.tau3.push(self.tau.gantry.lane(i));
+            }
+            if event.lane(i) && lane.halt {
+                lane.halted_at = Some(t);
+                stop.set_lane(i, true);
+            }
         }
         stop
     }
@@ -322,25 +355,29 @@ pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, recor
     runs.pop().expect("one run")
 }
 
-/// The plant step's bits, the steps per control tick, position control on.
-type LockstepKey = (u64, usize, bool);
+/// The plant step's bits, the steps per control tick, position control on, the switching
+/// function and the bounds.
+type LockstepKey = (u64, usize, bool, Switching, Bounds);
 
 /// What a batch must share to run in lockstep, besides the scenario (its motion, pretension,
 /// start height and duration, compared whole): the plant step, the plant steps per control
-/// tick and the winch brake (position control off).
+/// tick, the winch brake (position control off), the switching function and the bounds of the
+/// sliding-mode laws.
 fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
     (
         cfg.control.plant_step.to_bits(),
         cfg.control.steps_per_tick().unwrap_or(1),
         cfg.position_control.enabled,
+        cfg.control.switching,
+        cfg.control.bounds,
     )
 }
 
 /// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
 /// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. Configurations are
 /// grouped by what the lockstep shares — the scenario (motion incl. a CSV's samples,
-/// pretension, start height, duration), `control.plant_step`, the control rate's steps per tick
-/// and `position_control.enabled` — and each group runs in batches of `width`, the last one
+/// pretension, start height, duration), `control.plant_step`, the control rate's steps per tick,
+/// `control.switching`, `control.bounds` and `position_control.enabled` — and each group runs in batches of `width`, the last one
 /// padded with inactive lanes. No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
     let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
@@ -408,44 +445,47 @@ fn simulate_lanes<F: Real>(
     let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
     let n_steps = (scenario.duration / dt).round() as usize;
 
-    // Each lane's discrete side and initial state; the first tick acts on the initial state.
+    // Each lane's setup and initial state (just-taut rope at t = 0, the patient at p0).
     let p0 = scenario.sample(0.0);
-    let mut lanes = Vec::with_capacity(F::LANES);
-    let mut x0s = Vec::with_capacity(F::LANES);
-    let mut active = F::Mask::splat(false);
-    for (i, &(cfg, _)) in cfgs.iter().enumerate() {
-        let (mut lane, x0) = setup(cfg, scenario, &p0, n_steps, steps_per_tick, record);
-        let out0 = lane.plant.outputs(&x0, p0.x, p0.z);
-        let halted = lane.tick(0.0, &p0, &x0, &out0) && lane.halt;
-        if lane.runaway_at.is_none() {
-            if halted {
-                lane.halted_at = Some(0.0);
-            } else {
-                active.set_lane(i, true);
-            }
-        }
-        lanes.push(lane);
-        x0s.push(x0);
+    let mut setups: Vec<Setup> = cfgs
+        .iter()
+        .map(|&(cfg, _)| Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record))
+        .collect();
+    let real = setups.len();
+    while setups.len() < F::LANES {
+        setups.push(setups[0].clone());
     }
-    while lanes.len() < F::LANES {
-        lanes.push(lanes[0].clone());
-        x0s.push(x0s[0]);
-    }
-    let mut tau = Torques::<F>::zero();
-    for (i, lane) in lanes.iter().enumerate() {
-        tau.set_lane(i, &lane.tau);
-    }
-    let x0: [F; N] = std::array::from_fn(|k| F::from_fn(|i| x0s[i][k]));
+    let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
+    let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
     let mut sys = Loop {
-        plant: Plant::gather(|i| lanes[i].plant),
+        plant: Plant::gather(|i| setups[i].plant),
         scenario,
-        tau,
+        tau: Torques::zero(),
+        rope_angle: RopeAngleController::gather(|i| setups[i].rope_angle),
+        rope_force: RopeForceController::gather(|i| setups[i].rope_force),
+        plate_position: PlatePositionController::gather(|i| setups[i].plate_position),
+        f_d: g(&|s| s.f_d),
+        runaway_force: g(&|s| s.runaway_force),
+        runaway_tan: g(&|s| s.runaway_tan),
+        runaway_torque: g(&|s| s.runaway_torque),
+        tc: dt * steps_per_tick as f64,
         steps_per_tick,
         until_tick: steps_per_tick,
-        lanes,
+        lanes: setups.iter().map(|s| s.control.clone()).collect(),
     };
+    drop(setups);
+
+    // The first tick acts on the initial state; then the loop runs.
+    let mut lanes0 = F::Mask::splat(false);
+    for i in 0..real {
+        lanes0.set_lane(i, true);
+    }
+    let out0 = sys.plant.outputs(&x0, F::splat(p0.x), F::splat(p0.z));
+    let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);
+    let active = lanes0.and(stopped0.not());
     let run = run_lanes(&mut sys, x0, 0.0, dt, n_steps, active);
 
+    let tau = sys.tau;
     cfgs.iter()
         .enumerate()
         .zip(sys.lanes)
@@ -479,75 +519,95 @@ fn simulate_lanes<F: Real>(
                 metrics,
                 series: lane.series,
                 final_state: PlantState::from_fn(|k, _| run.state[k].lane(i)),
-                final_torques: lane.tau,
+                final_torques: Torques {
+                    cylinder: tau.cylinder.lane(i),
+                    winch: tau.winch.lane(i),
+                    gantry: tau.gantry.lane(i),
+                },
             }
         })
         .collect()
 }
 
-/// The discrete side of `cfg` on `scenario` at rest, and the initial plant state (just-taut
-/// rope at t = 0, the patient at `p0`).
-fn setup(
-    cfg: &BwsConfig,
-    scenario: &Scenario,
-    p0: &PatientSample,
-    n_steps: usize,
-    steps_per_tick: usize,
-    record: bool,
-) -> (Control, PlantState) {
-    let tc = cfg.control.plant_step * steps_per_tick as f64;
-    let hang0 = (cfg.gantry.height - p0.z).abs();
-    let plant = Plant::new(cfg, hang0);
-    let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
+/// One configuration's plant, controllers and discrete state at rest on a scenario, before the
+/// lanes of a batch are gathered.
+#[derive(Clone)]
+struct Setup {
+    plant: Plant,
+    x0: [f64; N],
+    rope_angle: RopeAngleController,
+    rope_force: RopeForceController,
+    plate_position: PlatePositionController,
+    f_d: f64,
+    runaway_force: f64,
+    runaway_tan: f64,
+    runaway_torque: f64,
+    control: Control,
+}
 
-    let (f_d, ratio_out) = clamp_desired_force(cfg);
-    let rope_angle = RopeAngleController::new(&cfg.rope_angle, &cfg.control, &plant);
-    let rope_force = RopeForceController::new(&cfg.rope_force, &cfg.control, &plant);
-    let plate_position = PlatePositionController::new(&cfg.position_control, &cfg.control, &plant);
-    let mut metrics = Accumulator::new(
-        scenario.pretension,
-        scenario.duration,
-        f_d,
-        cfg.metrics.settle_band,
-        cfg.metrics.steady_window,
-    );
-    metrics.set_plate_reference(x0[ix::XR]);
-    let control = Control {
-        plant,
-        tau: Torques::default(),
-        rope_angle,
-        rope_force,
-        plate_position,
-        tc,
-        f_d,
-        safety: SafetyMonitor::new(cfg, f_d, ratio_out, scenario.pretension),
-        halt: cfg.safety.halt,
-        metrics,
-        series: record.then(|| {
-            let n = n_steps / steps_per_tick + 1;
-            let v = || Vec::with_capacity(n);
-            BwsSeries {
-                t: v(),
-                x_p: v(),
-                z_p: v(),
-                x: v(),
-                theta: v(),
-                f_r: v(),
-                f_d: v(),
-                f_s: v(),
-                x_l: v(),
-                x_r: v(),
-                theta2: v(),
-                tau1: v(),
-                tau2: v(),
-                tau3: v(),
-            }
-        }),
-        runaway_force: cfg.control.runaway_force,
-        runaway_tan: cfg.control.runaway_angle.tan(),
-        runaway_torque: cfg.control.runaway_torque,
-        runaway_at: None,
-        halted_at: None,
-    };
-    (control, x0)
+impl Setup {
+    /// `cfg` on `scenario`, the patient at `p0` at t = 0 (just-taut rope).
+    fn new(
+        cfg: &BwsConfig,
+        scenario: &Scenario,
+        p0: &PatientSample,
+        n_steps: usize,
+        steps_per_tick: usize,
+        record: bool,
+    ) -> Self {
+        let hang0 = (cfg.gantry.height - p0.z).abs();
+        let plant = Plant::new(cfg, hang0);
+        let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
+        let (f_d, ratio_out) = clamp_desired_force(cfg);
+        let mut metrics = Accumulator::new(
+            scenario.pretension,
+            scenario.duration,
+            f_d,
+            cfg.metrics.settle_band,
+            cfg.metrics.steady_window,
+        );
+        metrics.set_plate_reference(x0[ix::XR]);
+        Setup {
+            plant,
+            x0: std::array::from_fn(|k| x0[k]),
+            rope_angle: RopeAngleController::new(&cfg.rope_angle, &cfg.control, &plant),
+            rope_force: RopeForceController::new(&cfg.rope_force, &cfg.control, &plant),
+            plate_position: PlatePositionController::new(
+                &cfg.position_control,
+                &cfg.control,
+                &plant,
+            ),
+            f_d,
+            runaway_force: cfg.control.runaway_force,
+            runaway_tan: cfg.control.runaway_angle.tan(),
+            runaway_torque: cfg.control.runaway_torque,
+            control: Control {
+                safety: SafetyMonitor::new(cfg, f_d, ratio_out, scenario.pretension),
+                halt: cfg.safety.halt,
+                metrics,
+                series: record.then(|| {
+                    let n = n_steps / steps_per_tick + 1;
+                    let v = || Vec::with_capacity(n);
+                    BwsSeries {
+                        t: v(),
+                        x_p: v(),
+                        z_p: v(),
+                        x: v(),
+                        theta: v(),
+                        f_r: v(),
+                        f_d: v(),
+                        f_s: v(),
+                        x_l: v(),
+                        x_r: v(),
+                        theta2: v(),
+                        tau1: v(),
+                        tau2: v(),
+                        tau3: v(),
+                    }
+                }),
+                runaway_at: None,
+                halted_at: None,
+            },
+        }
+    }
 }

@@ -11,20 +11,21 @@ pub use rope_angle_controller::{RopeAngleController, RopeAngleMeasurement};
 pub use rope_force_controller::{RopeForceController, RopeForceMeasurement};
 
 use super::config::Switching;
+use crate::core::Real;
 
-/// The switching function sw(r): sgn(r) or the boundary layer sat(r/Φ) (`docs/model.md` §3).
-#[inline]
-pub fn switching(mode: Switching, r: f64, phi: f64) -> f64 {
+/// The switching function sw(r): sgn(r) or the boundary layer sat(r/Φ) (`docs/model.md` §3), per
+/// lane (the mode is shared by a batch).
+#[inline(always)]
+pub fn switching<F: Real>(mode: Switching, r: F, phi: F) -> F {
     match mode {
         Switching::Sign => {
-            if r > 0.0 {
-                1.0
-            } else if r < 0.0 {
-                -1.0
-            } else {
-                0.0
-            }
+            let zero = F::splat(0.0);
+            F::select(
+                r.gt(zero),
+                F::splat(1.0),
+                F::select(r.lt(zero), F::splat(-1.0), zero),
+            )
         }
-        Switching::BoundaryLayer => (r / phi).clamp(-1.0, 1.0),
+        Switching::BoundaryLayer => (r / phi).clamp(F::splat(-1.0), F::splat(1.0)),
     }
 }

@@ -15,33 +15,59 @@ use super::switching;
 use crate::bws::config::{Bounds, ControlConfig, PositionControlConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
 use crate::bws::plant::Plant;
+use crate::core::Real;
 
-/// Gains, model constants and the state of the plate-2 position loop.
+/// The tuned gains of the plate-2 position loop (the configuration section
+/// `bws.position_control`, but for its switch, shared by a batch, and the filter's cut-off, which
+/// is the filter's), per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlatePositionController {
+pub struct PositionGains<F: Real = f64> {
+    /// K_pX, 1/m·rad… (the PID on e_r).
+    pub k_p: F,
+    /// K_iX.
+    pub k_i: F,
+    /// K_dX.
+    pub k_d: F,
+    /// Deadband d on e_r, m (0: none).
+    pub deadband: F,
+    /// λ2, 1/s.
+    pub lambda: F,
+    /// k_r2.
+    pub k_r: F,
+    /// Φ2.
+    pub phi: F,
+    /// F_rmax, N (literal ρ2).
+    pub f_rmax: F,
+    /// f_vmax, N.
+    pub f_vmax: F,
+}
+
+/// Gains, model constants and the state of the plate-2 position loop; per lane for a batch
+/// (bounds and switching function shared).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlatePositionController<F: Real = f64> {
     /// Plate-2 set point x_r,d = s0, m.
-    pub setpoint: f64,
-    /// K_pX, K_iX, K_dX, the deadband, λ2, k_r2, Φ2, the bounds of ρ2, the filter cut-off
-    /// (the configuration section `bws.position_control`).
-    pub gains: PositionControlConfig,
+    pub setpoint: F,
+    /// K_pX, K_iX, K_dX, the deadband, λ2, k_r2, Φ2, the bounds of ρ2.
+    pub gains: PositionGains<F>,
     /// ΔF_rmax, N.
-    pub delta_f_rmax: f64,
+    pub delta_f_rmax: F,
     /// k_r = r/j2, m/rad.
-    pub rope_ratio: f64,
+    pub rope_ratio: F,
     /// r/(j2 η2), m/rad.
-    pub winch_gain: f64,
+    pub winch_gain: F,
     /// J_m2, kg·m².
-    pub j_m2: f64,
+    pub j_m2: F,
     /// c_m2, N·m·s/rad.
-    pub c_m2: f64,
+    pub c_m2: F,
     /// Compensated or literal ρ2.
     pub bounds: Bounds,
     /// Switching function.
     pub switching: Switching,
     /// Reference filter of θ_d2.
-    pub filter: ReferenceFilter,
+    pub filter: ReferenceFilter<F>,
     /// ∫e_r, m·s.
-    pub integral: f64,
+    pub integral: F,
 }
 
 impl PlatePositionController {
@@ -51,7 +77,17 @@ impl PlatePositionController {
     pub fn new(gains: &PositionControlConfig, control: &ControlConfig, plant: &Plant) -> Self {
         PlatePositionController {
             setpoint: plant.x_r0,
-            gains: *gains,
+            gains: PositionGains {
+                k_p: gains.k_p,
+                k_i: gains.k_i,
+                k_d: gains.k_d,
+                deadband: gains.deadband,
+                lambda: gains.lambda,
+                k_r: gains.k_r,
+                phi: gains.phi,
+                f_rmax: gains.f_rmax,
+                f_vmax: gains.f_vmax,
+            },
             delta_f_rmax: control.delta_f_rmax,
             rope_ratio: plant.k_r,
             winch_gain: plant.winch_gain,
@@ -62,6 +98,12 @@ impl PlatePositionController {
             filter: ReferenceFilter::new(gains.filter_omega),
             integral: 0.0,
         }
+    }
+
+    /// Back to rest: integrator and reference filter cleared.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.filter.reset();
     }
 }
 
@@ -75,29 +117,60 @@ impl Default for PlatePositionController {
 
 /// What the position loop measures.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PlatePositionMeasurement {
+pub struct PlatePositionMeasurement<F: Real = f64> {
     /// Plate-2 position x_r, m.
-    pub x_r: f64,
+    pub x_r: F,
     /// Plate-2 velocity ẋ_r, m/s.
-    pub xd_r: f64,
+    pub xd_r: F,
     /// Winch angle θ2, rad.
-    pub theta2: f64,
+    pub theta2: F,
     /// Winch speed θ̇2, rad/s.
-    pub theta2_d: f64,
+    pub theta2_d: F,
     /// Rope force F_r, N.
-    pub f_r: f64,
+    pub f_r: F,
 }
 
-impl PlatePositionController {
-    /// Back to rest: integrator and reference filter cleared.
-    pub fn reset(&mut self) {
-        self.integral = 0.0;
-        self.filter.reset();
+impl<F: Real> PlatePositionController<F> {
+    /// The controllers of a batch: lane `i` is `lane(i)`; bounds and switching function are
+    /// lane 0's.
+    pub fn gather(lane: impl Fn(usize) -> PlatePositionController) -> Self {
+        let g = |f: &dyn Fn(&PlatePositionController) -> f64| F::from_fn(|i| f(&lane(i)));
+        let c0 = lane(0);
+        PlatePositionController {
+            setpoint: g(&|c| c.setpoint),
+            gains: PositionGains {
+                k_p: g(&|c| c.gains.k_p),
+                k_i: g(&|c| c.gains.k_i),
+                k_d: g(&|c| c.gains.k_d),
+                deadband: g(&|c| c.gains.deadband),
+                lambda: g(&|c| c.gains.lambda),
+                k_r: g(&|c| c.gains.k_r),
+                phi: g(&|c| c.gains.phi),
+                f_rmax: g(&|c| c.gains.f_rmax),
+                f_vmax: g(&|c| c.gains.f_vmax),
+            },
+            delta_f_rmax: g(&|c| c.delta_f_rmax),
+            rope_ratio: g(&|c| c.rope_ratio),
+            winch_gain: g(&|c| c.winch_gain),
+            j_m2: g(&|c| c.j_m2),
+            c_m2: g(&|c| c.c_m2),
+            bounds: c0.bounds,
+            switching: c0.switching,
+            filter: ReferenceFilter::gather(|i| lane(i).filter),
+            integral: g(&|c| c.integral),
+        }
+    }
+
+    /// `old`'s state in the lanes not in `m`.
+    #[inline(always)]
+    pub fn keep(&mut self, m: F::Mask, old: &Self) {
+        self.filter.keep(m, &old.filter);
+        self.integral = F::select(m, self.integral, old.integral);
     }
 
     /// ρ2, N·m.
-    #[inline]
-    pub fn rho(&self) -> f64 {
+    #[inline(always)]
+    pub fn rho(&self) -> F {
         match self.bounds {
             Bounds::Compensated => self.winch_gain * (self.delta_f_rmax + self.gains.f_vmax),
             Bounds::Literal => self.winch_gain * (self.gains.f_rmax + self.gains.f_vmax), // (A28)
@@ -105,19 +178,16 @@ impl PlatePositionController {
     }
 
     /// One control tick of length `dt`: the commanded winch torque τ_m2, N·m.
-    #[inline]
-    pub fn update(&mut self, dt: f64, m: &PlatePositionMeasurement) -> f64 {
-        let mut e_r = self.setpoint - m.x_r; // (A22) e_r = x_r,d − x_r
-        if self.gains.deadband > 0.0 {
-            e_r = if e_r.abs() < self.gains.deadband {
-                0.0
-            } else {
-                e_r - self.gains.deadband * e_r.signum()
-            };
-        }
+    #[inline(always)]
+    pub fn update(&mut self, dt: f64, m: &PlatePositionMeasurement<F>) -> F {
+        let zero = F::splat(0.0);
+        let e_r = self.setpoint - m.x_r; // (A22) e_r = x_r,d − x_r
+        let d = self.gains.deadband;
+        let banded = F::select(e_r.abs().lt(d), zero, e_r - d * e_r.signum());
+        let e_r = F::select(d.gt(zero), banded, e_r);
         self.integral += e_r * dt;
         // θ_d2 = −(2/k_r)(K_pX e_r + K_iX ∫e_r − K_dX ẋ_r): positive e_r pays rope out.
-        let theta_d = -(2.0 / self.rope_ratio)
+        let theta_d = -(F::splat(2.0) / self.rope_ratio)
             * (self.gains.k_p * e_r + self.gains.k_i * self.integral - self.gains.k_d * m.xd_r);
         let (th_d, thd_d, thdd_d) = self.filter.update(dt, theta_d);
         let e = th_d - m.theta2; // e_θ

@@ -8,20 +8,37 @@
 use super::switching;
 use crate::bws::config::{ControlConfig, RopeAngleConfig, Switching};
 use crate::bws::plant::Plant;
+use crate::core::{Mask, Real};
 
-/// Gains (the configuration section `bws.rope_angle`) and model constants of the rope-angle loop.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RopeAngleController {
+/// The tuned gains of the rope-angle loop (the configuration section `bws.rope_angle`), per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct RopeAngleGains<F: Real = f64> {
+    /// λ3, 1/s.
+    pub lambda: F,
+    /// k_r3.
+    pub k_r: F,
+    /// f_hmax, N.
+    pub f_hmax: F,
+    /// Φ3.
+    pub phi: F,
+    /// The ε ẍ_p feed-forward on.
+    pub feedforward: F::Mask,
+}
+
+/// Gains and model constants of the rope-angle loop; per lane for a batch (the switching
+/// function is shared).
+#[derive(Debug, Clone, Copy)]
+pub struct RopeAngleController<F: Real = f64> {
     /// λ3, k_r3, Φ3, f_hmax and the ε ẍ_p feed-forward switch.
-    pub gains: RopeAngleConfig,
+    pub gains: RopeAngleGains<F>,
     /// ΔF_rmax, N.
-    pub delta_f_rmax: f64,
+    pub delta_f_rmax: F,
     /// ε = J_m3/R + M R, kg·m.
-    pub epsilon: f64,
+    pub epsilon: F,
     /// R (= φ), m.
-    pub radius: f64,
+    pub radius: F,
     /// c_m3, N·m·s/rad.
-    pub c_m3: f64,
+    pub c_m3: F,
     /// Switching function.
     pub switching: Switching,
 }
@@ -31,7 +48,13 @@ impl RopeAngleController {
     /// for the gantry of `plant` (ε, R, c_m3).
     pub fn new(gains: &RopeAngleConfig, control: &ControlConfig, plant: &Plant) -> Self {
         RopeAngleController {
-            gains: *gains,
+            gains: RopeAngleGains {
+                lambda: gains.lambda,
+                k_r: gains.k_r,
+                f_hmax: gains.f_hmax,
+                phi: gains.phi,
+                feedforward: gains.feedforward,
+            },
             delta_f_rmax: control.delta_f_rmax,
             epsilon: plant.epsilon,
             radius: plant.radius,
@@ -51,40 +74,63 @@ impl Default for RopeAngleController {
 
 /// What the rope-angle loop measures.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RopeAngleMeasurement {
+pub struct RopeAngleMeasurement<F: Real = f64> {
     /// Patient position, velocity, acceleration along x.
-    pub x_p: f64,
+    pub x_p: F,
     /// ẋ_p, m/s.
-    pub xd_p: f64,
+    pub xd_p: F,
     /// ẍ_p, m/s².
-    pub xdd_p: f64,
+    pub xdd_p: F,
     /// Gantry position x, m.
-    pub x: f64,
+    pub x: F,
     /// Gantry velocity ẋ, m/s.
-    pub xd: f64,
+    pub xd: F,
     /// Rope force F_r, N.
-    pub f_r: f64,
+    pub f_r: F,
     /// sin θ_x.
-    pub sin_theta: f64,
+    pub sin_theta: F,
 }
 
-impl RopeAngleController {
+impl<F: Real> RopeAngleController<F> {
+    /// The controllers of a batch: lane `i` is `lane(i)`; the switching function is lane 0's.
+    pub fn gather(lane: impl Fn(usize) -> RopeAngleController) -> Self {
+        let g = |f: &dyn Fn(&RopeAngleController) -> f64| F::from_fn(|i| f(&lane(i)));
+        let mut feedforward = F::Mask::splat(false);
+        for i in 0..F::LANES {
+            feedforward.set_lane(i, lane(i).gains.feedforward);
+        }
+        RopeAngleController {
+            gains: RopeAngleGains {
+                lambda: g(&|c| c.gains.lambda),
+                k_r: g(&|c| c.gains.k_r),
+                f_hmax: g(&|c| c.gains.f_hmax),
+                phi: g(&|c| c.gains.phi),
+                feedforward,
+            },
+            delta_f_rmax: g(&|c| c.delta_f_rmax),
+            epsilon: g(&|c| c.epsilon),
+            radius: g(&|c| c.radius),
+            c_m3: g(&|c| c.c_m3),
+            switching: lane(0).switching,
+        }
+    }
+
     /// The loop has no internal state.
     pub fn reset(&mut self) {}
 
     /// The commanded gantry torque τ_m3, N·m (before saturation).
-    #[inline]
-    pub fn update(&mut self, _dt: f64, m: &RopeAngleMeasurement) -> f64 {
+    #[inline(always)]
+    pub fn update(&mut self, _dt: f64, m: &RopeAngleMeasurement<F>) -> F {
         let e = m.x_p - m.x; // (A1) e_x
         let ed = m.xd_p - m.xd;
         let r3 = ed + self.gains.lambda * e; // (A2) r3 = ė_x + λ3 e_x
         let rho = (self.radius * (m.f_r + self.delta_f_rmax) * m.sin_theta).abs()
             + (self.radius * self.gains.f_hmax).abs(); // (A8) ρ3
-        let ff = if self.gains.feedforward {
-            self.epsilon * m.xdd_p
-        } else {
-            0.0
-        };
+        let ff = F::select(
+            self.gains.feedforward,
+            self.epsilon * m.xdd_p,
+            F::splat(0.0),
+        );
         // (A7) τ_m3 = ε ẍ_p + λ3 ε ė_x + (c_m3/R) ẋ + ρ3 sw(r3) + k_r3 r3
         ff + self.gains.lambda * self.epsilon * ed
             + (self.c_m3 / self.radius) * m.xd

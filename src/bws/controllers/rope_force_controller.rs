@@ -16,37 +16,70 @@ use super::switching;
 use crate::bws::config::{Bounds, ControlConfig, RopeForceConfig, Switching};
 use crate::bws::filter::ReferenceFilter;
 use crate::bws::plant::Plant;
+use crate::core::{Mask, Real};
 
-/// Gains (the configuration section `bws.rope_force`), model constants and the state of the
-/// force loop.
+/// The tuned gains of the force loop (the configuration section `bws.rope_force`, but for the
+/// filter's cut-off, which is the filter's), per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RopeForceController {
-    /// K_pF, K_iF, K_dF, λ1, k_r1, Φ1, the bounds of ρ1, the filter and derivative cut-offs.
-    pub gains: RopeForceConfig,
+pub struct RopeForceGains<F: Real = f64> {
+    /// K_pF.
+    pub k_p: F,
+    /// K_iF, 1/s.
+    pub k_i: F,
+    /// K_dF, s.
+    pub k_d: F,
+    /// Bound of K_iF ∫e_F, N.
+    pub integral_limit: F,
+    /// Cut-off of the low-passed ė_F, rad/s.
+    pub derivative_cutoff: F,
+    /// λ1, 1/s.
+    pub lambda: F,
+    /// k_r1.
+    pub k_r: F,
+    /// Φ1.
+    pub phi: F,
+    /// F_smax, N (literal ρ1).
+    pub f_smax: F,
+    /// f_rmax, N.
+    pub f_rmax: F,
+    /// f_lmax, N.
+    pub f_lmax: F,
+    /// u, the relative spring uncertainty of the compensated ρ1.
+    pub spring_uncertainty: F,
+}
+
+/// Gains, model constants and the state of the force loop; per lane for a batch (bounds and
+/// switching function shared).
+#[derive(Debug, Clone, Copy)]
+pub struct RopeForceController<F: Real = f64> {
+    /// K_pF, K_iF, K_dF, λ1, k_r1, Φ1, the bounds of ρ1 and the derivative cut-off.
+    pub gains: RopeForceGains<F>,
     /// K_s1, N/m.
-    pub k_s1: f64,
+    pub k_s1: F,
     /// σ, kg·m.
-    pub sigma: f64,
+    pub sigma: F,
     /// α, m/rad.
-    pub alpha: f64,
+    pub alpha: F,
     /// β, rad/m.
-    pub beta: f64,
+    pub beta: F,
     /// m_r, kg.
-    pub m_r: f64,
+    pub m_r: F,
     /// c_m1, N·m·s/rad.
-    pub c_m1: f64,
+    pub c_m1: F,
     /// Compensated or literal ρ1.
     pub bounds: Bounds,
     /// Switching function.
     pub switching: Switching,
     /// Reference filter of Δs_d.
-    pub filter: ReferenceFilter,
+    pub filter: ReferenceFilter<F>,
     /// ∫e_F, N·s.
-    pub integral: f64,
+    pub integral: F,
     /// Low-passed ė_F, N/s.
-    pub derivative: f64,
-    /// e_F of the previous tick (None before the first).
-    pub last_error: Option<f64>,
+    pub derivative: F,
+    /// e_F of the previous tick (meaningful where `started`).
+    pub last_error: F,
+    /// A tick has run (there is a previous e_F).
+    pub started: F::Mask,
 }
 
 impl RopeForceController {
@@ -54,7 +87,20 @@ impl RopeForceController {
     /// for the series-elastic unit of `plant` (K_s1, σ, α, β, m_r, c_m1), at rest.
     pub fn new(gains: &RopeForceConfig, control: &ControlConfig, plant: &Plant) -> Self {
         RopeForceController {
-            gains: *gains,
+            gains: RopeForceGains {
+                k_p: gains.k_p,
+                k_i: gains.k_i,
+                k_d: gains.k_d,
+                integral_limit: gains.integral_limit,
+                derivative_cutoff: gains.derivative_cutoff,
+                lambda: gains.lambda,
+                k_r: gains.k_r,
+                phi: gains.phi,
+                f_smax: gains.f_smax,
+                f_rmax: gains.f_rmax,
+                f_lmax: gains.f_lmax,
+                spring_uncertainty: gains.spring_uncertainty,
+            },
             k_s1: plant.k_s1,
             sigma: plant.sigma,
             alpha: plant.alpha,
@@ -66,8 +112,18 @@ impl RopeForceController {
             filter: ReferenceFilter::new(gains.filter_omega),
             integral: 0.0,
             derivative: 0.0,
-            last_error: None,
+            last_error: 0.0,
+            started: false,
         }
+    }
+
+    /// Back to rest: integrator, derivative and reference filter cleared.
+    pub fn reset(&mut self) {
+        self.integral = 0.0;
+        self.derivative = 0.0;
+        self.last_error = 0.0;
+        self.started = false;
+        self.filter.reset();
     }
 }
 
@@ -81,39 +137,81 @@ impl Default for RopeForceController {
 
 /// What the force loop measures.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RopeForceMeasurement {
+pub struct RopeForceMeasurement<F: Real = f64> {
     /// Desired vertical force F_d (after the safety clamp), N.
-    pub f_d: f64,
+    pub f_d: F,
     /// cos θ_x.
-    pub cos_theta: f64,
+    pub cos_theta: F,
     /// Rope force F_r, N.
-    pub f_r: f64,
+    pub f_r: F,
     /// Spring compression Δs, m.
-    pub ds: f64,
+    pub ds: F,
     /// Plate-1 velocity ẋ_l, m/s.
-    pub xd_l: f64,
+    pub xd_l: F,
     /// Plate-2 velocity ẋ_r, m/s.
-    pub xd_r: f64,
+    pub xd_r: F,
 }
 
-impl RopeForceController {
-    /// Back to rest: integrator, derivative and reference filter cleared.
-    pub fn reset(&mut self) {
-        self.integral = 0.0;
-        self.derivative = 0.0;
-        self.last_error = None;
-        self.filter.reset();
+impl<F: Real> RopeForceController<F> {
+    /// The controllers of a batch: lane `i` is `lane(i)`; bounds and switching function are
+    /// lane 0's.
+    pub fn gather(lane: impl Fn(usize) -> RopeForceController) -> Self {
+        let g = |f: &dyn Fn(&RopeForceController) -> f64| F::from_fn(|i| f(&lane(i)));
+        let mut started = F::Mask::splat(false);
+        for i in 0..F::LANES {
+            started.set_lane(i, lane(i).started);
+        }
+        let c0 = lane(0);
+        RopeForceController {
+            gains: RopeForceGains {
+                k_p: g(&|c| c.gains.k_p),
+                k_i: g(&|c| c.gains.k_i),
+                k_d: g(&|c| c.gains.k_d),
+                integral_limit: g(&|c| c.gains.integral_limit),
+                derivative_cutoff: g(&|c| c.gains.derivative_cutoff),
+                lambda: g(&|c| c.gains.lambda),
+                k_r: g(&|c| c.gains.k_r),
+                phi: g(&|c| c.gains.phi),
+                f_smax: g(&|c| c.gains.f_smax),
+                f_rmax: g(&|c| c.gains.f_rmax),
+                f_lmax: g(&|c| c.gains.f_lmax),
+                spring_uncertainty: g(&|c| c.gains.spring_uncertainty),
+            },
+            k_s1: g(&|c| c.k_s1),
+            sigma: g(&|c| c.sigma),
+            alpha: g(&|c| c.alpha),
+            beta: g(&|c| c.beta),
+            m_r: g(&|c| c.m_r),
+            c_m1: g(&|c| c.c_m1),
+            bounds: c0.bounds,
+            switching: c0.switching,
+            filter: ReferenceFilter::gather(|i| lane(i).filter),
+            integral: g(&|c| c.integral),
+            derivative: g(&|c| c.derivative),
+            last_error: g(&|c| c.last_error),
+            started,
+        }
+    }
+
+    /// `old`'s state in the lanes not in `m`.
+    #[inline(always)]
+    pub fn keep(&mut self, m: F::Mask, old: &Self) {
+        self.filter.keep(m, &old.filter);
+        self.integral = F::select(m, self.integral, old.integral);
+        self.derivative = F::select(m, self.derivative, old.derivative);
+        self.last_error = F::select(m, self.last_error, old.last_error);
+        self.started = m.and(self.started).or(m.not().and(old.started));
     }
 
     /// The coefficient (2σ/m_r + 2α) of F_s in (A17).
-    #[inline]
-    fn spring_coefficient(&self) -> f64 {
-        2.0 * self.sigma / self.m_r + 2.0 * self.alpha
+    #[inline(always)]
+    fn spring_coefficient(&self) -> F {
+        self.sigma * 2.0 / self.m_r + self.alpha * 2.0
     }
 
     /// ρ1 for the measured spring compression `ds`, N·m.
-    #[inline]
-    pub fn rho(&self, ds: f64) -> f64 {
+    #[inline(always)]
+    pub fn rho(&self, ds: F) -> F {
         let friction = self.sigma * self.gains.f_rmax / self.m_r + self.alpha * self.gains.f_lmax;
         match self.bounds {
             Bounds::Compensated => {
@@ -125,20 +223,27 @@ impl RopeForceController {
     }
 
     /// One control tick of length `dt`: the commanded cylinder torque τ_m1, N·m.
-    #[inline]
-    pub fn update(&mut self, dt: f64, m: &RopeForceMeasurement) -> f64 {
+    #[inline(always)]
+    pub fn update(&mut self, dt: f64, m: &RopeForceMeasurement<F>) -> F {
+        let zero = F::splat(0.0);
         // Outer PID on the rope force, §3.2.
         let f_rd = m.f_d / m.cos_theta; // (B14) F_r,d = F_d / cos θ_x
         let e = f_rd - m.f_r; // e_F
-        if self.gains.k_i > 0.0 {
-            let lim = self.gains.integral_limit / self.gains.k_i;
-            self.integral = (self.integral + e * dt).clamp(-lim, lim); // K_iF ∫e_F within ±limit
-        }
-        if let Some(prev) = self.last_error {
-            let a = (self.gains.derivative_cutoff * dt).min(1.0);
-            self.derivative += a * ((e - prev) / dt - self.derivative); // low-passed backward difference
-        }
-        self.last_error = Some(e);
+        let integrating = self.gains.k_i.gt(zero);
+        let lim = F::select(
+            integrating,
+            self.gains.integral_limit / self.gains.k_i,
+            zero,
+        );
+        // K_iF ∫e_F within ±limit
+        let integral = (self.integral + e * dt).clamp(-lim, lim);
+        self.integral = F::select(integrating, integral, self.integral);
+        // Low-passed backward difference, from the second tick.
+        let a = (self.gains.derivative_cutoff * dt).min(F::splat(1.0));
+        let derivative = self.derivative + a * ((e - self.last_error) / dt - self.derivative);
+        self.derivative = F::select(self.started, derivative, self.derivative);
+        self.last_error = e;
+        self.started = F::Mask::splat(true);
         let f_sd = f_rd
             + self.gains.k_p * e
             + self.gains.k_i * self.integral
@@ -154,7 +259,7 @@ impl RopeForceController {
         let s = self.sigma;
         let mut tau =
             s * dsdd_d + self.gains.lambda * s * dsd_d + self.gains.lambda * s * (m.xd_r - m.xd_l)
-                - 2.0 * s * m.f_r / self.m_r
+                - s * 2.0 * m.f_r / self.m_r
                 + self.c_m1 * self.beta * m.xd_l; // (A17)
         if self.bounds == Bounds::Compensated {
             tau += self.spring_coefficient() * self.k_s1 * m.ds; // [(2σ/m_r + 2α) F_s], F_s = K_s1 Δs
@@ -188,7 +293,7 @@ mod tests {
         assert!((c.filter.y - 0.06).abs() < 1e-12);
         assert!((tau - 2.0 * c.alpha * 600.0).abs() < 1e-9, "τ {tau}");
         c.reset();
-        assert_eq!((c.integral, c.filter.y, c.last_error), (0.0, 0.0, None));
+        assert_eq!((c.integral, c.filter.y, c.started), (0.0, 0.0, false));
     }
 
     /// The integral term K_iF ∫e_F is clamped to ±100 N: a persistent 50 N error cannot wind the

@@ -7,18 +7,23 @@
 
 use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, WaveformGains};
 use super::cycle_samples::CycleSamples;
+use crate::core::{Mask, Real};
 
 /// The phase deviation Δs of [G] eq. (12): the reference-minus-actual error, signed so that a
 /// leading reference is positive, where reference and actual move in the same direction.
 #[inline]
 pub fn phase_deviation(y_r: f64, yd_r: f64, q: f64, qd: f64) -> f64 {
-    if yd_r > 0.0 && qd > 0.0 {
-        y_r - q
-    } else if yd_r < 0.0 && qd < 0.0 {
-        -(y_r - q)
-    } else {
-        0.0
-    }
+    phase_deviation_lanes(y_r, yd_r, q, qd)
+}
+
+/// [`phase_deviation`] per lane.
+#[inline(always)]
+pub fn phase_deviation_lanes<F: Real>(y_r: F, yd_r: F, q: F, qd: F) -> F {
+    let zero = F::splat(0.0);
+    let leading = yd_r.gt(zero).and(qd.gt(zero));
+    let lagging = yd_r.lt(zero).and(qd.lt(zero));
+    let e = y_r - q;
+    F::select(leading, e, F::select(lagging, -e, zero))
 }
 
 /// Waveform adaptation of both joints, [G] eqs. (9)–(11).

@@ -9,6 +9,7 @@
 //! ```
 
 use super::config::{LegConfig, SegmentModel};
+use crate::core::Real;
 
 /// Winter's segment fractions of body mass M and height H (`docs/model.md` §1.5).
 mod winter {
@@ -47,26 +48,98 @@ fn combine(l: f64, parts: &[(f64, f64, f64)]) -> Link {
     Link { m, l, lc, i }
 }
 
-/// sin and cos of q1 and q2, computed once per evaluation.
+/// sin and cos of q1 and q2, computed once per evaluation (per lane for a batch).
 #[derive(Debug, Clone, Copy)]
-pub struct Trig {
+pub struct Trig<F: Real = f64> {
     /// sin q1.
-    pub s1: f64,
+    pub s1: F,
     /// cos q1.
-    pub c1: f64,
+    pub c1: F,
     /// sin q2.
-    pub s2: f64,
+    pub s2: F,
     /// cos q2.
-    pub c2: f64,
+    pub c2: F,
 }
 
-impl Trig {
-    /// Of the joint angles q.
-    #[inline]
-    pub fn new(q: [f64; 2]) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        Trig { s1, c1, s2, c2 }
+impl<F: Real> Trig<F> {
+    /// Of the joint angles q (`f64::sin_cos` is `(sin, cos)`: the same bits).
+    #[inline(always)]
+    pub fn new(q: [F; 2]) -> Self {
+        Trig {
+            s1: q[0].sin(),
+            c1: q[0].cos(),
+            s2: q[1].sin(),
+            c2: q[1].cos(),
+        }
+    }
+}
+
+/// The leg's coefficients in the equations of motion, per lane: the inertia constants A, B, D,
+/// the gravity constants and the friction of [G] eq. (16). [`Leg`]'s methods are the one-lane
+/// case.
+#[derive(Debug, Clone, Copy)]
+pub struct LegDynamics<F: Real> {
+    a: F,
+    b: F,
+    d: F,
+    g1: F,
+    g2: F,
+    /// Viscous friction [hip, knee], N·m·s/rad.
+    pub friction: [F; 2],
+}
+
+impl<F: Real> LegDynamics<F> {
+    /// Lane `i` from `legs(i)`.
+    pub fn from_lanes(leg: impl Fn(usize) -> Leg) -> Self {
+        let c = |f: &dyn Fn(&Leg) -> f64| F::from_fn(|i| f(&leg(i)));
+        LegDynamics {
+            a: c(&|l| l.a),
+            b: c(&|l| l.b),
+            d: c(&|l| l.d),
+            g1: c(&|l| l.g1),
+            g2: c(&|l| l.g2),
+            friction: [c(&|l| l.friction[0]), c(&|l| l.friction[1])],
+        }
+    }
+
+    /// Joint-space inertia M(q) = Jᵀ M_a J as (M11, M12, M22).
+    #[inline(always)]
+    pub fn mass_matrix(&self, cos_q2: F) -> (F, F, F) {
+        let bc = self.b * cos_q2;
+        // Jᵀ [[A, Bc], [Bc, D]] J with J = [[1, 0], [1, −1]]
+        (self.a + bc * 2.0 + self.d, -(bc + self.d), self.d)
+    }
+
+    /// Coriolis, centrifugal and gravity torques h(q, q̇) = Jᵀ h_a, with the angles' sines and
+    /// cosines known.
+    #[inline(always)]
+    pub fn bias_trig(&self, tr: Trig<F>, qd: [F; 2]) -> [F; 2] {
+        let ad1 = qd[0];
+        let ad2 = qd[0] - qd[1];
+        // sin a2 = sin(q1 − q2)
+        let sin_a2 = tr.s1 * tr.c2 - tr.c1 * tr.s2;
+        let h1 = self.b * tr.s2 * ad2 * ad2 + self.g1 * tr.s1;
+        let h2 = -self.b * tr.s2 * ad1 * ad1 + self.g2 * sin_a2;
+        // Jᵀ = [[1, 1], [0, −1]]
+        [h1 + h2, -h2]
+    }
+
+    /// M(q)⁻¹ r.
+    #[inline(always)]
+    pub fn solve(&self, cos_q2: F, r: [F; 2]) -> [F; 2] {
+        let (m11, m12, m22) = self.mass_matrix(cos_q2);
+        let det = m11 * m22 - m12 * m12;
+        [
+            (m22 * r[0] - m12 * r[1]) / det,
+            (m11 * r[1] - m12 * r[0]) / det,
+        ]
+    }
+
+    /// M(q) v.
+    #[inline(always)]
+    pub fn mass_times(&self, cos_q2: F, v: [F; 2]) -> [F; 2] {
+        let (m11, m12, m22) = self.mass_matrix(cos_q2);
+        [m11 * v[0] + m12 * v[1], m12 * v[0] + m22 * v[1]]
     }
 }
 
@@ -143,12 +216,23 @@ impl Leg {
         }
     }
 
+    /// The one-lane coefficients of the equations of motion.
+    #[inline(always)]
+    pub fn dynamics(&self) -> LegDynamics<f64> {
+        LegDynamics {
+            a: self.a,
+            b: self.b,
+            d: self.d,
+            g1: self.g1,
+            g2: self.g2,
+            friction: self.friction,
+        }
+    }
+
     /// Joint-space inertia M(q) = Jᵀ M_a J as (M11, M12, M22).
     #[inline]
     pub fn mass_matrix(&self, cos_q2: f64) -> (f64, f64, f64) {
-        let bc = self.b * cos_q2;
-        // Jᵀ [[A, Bc], [Bc, D]] J with J = [[1, 0], [1, −1]]
-        (self.a + 2.0 * bc + self.d, -(bc + self.d), self.d)
+        self.dynamics().mass_matrix(cos_q2)
     }
 
     /// Coriolis, centrifugal and gravity torques h(q, q̇) = Jᵀ h_a.
@@ -160,14 +244,7 @@ impl Leg {
     /// [`Self::bias`] with the angles' sines and cosines already known.
     #[inline]
     pub fn bias_trig(&self, tr: Trig, qd: [f64; 2]) -> [f64; 2] {
-        let ad1 = qd[0];
-        let ad2 = qd[0] - qd[1];
-        // sin a2 = sin(q1 − q2)
-        let sin_a2 = tr.s1 * tr.c2 - tr.c1 * tr.s2;
-        let h1 = self.b * tr.s2 * ad2 * ad2 + self.g1 * tr.s1;
-        let h2 = -self.b * tr.s2 * ad1 * ad1 + self.g2 * sin_a2;
-        // Jᵀ = [[1, 1], [0, −1]]
-        [h1 + h2, -h2]
+        self.dynamics().bias_trig(tr, qd)
     }
 
     /// q̈ from M q̈ = τ − h − b q̇. [G] eq. (16).
@@ -184,19 +261,13 @@ impl Leg {
     /// M(q)⁻¹ r.
     #[inline]
     pub fn solve(&self, cos_q2: f64, r: [f64; 2]) -> [f64; 2] {
-        let (m11, m12, m22) = self.mass_matrix(cos_q2);
-        let det = m11 * m22 - m12 * m12;
-        [
-            (m22 * r[0] - m12 * r[1]) / det,
-            (m11 * r[1] - m12 * r[0]) / det,
-        ]
+        self.dynamics().solve(cos_q2, r)
     }
 
     /// M(q) v.
     #[inline]
     pub fn mass_times(&self, cos_q2: f64, v: [f64; 2]) -> [f64; 2] {
-        let (m11, m12, m22) = self.mass_matrix(cos_q2);
-        [m11 * v[0] + m12 * v[1], m12 * v[0] + m22 * v[1]]
+        self.dynamics().mass_times(cos_q2, v)
     }
 
     /// Total mechanical energy ½ q̇ᵀ M q̇ + V (V = 0 with both links hanging straight down).

@@ -14,6 +14,7 @@
 use std::f64::consts::TAU;
 
 use super::config::OscillatorConfig;
+use crate::core::Real;
 
 /// Relative kernel value below which a kernel is taken as zero.
 const KERNEL_CUTOFF: f64 = 1e-17;
@@ -60,12 +61,13 @@ impl Kernels {
     }
 
     /// ψ at phase distance d. [G] eq. (4).
-    #[inline]
+    #[inline(always)]
     pub fn psi(&self, d: f64) -> f64 {
         (self.width * (d.cos() - 1.0)).exp()
     }
 
     /// f(φ) by the exact N-kernel sum. [G] eq. (3).
+    #[inline(always)]
     pub fn forcing_exact(&self, w: &[f64], phi: f64) -> f64 {
         let (mut num, mut den) = (0.0, 0.0);
         for (i, &wi) in w.iter().enumerate() {
@@ -194,7 +196,7 @@ impl ForcingTable {
     }
 
     /// f(φ) of [hip, knee], 4-point Lagrange interpolation on the table.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, phi: f64) -> [f64; 2] {
         let mut u = phi * self.inv_step;
         let p = self.points as f64;
@@ -228,8 +230,48 @@ fn band_points(k: &Kernels, per_kernel: usize, points: usize) -> usize {
 /// The oscillator's right-hand side for one joint: (ẏ, ż) given (y, z), Ω and f. [G] eqs. (1)–(2).
 #[inline]
 pub fn oscillator_rhs(cfg: &OscillatorConfig, omega: f64, y: f64, z: f64, f: f64) -> (f64, f64) {
-    let zdot = omega * (cfg.alpha * (cfg.beta * (cfg.goal - y) - z) + f);
-    (omega * z, zdot)
+    OscillatorConstants::of(cfg).rhs(omega, y, z, f)
+}
+
+/// The oscillator's constants α, β, g per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct OscillatorConstants<F: Real> {
+    /// α.
+    pub alpha: F,
+    /// β.
+    pub beta: F,
+    /// g.
+    pub goal: F,
+}
+
+impl OscillatorConstants<f64> {
+    /// Of one configuration.
+    #[inline(always)]
+    pub fn of(cfg: &OscillatorConfig) -> Self {
+        OscillatorConstants {
+            alpha: cfg.alpha,
+            beta: cfg.beta,
+            goal: cfg.goal,
+        }
+    }
+}
+
+impl<F: Real> OscillatorConstants<F> {
+    /// Lane `i` from `cfg(i)`.
+    pub fn from_lanes<'a>(cfg: impl Fn(usize) -> &'a OscillatorConfig) -> Self {
+        OscillatorConstants {
+            alpha: F::from_fn(|i| cfg(i).alpha),
+            beta: F::from_fn(|i| cfg(i).beta),
+            goal: F::from_fn(|i| cfg(i).goal),
+        }
+    }
+
+    /// (ẏ, ż) given (y, z), Ω and f, per lane. [G] eqs. (1)–(2).
+    #[inline(always)]
+    pub fn rhs(&self, omega: F, y: F, z: F, f: F) -> (F, F) {
+        let zdot = omega * (self.alpha * (self.beta * (self.goal - y) - z) + f);
+        (omega * z, zdot)
+    }
 }
 
 /// Target forcing of a phase-domain sample (y, y′, y″): f = y″ − α(β(g − y) − y′).

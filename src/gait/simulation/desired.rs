@@ -43,7 +43,7 @@ impl DesiredSignal {
         ([h, k], [hd * self.omega_d, kd * self.omega_d])
     }
 
-    #[inline]
+    #[inline(always)]
     pub(super) fn eval(&self, t: f64) -> ([f64; 2], [f64; 2]) {
         if let Some((inv_half, rows)) = &self.table {
             let u = t * inv_half;

@@ -4,6 +4,12 @@
 //!
 //! State x = [φ, y_hip, z_hip, y_knee, z_knee, q1, q2, q̇1, q̇2].
 //!
+//! The loop is written once over the lane type ([`crate::core::lanes`]) and run by
+//! [`core::run_lanes`]: [`simulate`] is the one-lane instance; [`simulate_batch`] runs
+//! configurations with one time grid in lockstep, the continuous dynamics per lane in SIMD,
+//! and each lane's discrete events (the cycle-end refit, the period window, the metrics'
+//! sums, a runaway) lane by lane.
+//!
 //! The loop is here; the model and its fit are in `model`, the desired signal in `desired`,
 //! the spasm in `spasm`, and the samples the waveform adaptation reads in
 //! [`super::cycle_samples`].
@@ -15,36 +21,53 @@ mod spasm;
 use std::cell::Cell;
 use std::f64::consts::TAU;
 
-use crate::core::{self, HybridSystem, Outcome, State, StepControl};
+use crate::core::{self, LaneState, LaneSystem, Mask, Outcome, Real};
 
-use super::adaptation::{phase_deviation, PeriodAdaptation, WaveformAdaptation};
+use super::adaptation::{phase_deviation_lanes, PeriodAdaptation, WaveformAdaptation};
 use super::config::{GaitConfig, PhaseSource};
 use super::cycle_samples::CycleSamples;
-use super::leg::Trig;
+use super::leg::{LegDynamics, Trig};
 use super::metrics::{GaitMetrics, WindowAccumulator};
-use super::oscillator::{oscillator_rhs, ForcingTable};
+use super::oscillator::{ForcingTable, OscillatorConstants};
 use desired::DesiredSignal;
 pub use model::GaitModel;
 
 const N: usize = 9;
 
-/// Everything of one step that is not state: the signals the adaptation and the output need.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Signals {
+/// Everything of one step that is not state: the signals the adaptation and the output need
+/// (per lane in a batch).
+#[derive(Debug, Clone, Copy)]
+pub struct Signals<F: Real = f64> {
     /// Desired y_d, rad, per joint.
-    pub y_d: [f64; 2],
+    pub y_d: [F; 2],
     /// Desired ẏ_d, rad/s.
-    pub yd_d: [f64; 2],
+    pub yd_d: [F; 2],
     /// Reference velocity ẏ_r = Ω z, rad/s.
-    pub yd_r: [f64; 2],
+    pub yd_r: [F; 2],
     /// Reference acceleration ÿ_r = Ω ż, rad/s².
-    pub ydd_r: [f64; 2],
+    pub ydd_r: [F; 2],
     /// Joint acceleration q̈, rad/s².
-    pub qdd: [f64; 2],
+    pub qdd: [F; 2],
     /// Robot torque τ_r, N·m.
-    pub tau_r: [f64; 2],
+    pub tau_r: [F; 2],
     /// Human torque τ_h, N·m.
-    pub tau_h: [f64; 2],
+    pub tau_h: [F; 2],
+}
+
+impl<F: Real> Default for Signals<F> {
+    #[inline(always)]
+    fn default() -> Self {
+        let z = [F::splat(0.0); 2];
+        Signals {
+            y_d: z,
+            yd_d: z,
+            yd_r: z,
+            ydd_r: z,
+            qdd: z,
+            tau_r: z,
+            tau_h: z,
+        }
+    }
 }
 
 /// A recorded time series, one row per step (t = 0 included).
@@ -99,26 +122,14 @@ impl GaitRun {
     }
 }
 
-/// Append the sample of state `x` to the cycle's samples: per joint the reference (y, y′ = z,
-/// y″ = ż/Ω) and the actual (q, q̇, q̈).
-fn push_sample(samples: &mut CycleSamples, x: &State<N>, omega: f64, s: &Signals, zdot: [f64; 2]) {
-    let joint = |j: usize| {
-        (
-            [x[1 + 2 * j], x[2 + 2 * j], zdot[j] / omega],
-            [x[5 + j], x[7 + j], s.qdd[j]],
-        )
-    };
-    let (hip, knee) = (joint(0), joint(1));
-    samples.push(x[0], omega, [hip.0, knee.0], [hip.1, knee.1]);
-}
-
-/// The running simulation: model plus discrete state.
-struct GaitSim<'m> {
+/// One lane's discrete state: its model, weights and forcing table, the adaptations' memory,
+/// the cycle's samples, the metrics' accumulators and the events. Only the lane's own
+/// after-step work changes it, and only while the lane runs.
+#[derive(Debug, Clone)]
+struct Lane<'m> {
     model: &'m GaitModel,
     table: ForcingTable,
     weights: [Vec<f64>; 2],
-    omega: f64,
-    omega_max: f64,
     waveform: WaveformAdaptation,
     period: PeriodAdaptation,
     samples: CycleSamples,
@@ -126,126 +137,99 @@ struct GaitSim<'m> {
     cycles_done: usize,
     ref_cycle_start: Vec<f64>,
     windows: WindowAccumulator,
-    step: usize,
-    dt: f64,
     series: Option<TimeSeries>,
+    /// Stopped by a runaway (angles or Ω beyond bounds).
     diverged: bool,
     fit_failures: Vec<(usize, String)>,
     desired: DesiredSignal,
     weight_history: Vec<[Vec<f64>; 2]>,
-    /// (t, x, ẋ) of the last evaluation in `after_step`.
-    cache: Cell<Option<(f64, State<N>, State<N>)>>,
+    /// The initial state: oscillator at (y_r(0), y_r′(0)), leg at (y_r(0), ẏ_r(0)).
+    x0: [f64; N],
 }
 
-impl GaitSim<'_> {
-    /// Right-hand side and the step's signals at (t, x).
-    #[inline]
-    fn eval(&self, t: f64, x: &State<N>) -> (State<N>, Signals, [f64; 2]) {
-        let m = self.model;
-        let omega = self.omega;
-        let osc = &m.cfg.oscillator;
-        let f = if osc.exact_forcing {
+impl<'m> Lane<'m> {
+    /// The lane of `model` at t = 0, with the initial references fitted.
+    fn new(model: &'m GaitModel, record: bool) -> anyhow::Result<Self> {
+        let cfg = &model.cfg;
+        let omega0 = TAU / cfg.initial_period;
+        let weights = initial_weights(model, omega0)?;
+        let mut table = ForcingTable::new(model.kernels.clone());
+        table.set_weights([&weights[0], &weights[1]]);
+        let mut x0 = [0.0; N];
+        for j in 0..2 {
+            let [y, yp, _] = model.initial[j].eval(0.0);
+            x0[1 + 2 * j] = y;
+            x0[2 + 2 * j] = yp;
+            x0[5 + j] = y;
+            x0[7 + j] = yp * omega0;
+        }
+        Ok(Lane {
+            model,
+            table,
+            weights,
+            waveform: WaveformAdaptation::new(&cfg.waveform, &cfg.oscillator),
+            period: PeriodAdaptation::new(cfg.period.k_p, cfg.period.k_i),
+            samples: CycleSamples::default(),
+            cycles_done: 0,
+            ref_cycle_start: vec![0.0],
+            windows: WindowAccumulator::new(cfg.dt, cfg.desired_period),
+            series: record.then(TimeSeries::default),
+            diverged: false,
+            fit_failures: Vec::new(),
+            desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
+            weight_history: Vec::new(),
+            x0,
+        })
+    }
+
+    /// f(φ) of [hip, knee]: the table, or the exact kernel sum. [G] eq. (3).
+    #[inline(always)]
+    fn forcing(&self, phi: f64) -> [f64; 2] {
+        if self.model.cfg.oscillator.exact_forcing {
+            let k = &self.model.kernels;
             [
-                m.kernels.forcing_exact(&self.weights[0], x[0]),
-                m.kernels.forcing_exact(&self.weights[1], x[0]),
+                k.forcing_exact(&self.weights[0], phi),
+                k.forcing_exact(&self.weights[1], phi),
             ]
         } else {
-            self.table.eval(x[0])
-        };
-        let mut s = Signals::default();
-        let mut dx = State::<N>::zeros();
-        dx[0] = omega;
-        let mut zdot = [0.0; 2];
-        let q = [x[5], x[6]];
-        let qd = [x[7], x[8]];
-        let mut y_r = [0.0; 2];
-        for j in 0..2 {
-            let (y, z) = (x[1 + 2 * j], x[2 + 2 * j]);
-            let (ydot, zd) = oscillator_rhs(osc, omega, y, z, f[j]);
-            dx[1 + 2 * j] = ydot;
-            dx[2 + 2 * j] = zd;
-            zdot[j] = zd;
-            y_r[j] = y;
-            s.yd_r[j] = ydot;
-            s.ydd_r[j] = omega * zd;
+            self.table.eval(phi)
         }
-        (s.y_d, s.yd_d) = self.desired.eval(t);
+    }
+
+    /// (y_d, ẏ_d, k_h) at t: the desired signal with the spasm's bulge of the knee, and the
+    /// human stiffness (the knee stiffer during a spasm).
+    #[inline(always)]
+    fn desired_at(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        let m = self.model;
+        let (mut y_d, mut yd_d) = self.desired.eval(t);
         let mut k_h = m.k_h;
         if let Some(sp) = &m.spasm {
             if let Some((dy, dyd)) = sp.offset(t) {
-                s.y_d[1] += dy;
-                s.yd_d[1] += dyd;
+                y_d[1] += dy;
+                yd_d[1] += dyd;
                 k_h[1] *= sp.stiffness_scale;
             }
         }
-        let trig = Trig::new(q);
-        let h = m.leg.bias_trig(trig, qd);
-        let cq2 = trig.c2;
-        let ff = if m.cfg.leg.inertia_feedforward {
-            m.leg.mass_times(cq2, s.ydd_r)
-        } else {
-            [0.0; 2]
-        };
-        let mut rhs = [0.0; 2];
-        for j in 0..2 {
-            // [G] eqs. (18)–(19): impedance + Coriolis/gravity compensation (+ optional M ÿ_r)
-            s.tau_r[j] = m.k_r[j] * (y_r[j] - q[j]) + m.b_r[j] * (s.yd_r[j] - qd[j]) + h[j] + ff[j];
-            // [G] eq. (17): the human as a spring–damper toward y_d
-            s.tau_h[j] = k_h[j] * (s.y_d[j] - q[j]) + m.b_h[j] * (s.yd_d[j] - qd[j]);
-            rhs[j] = s.tau_r[j] + s.tau_h[j] - h[j] - m.leg.friction[j] * qd[j];
-        }
-        // [G] eq. (16)
-        s.qdd = m.leg.solve(cq2, rhs);
-        dx[5] = qd[0];
-        dx[6] = qd[1];
-        dx[7] = s.qdd[0];
-        dx[8] = s.qdd[1];
-        (dx, s, zdot)
+        (y_d, yd_d, k_h)
     }
 
-    fn record(&mut self, t: f64, x: &State<N>, s: &Signals, delta_s: f64) {
-        let Some(ts) = self.series.as_mut() else {
-            return;
-        };
-        ts.t.push(t);
-        ts.phi.push(x[0]);
-        ts.omega.push(self.omega);
-        ts.delta_s.push(delta_s);
-        for j in 0..2 {
-            let c = &mut ts.joints[j];
-            c.y_d.push(s.y_d[j]);
-            c.y_r.push(x[1 + 2 * j]);
-            c.q.push(x[5 + j]);
-            c.qd.push(x[7 + j]);
-            c.tau_r.push(s.tau_r[j]);
-            c.tau_h.push(s.tau_h[j]);
-        }
-    }
-
-    fn delta_s(&self, x: &State<N>, s: &Signals) -> f64 {
-        let ds = |j: usize| phase_deviation(x[1 + 2 * j], s.yd_r[j], x[5 + j], x[7 + j]);
-        match self.model.cfg.period.source {
-            PhaseSource::Hip => ds(0),
-            PhaseSource::Knee => ds(1),
-            PhaseSource::Both => ds(0) + ds(1),
-        }
-    }
-
-    /// The waveform adaptation at the end of a reference cycle.
-    fn end_cycle(&mut self) {
+    /// The waveform adaptation at the end of a reference cycle, at Ω = `omega`: the adapted
+    /// samples refitted per joint (eq. (8), least squares or the constrained QP); a failed fit
+    /// keeps the joint's previous weights and is reported with the cycle.
+    fn end_cycle(&mut self, dt: f64, omega: f64) {
         if !self.model.cfg.waveform.enabled {
             return;
         }
         let mut new = [Vec::new(), Vec::new()];
         for (j, slot) in new.iter_mut().enumerate() {
-            let adapted = self.waveform.adapt(j, &self.samples, self.dt);
+            let adapted = self.waveform.adapt(j, &self.samples, dt);
             let w = self.model.fit(
                 j,
                 &self.samples.phi,
                 &adapted[0],
                 &adapted[1],
                 &adapted[2],
-                self.omega,
+                omega,
                 Some(&self.weights[j]),
             );
             match w {
@@ -260,17 +244,211 @@ impl GaitSim<'_> {
         self.table.set_weights([&self.weights[0], &self.weights[1]]);
         self.weight_history.push(self.weights.clone());
     }
+
+    /// The lane's discrete events of the step from φ0 to φ1 ending at t1, with its Δs and y_d
+    /// at t1: the period window's area, the RRMSE sums, the reference cycle's end (waveform
+    /// adaptation) and the period window's end. Returns Ω after the step and whether the
+    /// weights or Ω changed.
+    #[allow(clippy::too_many_arguments)]
+    fn events(
+        &mut self,
+        step: usize,
+        dt: f64,
+        t1: f64,
+        (phi0, phi1): (f64, f64),
+        delta_s: f64,
+        y_r: [f64; 2],
+        y_d: [f64; 2],
+        omega: f64,
+    ) -> (f64, bool) {
+        let cfg = &self.model.cfg;
+        self.period.accumulate(delta_s, dt);
+        self.windows.add(step, y_r, y_d);
+        let mut omega = omega;
+        let mut changed = false;
+        // Reference cycle end: φ crossed 2π k.
+        if let Some(k) = core::multiple_crossed(phi0, phi1, TAU) {
+            let tc = core::crossing_time(t1 - dt, t1, phi0, phi1, k as f64 * TAU);
+            self.ref_cycle_start.push(tc);
+            self.cycles_done = k as usize;
+            self.end_cycle(dt, omega);
+            self.samples.clear();
+            changed = true;
+        }
+        // Period window end: φ crossed a multiple of 2π/n_win. [G] eqs. (13)–(15)
+        if cfg.period.enabled {
+            let spacing = TAU / cfg.period.n_win as f64;
+            if core::multiple_crossed(phi0, phi1, spacing).is_some() {
+                let o = self.period.update(omega);
+                omega = o.max(cfg.oscillator.omega_min);
+                changed = true;
+            }
+        }
+        (omega, changed)
+    }
+
+    /// Append lane `l` of the sample of state `x` to the cycle's samples: per joint the
+    /// reference (y, y′ = z, y″ = ż/Ω) and the actual (q, q̇, q̈).
+    fn push_sample<F: Real>(
+        &mut self,
+        l: usize,
+        x: &LaneState<F, N>,
+        omega: f64,
+        s: &Signals<F>,
+        zdot: [F; 2],
+    ) {
+        let v = |i: usize| x[i].lane(l);
+        let joint = |j: usize| {
+            (
+                [v(1 + 2 * j), v(2 + 2 * j), zdot[j].lane(l) / omega],
+                [v(5 + j), v(7 + j), s.qdd[j].lane(l)],
+            )
+        };
+        let (hip, knee) = (joint(0), joint(1));
+        self.samples
+            .push(v(0), omega, [hip.0, knee.0], [hip.1, knee.1]);
+    }
+
+    /// Record lane `l` of the step's row, if the lane records.
+    fn record<F: Real>(
+        &mut self,
+        l: usize,
+        t: f64,
+        x: &LaneState<F, N>,
+        omega: f64,
+        s: &Signals<F>,
+        delta_s: f64,
+    ) {
+        let Some(ts) = self.series.as_mut() else {
+            return;
+        };
+        ts.t.push(t);
+        ts.phi.push(x[0].lane(l));
+        ts.omega.push(omega);
+        ts.delta_s.push(delta_s);
+        for j in 0..2 {
+            let c = &mut ts.joints[j];
+            c.y_d.push(s.y_d[j].lane(l));
+            c.y_r.push(x[1 + 2 * j].lane(l));
+            c.q.push(x[5 + j].lane(l));
+            c.qd.push(x[7 + j].lane(l));
+            c.tau_r.push(s.tau_r[j].lane(l));
+            c.tau_h.push(s.tau_h[j].lane(l));
+        }
+    }
 }
 
-impl HybridSystem<N> for GaitSim<'_> {
+/// (t, x, ẋ) of one evaluation.
+type Evaluated<F> = (f64, LaneState<F, N>, LaneState<F, N>);
+
+/// The running simulation of a batch of lanes (one lane: the scalar run): the per-lane
+/// parameters of the continuous dynamics as lanes, Ω per lane, and each lane's discrete state.
+struct GaitSim<'m, F: Real> {
+    lanes: Vec<Lane<'m>>,
+    osc: OscillatorConstants<F>,
+    leg: LegDynamics<F>,
+    /// Robot stiffness, damping per joint.
+    k_r: [F; 2],
+    b_r: [F; 2],
+    /// Human damping per joint (the stiffness comes with the spasm, per lane).
+    b_h: [F; 2],
+    /// Lanes with the inertia feed-forward M ÿ_r.
+    feedforward: F::Mask,
+    omega: F,
+    omega_max: f64,
+    step: usize,
+    dt: f64,
+    /// (t, x, ẋ) of the last evaluation in `after_step`.
+    cache: Cell<Option<Evaluated<F>>>,
+}
+
+impl<F: Real> GaitSim<'_, F> {
+    /// Right-hand side and the step's signals at (t, x), per lane.
+    #[inline(always)]
+    fn eval(&self, t: f64, x: &LaneState<F, N>) -> (LaneState<F, N>, Signals<F>, [F; 2]) {
+        let omega = self.omega;
+        let zero = F::splat(0.0);
+        let mut s = Signals::<F>::default();
+        let (mut f, mut k_h) = ([zero; 2], [zero; 2]);
+        // The per-lane look-ups: forcing table (or kernel sum), desired signal, spasm.
+        for (l, lane) in self.lanes.iter().enumerate() {
+            let fl = lane.forcing(x[0].lane(l));
+            let (y_d, yd_d, kh) = lane.desired_at(t);
+            for j in 0..2 {
+                f[j].set_lane(l, fl[j]);
+                s.y_d[j].set_lane(l, y_d[j]);
+                s.yd_d[j].set_lane(l, yd_d[j]);
+                k_h[j].set_lane(l, kh[j]);
+            }
+        }
+        let mut dx = [zero; N];
+        dx[0] = omega;
+        let mut zdot = [zero; 2];
+        let q = [x[5], x[6]];
+        let qd = [x[7], x[8]];
+        let mut y_r = [zero; 2];
+        for j in 0..2 {
+            let (y, z) = (x[1 + 2 * j], x[2 + 2 * j]);
+            let (ydot, zd) = self.osc.rhs(omega, y, z, f[j]);
+            dx[1 + 2 * j] = ydot;
+            dx[2 + 2 * j] = zd;
+            zdot[j] = zd;
+            y_r[j] = y;
+            s.yd_r[j] = ydot;
+            s.ydd_r[j] = omega * zd;
+        }
+        let trig = Trig::new(q);
+        let h = self.leg.bias_trig(trig, qd);
+        let cq2 = trig.c2;
+        let ff = if self.feedforward.any() {
+            let m = self.leg.mass_times(cq2, s.ydd_r);
+            [
+                F::select(self.feedforward, m[0], zero),
+                F::select(self.feedforward, m[1], zero),
+            ]
+        } else {
+            [zero; 2]
+        };
+        let mut rhs = [zero; 2];
+        for j in 0..2 {
+            // [G] eqs. (18)–(19): impedance + Coriolis/gravity compensation (+ optional M ÿ_r)
+            s.tau_r[j] =
+                self.k_r[j] * (y_r[j] - q[j]) + self.b_r[j] * (s.yd_r[j] - qd[j]) + h[j] + ff[j];
+            // [G] eq. (17): the human as a spring–damper toward y_d
+            s.tau_h[j] = k_h[j] * (s.y_d[j] - q[j]) + self.b_h[j] * (s.yd_d[j] - qd[j]);
+            rhs[j] = s.tau_r[j] + s.tau_h[j] - h[j] - self.leg.friction[j] * qd[j];
+        }
+        // [G] eq. (16)
+        s.qdd = self.leg.solve(cq2, rhs);
+        dx[5] = qd[0];
+        dx[6] = qd[1];
+        dx[7] = s.qdd[0];
+        dx[8] = s.qdd[1];
+        (dx, s, zdot)
+    }
+
+    /// Δs of each lane's period-adaptation source. [G] eq. (12)
+    #[inline(always)]
+    fn delta_s(&self, x: &LaneState<F, N>, s: &Signals<F>) -> F {
+        let ds = |j: usize| phase_deviation_lanes(x[1 + 2 * j], s.yd_r[j], x[5 + j], x[7 + j]);
+        let (hip, knee) = (ds(0), ds(1));
+        F::from_fn(|l| match self.lanes[l].model.cfg.period.source {
+            PhaseSource::Hip => hip.lane(l),
+            PhaseSource::Knee => knee.lane(l),
+            PhaseSource::Both => hip.lane(l) + knee.lane(l),
+        })
+    }
+}
+
+impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
     /// The gait loop is autonomous between steps.
     type Input = ();
 
-    #[inline]
+    #[inline(always)]
     fn input(&self, _t: f64) {}
 
-    #[inline]
-    fn derivative(&self, t: f64, x: &State<N>, _u: &()) -> State<N> {
+    #[inline(always)]
+    fn derivative(&self, t: f64, x: &LaneState<F, N>, _u: &()) -> LaneState<F, N> {
         // The first RK4 stage of a step is evaluated at the point `after_step` just evaluated.
         if let Some((tc, xc, dx)) = self.cache.get() {
             if tc == t && xc == *x {
@@ -280,51 +458,60 @@ impl HybridSystem<N> for GaitSim<'_> {
         self.eval(t, x).0
     }
 
+    #[inline(always)]
     fn after_step(
         &mut self,
         _t0: f64,
-        x0: &State<N>,
+        x0: &LaneState<F, N>,
         t1: f64,
-        x1: &mut State<N>,
+        x1: &mut LaneState<F, N>,
         _u1: &(),
-    ) -> StepControl {
+        active: F::Mask,
+    ) -> F::Mask {
         self.step += 1;
         let (mut dx, mut s, mut zdot) = self.eval(t1, x1);
         let delta_s = self.delta_s(x1, &s);
-        self.period.accumulate(delta_s, self.dt);
-        self.windows.add(self.step, [x1[1], x1[3]], s.y_d);
         let mut changed = false;
-        // Reference cycle end: φ crossed 2π k.
-        if let Some(k) = core::multiple_crossed(x0[0], x1[0], TAU) {
-            let tc = core::crossing_time(t1 - self.dt, t1, x0[0], x1[0], k as f64 * TAU);
-            self.ref_cycle_start.push(tc);
-            self.cycles_done = k as usize;
-            self.end_cycle();
-            self.samples.clear();
-            changed = true;
-        }
-        // Period window end: φ crossed a multiple of 2π/n_win. [G] eqs. (13)–(15)
-        if self.model.cfg.period.enabled {
-            let spacing = TAU / self.model.cfg.period.n_win as f64;
-            if core::multiple_crossed(x0[0], x1[0], spacing).is_some() {
-                let o = self.period.update(self.omega);
-                self.omega = o.max(self.model.cfg.oscillator.omega_min);
-                changed = true;
-            }
+        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
+            let (omega, c) = self.lanes[l].events(
+                self.step,
+                self.dt,
+                t1,
+                (x0[0].lane(l), x1[0].lane(l)),
+                delta_s.lane(l),
+                [x1[1].lane(l), x1[3].lane(l)],
+                [s.y_d[0].lane(l), s.y_d[1].lane(l)],
+                self.omega.lane(l),
+            );
+            self.omega.set_lane(l, omega);
+            changed |= c;
         }
         if changed {
+            // The lanes that changed nothing evaluate to the same values again.
             (dx, s, zdot) = self.eval(t1, x1);
         }
         self.cache.set(Some((t1, *x1, dx)));
-        push_sample(&mut self.samples, x1, self.omega, &s, zdot);
-        self.record(t1, x1, &s, delta_s);
-        // A runaway is a divergence: angles beyond a full turn, or Ω beyond the step's resolution.
-        let runaway = (1..N - 2).any(|i| x1[i].abs() > 4.0 * TAU) || self.omega > self.omega_max;
-        if runaway {
-            self.diverged = true;
-            return StepControl::Stop;
+        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
+            let omega = self.omega.lane(l);
+            let lane = &mut self.lanes[l];
+            lane.push_sample(l, x1, omega, &s, zdot);
+            lane.record(l, t1, x1, omega, &s, delta_s.lane(l));
         }
-        StepControl::Continue
+        // A runaway is a divergence: angles beyond a full turn, or Ω beyond the step's resolution.
+        let bound = F::splat(4.0 * TAU);
+        let mut runaway = self.omega.gt(F::splat(self.omega_max));
+        for v in &x1[1..N - 2] {
+            runaway = runaway.or(v.abs().gt(bound));
+        }
+        let stop = active.and(runaway);
+        if stop.any() {
+            for (l, lane) in self.lanes.iter_mut().enumerate() {
+                if stop.lane(l) {
+                    lane.diverged = true;
+                }
+            }
+        }
+        stop
     }
 }
 
@@ -353,68 +540,171 @@ pub fn initial_weights(model: &GaitModel, omega: f64) -> anyhow::Result<[Vec<f64
     Ok(out)
 }
 
-/// Simulate with a prebuilt model.
+/// Simulate with a prebuilt model: the one-lane instance of the batch loop.
 pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun> {
-    let cfg = &model.cfg;
-    let omega0 = TAU / cfg.initial_period;
-    let fit_failures = Vec::new();
-    let weights = initial_weights(model, omega0)?;
-    let mut table = ForcingTable::new(model.kernels.clone());
-    table.set_weights([&weights[0], &weights[1]]);
-    let n_steps = (cfg.duration / cfg.dt).round() as usize;
-    let mut sim = GaitSim {
-        model,
-        table,
-        weights,
-        omega: omega0,
-        omega_max: TAU / (10.0 * cfg.dt),
-        waveform: WaveformAdaptation::new(&cfg.waveform, &cfg.oscillator),
-        period: PeriodAdaptation::new(cfg.period.k_p, cfg.period.k_i),
-        samples: CycleSamples::default(),
-        cycles_done: 0,
-        ref_cycle_start: vec![0.0],
-        windows: WindowAccumulator::new(cfg.dt, cfg.desired_period),
-        step: 0,
-        dt: cfg.dt,
-        series: record.then(TimeSeries::default),
-        diverged: false,
-        fit_failures,
-        desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
-        cache: Cell::new(None),
-        weight_history: Vec::new(),
-    };
-    // Start on the trajectory: oscillator at (y_r(0), y_r′(0)), leg at (y_r(0), ẏ_r(0)).
-    let mut x0 = State::<N>::zeros();
-    for j in 0..2 {
-        let [y, yp, _] = model.initial[j].eval(0.0);
-        x0[1 + 2 * j] = y;
-        x0[2 + 2 * j] = yp;
-        x0[5 + j] = y;
-        x0[7 + j] = yp * omega0;
+    run_lockstep::<f64>(&[model], record)
+        .pop()
+        .expect("one run per model")
+}
+
+/// What the lanes of a lockstep batch share: the time grid (`dt` and the step count
+/// round(duration / dt)). Everything else — gains, leg and patient, oscillator, fit method and
+/// limits, desired and initial trajectories, spasm, period source and window count — may differ
+/// lane by lane.
+fn lockstep_key(cfg: &GaitConfig) -> (u64, usize) {
+    (cfg.dt.to_bits(), (cfg.duration / cfg.dt).round() as usize)
+}
+
+/// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
+/// [`crate::core::LANE_WIDTHS`]) in lockstep at a time. Configurations with the same time grid
+/// (`dt` and round(duration / dt): [`lockstep_key`]) are grouped, each group is run in batches
+/// of `width` lanes (the last one padded with inactive lanes), and result `i` is bit for bit
+/// `simulate(cfgs[i], false)`: a lane that diverges or whose refit fails is handled on its own
+/// while the others go on.
+pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
+    let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..cfgs.len()).map(|_| None).collect();
+    let mut models = Vec::with_capacity(cfgs.len());
+    let mut groups: Vec<((u64, usize), Vec<usize>)> = Vec::new();
+    for (i, cfg) in cfgs.iter().enumerate() {
+        match GaitModel::new(cfg) {
+            Ok(m) => {
+                let key = lockstep_key(cfg);
+                match groups.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, g)) => g.push(i),
+                    None => groups.push((key, vec![i])),
+                }
+                models.push(Some(m));
+            }
+            Err(e) => {
+                out[i] = Some(Err(e));
+                models.push(None);
+            }
+        }
     }
+    for (_, idx) in &groups {
+        let group: Vec<&GaitModel> = idx.iter().filter_map(|&i| models[i].as_ref()).collect();
+        let runs = core::dispatch(width, Batch(&group));
+        for (&i, r) in idx.iter().zip(runs) {
+            out[i] = Some(r);
+        }
+    }
+    out.into_iter()
+        .map(|r| r.expect("every configuration ran"))
+        .collect()
+}
+
+/// A group of models with one time grid, run `F::LANES` at a time.
+struct Batch<'a, 'm>(&'a [&'m GaitModel]);
+
+impl core::LaneKernel for Batch<'_, '_> {
+    type Output = Vec<anyhow::Result<GaitRun>>;
+    #[inline(always)]
+    fn run<F: Real>(self) -> Self::Output {
+        let mut out = Vec::with_capacity(self.0.len());
+        for chunk in self.0.chunks(F::LANES) {
+            out.extend(run_lockstep::<F>(chunk, false));
+        }
+        out
+    }
+}
+
+/// Run up to `F::LANES` models with one time grid in lockstep; result `i` is model `i`'s run.
+/// A model whose initial fit fails is an error and an inactive lane, like the padding lanes
+/// (copies of a lane that runs, never stepped).
+#[inline(always)]
+fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Result<GaitRun>> {
+    assert!(!models.is_empty() && models.len() <= F::LANES);
+    let mut setup: Vec<Option<anyhow::Result<Lane>>> =
+        models.iter().map(|m| Some(Lane::new(m, record))).collect();
+    let Some(first) = setup.iter().position(|r| matches!(r, Some(Ok(_)))) else {
+        return setup
+            .into_iter()
+            .flatten()
+            .map(|r| r.map(|_| unreachable!()))
+            .collect();
+    };
+    let Some(Ok(template)) = &setup[first] else {
+        unreachable!()
+    };
+    let template = template.clone();
+    let mut active = F::Mask::splat(false);
+    let mut errors: Vec<Option<anyhow::Error>> = (0..models.len()).map(|_| None).collect();
+    let lanes: Vec<Lane> = (0..F::LANES)
+        .map(|l| match setup.get_mut(l).and_then(Option::take) {
+            Some(Ok(lane)) => {
+                active.set_lane(l, true);
+                lane
+            }
+            Some(Err(e)) => {
+                errors[l] = Some(e);
+                template.clone()
+            }
+            None => template.clone(),
+        })
+        .collect();
+    let cfg0 = &lanes[0].model.cfg;
+    let (dt, n_steps) = (cfg0.dt, lockstep_key(cfg0).1);
+    let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
+    let mut feedforward = F::Mask::splat(false);
+    for (l, lane) in lanes.iter().enumerate() {
+        feedforward.set_lane(l, lane.model.cfg.leg.inertia_feedforward);
+    }
+    let x0: LaneState<F, N> = std::array::from_fn(|i| lane_f(&|lane| lane.x0[i]));
+    let mut sim = GaitSim {
+        osc: OscillatorConstants::from_lanes(|l| &lanes[l].model.cfg.oscillator),
+        leg: LegDynamics::from_lanes(|l| lanes[l].model.leg),
+        k_r: [0, 1].map(|j| lane_f(&|lane| lane.model.k_r[j])),
+        b_r: [0, 1].map(|j| lane_f(&|lane| lane.model.b_r[j])),
+        b_h: [0, 1].map(|j| lane_f(&|lane| lane.model.b_h[j])),
+        feedforward,
+        omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
+        omega_max: TAU / (10.0 * dt),
+        step: 0,
+        dt,
+        cache: Cell::new(None),
+        lanes,
+    };
     let (_, s, zdot) = sim.eval(0.0, &x0);
     let ds0 = sim.delta_s(&x0, &s);
-    sim.windows.add(0, [x0[1], x0[3]], s.y_d);
-    push_sample(&mut sim.samples, &x0, omega0, &s, zdot);
-    sim.record(0.0, &x0, &s, ds0);
-    let (outcome, _) = core::run(&mut sim, x0, 0.0, cfg.dt, n_steps);
-    let diverged_at = match outcome {
-        Outcome::Diverged { t } => Some(t),
-        Outcome::Stopped { t } if sim.diverged => Some(t),
-        _ => None,
-    };
-    let metrics = GaitMetrics::new(
-        cfg,
-        &sim.windows,
-        &sim.ref_cycle_start,
-        diverged_at,
-        sim.fit_failures.clone(),
-        sim.omega,
-    );
-    Ok(GaitRun {
-        metrics,
-        timeseries: sim.series,
-        weights: sim.weights,
-        weight_history: sim.weight_history,
-    })
+    for l in (0..F::LANES).filter(|&l| active.lane(l)) {
+        let omega0 = sim.omega.lane(l);
+        let lane = &mut sim.lanes[l];
+        let v = |i: usize| x0[i].lane(l);
+        lane.windows
+            .add(0, [v(1), v(3)], [s.y_d[0].lane(l), s.y_d[1].lane(l)]);
+        lane.push_sample(l, &x0, omega0, &s, zdot);
+        lane.record(l, 0.0, &x0, omega0, &s, ds0.lane(l));
+    }
+    let run = core::run_lanes(&mut sim, x0, 0.0, dt, n_steps, active);
+    let omega = sim.omega;
+    sim.lanes
+        .into_iter()
+        .zip(errors)
+        .enumerate()
+        .take(models.len())
+        .map(|(l, (lane, error))| {
+            if let Some(e) = error {
+                return Err(e);
+            }
+            let diverged_at = match run.outcomes[l] {
+                Outcome::Diverged { t } => Some(t),
+                Outcome::Stopped { t } if lane.diverged => Some(t),
+                _ => None,
+            };
+            let metrics = GaitMetrics::new(
+                &lane.model.cfg,
+                &lane.windows,
+                &lane.ref_cycle_start,
+                diverged_at,
+                lane.fit_failures,
+                omega.lane(l),
+            );
+            Ok(GaitRun {
+                metrics,
+                timeseries: lane.series,
+                weights: lane.weights,
+                weight_history: lane.weight_history,
+            })
+        })
+        .collect()
 }

@@ -224,3 +224,45 @@ fn degenerate_batches() {
         assert!(gait::simulate_batch(&[], width).is_empty());
     }
 }
+
+/// The tuning engine's `gait` system runs a batch through the lanes: its metrics equal
+/// `System::run` of each configuration, at every width.
+#[test]
+fn the_gait_system_runs_batches_in_lanes() {
+    let system = rehabtune::tune::system_by_name("gait").unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let configs: Vec<rehabtune::Config> = [
+        Kind::Plain,
+        Kind::Runaway,
+        Kind::Plain,
+        Kind::BadInput,
+        Kind::Plain,
+    ]
+    .iter()
+    .map(|&k| {
+        let mut c = rehabtune::Config::default();
+        c.gait = config(&mut rng, k);
+        c
+    })
+    .collect();
+    let refs: Vec<&rehabtune::Config> = configs.iter().collect();
+    let one: Vec<String> = refs
+        .iter()
+        .map(|c| match system.run(c) {
+            Ok(m) => m.to_string(),
+            Err(e) => format!("error: {e:#}"),
+        })
+        .collect();
+    for width in LANE_WIDTHS {
+        let got: Vec<String> = system
+            .run_batch(&refs, width)
+            .into_iter()
+            .map(|r| match r {
+                Ok(m) => m.to_string(),
+                Err(e) => format!("error: {e:#}"),
+            })
+            .collect();
+        assert_eq!(got, one, "width {width}");
+    }
+    assert!(one[1].contains("diverged") && one[3].starts_with("error"));
+}

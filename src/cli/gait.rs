@@ -152,8 +152,10 @@ fn print_summary(run: &GaitRun) {
     );
 }
 
-/// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording, with the paper's fit and
-/// with the constrained fit; and one constrained fit (N = 100, K = 200) with an active limit.
+/// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording: one run (`--lanes 1`) and a
+/// batch of the same configuration at the CPU's lane width (time per evaluation = batch time /
+/// lanes), with the paper's fit; the least-squares and the constrained fit; and one constrained
+/// fit (N = 100, K = 200) with an active limit.
 pub fn bench(repeats: usize) -> anyhow::Result<()> {
     let time_run = |cfg: &crate::gait::GaitConfig| -> anyhow::Result<Vec<f64>> {
         let model = gait::GaitModel::new(cfg)?;
@@ -170,6 +172,27 @@ pub fn bench(repeats: usize) -> anyhow::Result<()> {
     let mut plain = time_run(&cfg)?;
     let plain_median =
         super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut plain);
+    // the same configuration in every lane of one batch at the CPU's lane width
+    let width = crate::core::lane_width();
+    let batch = vec![&cfg; width];
+    let mut times = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let t0 = std::time::Instant::now();
+        let runs = gait::simulate_batch(&batch, width);
+        times.push(t0.elapsed().as_secs_f64() / width as f64);
+        for r in runs {
+            std::hint::black_box(r?);
+        }
+    }
+    let batch_median = super::report_bench(
+        &format!("gait condition 3, batch of {width} lanes, per evaluation"),
+        cfg.duration,
+        &mut times,
+    );
+    println!(
+        "  scalar / batch time per evaluation: {:.2}",
+        plain_median / batch_median
+    );
     let mut ls = cfg.clone();
     ls.fit.method = crate::gait::config::FitMethod::LeastSquares;
     let mut times = time_run(&ls)?;

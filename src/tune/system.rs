@@ -223,6 +223,16 @@ mod adapters {
             Ok(crate::gait::simulate(&config.gait, false)?.metrics_json())
         }
 
+        /// [`crate::gait::simulate_batch`]: configurations on one time grid (`gait.dt`, the
+        /// step count) run `lanes` at a time in lockstep.
+        fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
+            let gait: Vec<&crate::gait::GaitConfig> = configs.iter().map(|c| &c.gait).collect();
+            crate::gait::simulate_batch(&gait, lanes)
+                .into_iter()
+                .map(|r| r.map(|run| run.metrics_json()))
+                .collect()
+        }
+
         fn preflight(&self, config: &Config) -> Result<(), String> {
             // Reads (and fits) a desired-trajectory CSV, if the configuration names one.
             crate::gait::desired_trajectories(&config.gait.desired)

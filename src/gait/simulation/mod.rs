@@ -18,7 +18,6 @@ mod desired;
 mod model;
 mod spasm;
 
-use std::cell::Cell;
 use std::f64::consts::TAU;
 
 use crate::core::{self, LaneState, LaneSystem, Mask, Outcome, Real};
@@ -196,21 +195,28 @@ impl<'m> Lane<'m> {
         }
     }
 
-    /// (y_d, ẏ_d, k_h) at t: the desired signal with the spasm's bulge of the knee, and the
-    /// human stiffness (the knee stiffer during a spasm).
+    /// (y_d, ẏ_d) at t, the desired signal with the spasm's bulge of the knee, and the scale of
+    /// the human knee's stiffness while the spasm acts.
     #[inline(always)]
-    fn desired_at(&self, t: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
-        let m = self.model;
+    fn desired_at(&self, t: f64) -> ([f64; 2], [f64; 2], Option<f64>) {
         let (mut y_d, mut yd_d) = self.desired.eval(t);
-        let mut k_h = m.k_h;
-        if let Some(sp) = &m.spasm {
+        let mut stiffer = None;
+        if let Some(sp) = &self.model.spasm {
             if let Some((dy, dyd)) = sp.offset(t) {
                 y_d[1] += dy;
                 yd_d[1] += dyd;
-                k_h[1] *= sp.stiffness_scale;
+                stiffer = Some(sp.stiffness_scale);
             }
         }
-        (y_d, yd_d, k_h)
+        (y_d, yd_d, stiffer)
+    }
+
+    /// Does the lane see the same desired signal and spasm as `other`?
+    fn same_desired(&self, other: &Lane) -> bool {
+        let (a, b) = (&self.model.cfg, &other.model.cfg);
+        self.model.desired == other.model.desired
+            && a.desired_period.to_bits() == b.desired_period.to_bits()
+            && a.spasm == b.spasm
     }
 
     /// The waveform adaptation at the end of a reference cycle, at Ω = `omega`: the adapted
@@ -350,8 +356,11 @@ struct GaitSim<'m, F: Real> {
     /// Robot stiffness, damping per joint.
     k_r: [F; 2],
     b_r: [F; 2],
-    /// Human damping per joint (the stiffness comes with the spasm, per lane).
+    /// Human stiffness (the knee's scaled during a spasm), damping per joint.
+    k_h: [F; 2],
     b_h: [F; 2],
+    /// Every lane sees the same desired signal and spasm: evaluated once for all.
+    shared_desired: bool,
     /// Lanes with the inertia feed-forward M ÿ_r.
     feedforward: F::Mask,
     omega: F,
@@ -359,7 +368,7 @@ struct GaitSim<'m, F: Real> {
     step: usize,
     dt: f64,
     /// (t, x, ẋ) of the last evaluation in `after_step`.
-    cache: Cell<Option<Evaluated<F>>>,
+    cache: Option<Evaluated<F>>,
 }
 
 impl<F: Real> GaitSim<'_, F> {
@@ -369,16 +378,31 @@ impl<F: Real> GaitSim<'_, F> {
         let omega = self.omega;
         let zero = F::splat(0.0);
         let mut s = Signals::<F>::default();
-        let (mut f, mut k_h) = ([zero; 2], [zero; 2]);
+        let mut f = [zero; 2];
+        let mut k_h = self.k_h;
         // The per-lane look-ups: forcing table (or kernel sum), desired signal, spasm.
         for (l, lane) in self.lanes.iter().enumerate() {
             let fl = lane.forcing(x[0].lane(l));
-            let (y_d, yd_d, kh) = lane.desired_at(t);
-            for j in 0..2 {
-                f[j].set_lane(l, fl[j]);
-                s.y_d[j].set_lane(l, y_d[j]);
-                s.yd_d[j].set_lane(l, yd_d[j]);
-                k_h[j].set_lane(l, kh[j]);
+            f[0].set_lane(l, fl[0]);
+            f[1].set_lane(l, fl[1]);
+        }
+        if self.shared_desired {
+            let (y_d, yd_d, stiffer) = self.lanes[0].desired_at(t);
+            s.y_d = y_d.map(F::splat);
+            s.yd_d = yd_d.map(F::splat);
+            if let Some(scale) = stiffer {
+                k_h[1] *= F::splat(scale);
+            }
+        } else {
+            for (l, lane) in self.lanes.iter().enumerate() {
+                let (y_d, yd_d, stiffer) = lane.desired_at(t);
+                for j in 0..2 {
+                    s.y_d[j].set_lane(l, y_d[j]);
+                    s.yd_d[j].set_lane(l, yd_d[j]);
+                }
+                if let Some(scale) = stiffer {
+                    k_h[1].set_lane(l, k_h[1].lane(l) * scale);
+                }
             }
         }
         let mut dx = [zero; N];
@@ -450,9 +474,9 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
     #[inline(always)]
     fn derivative(&self, t: f64, x: &LaneState<F, N>, _u: &()) -> LaneState<F, N> {
         // The first RK4 stage of a step is evaluated at the point `after_step` just evaluated.
-        if let Some((tc, xc, dx)) = self.cache.get() {
-            if tc == t && xc == *x {
-                return dx;
+        if let Some((tc, xc, dx)) = &self.cache {
+            if *tc == t && xc.iter().zip(x).all(|(a, b)| a.eq_lanes(*b).all()) {
+                return *dx;
             }
         }
         self.eval(t, x).0
@@ -490,7 +514,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
             // The lanes that changed nothing evaluate to the same values again.
             (dx, s, zdot) = self.eval(t1, x1);
         }
-        self.cache.set(Some((t1, *x1, dx)));
+        self.cache = Some((t1, *x1, dx));
         for l in (0..F::LANES).filter(|&l| active.lane(l)) {
             let omega = self.omega.lane(l);
             let lane = &mut self.lanes[l];
@@ -655,13 +679,15 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         leg: LegDynamics::from_lanes(|l| lanes[l].model.leg),
         k_r: [0, 1].map(|j| lane_f(&|lane| lane.model.k_r[j])),
         b_r: [0, 1].map(|j| lane_f(&|lane| lane.model.b_r[j])),
+        k_h: [0, 1].map(|j| lane_f(&|lane| lane.model.k_h[j])),
         b_h: [0, 1].map(|j| lane_f(&|lane| lane.model.b_h[j])),
+        shared_desired: lanes.iter().all(|lane| lane.same_desired(&lanes[0])),
         feedforward,
         omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
         omega_max: TAU / (10.0 * dt),
         step: 0,
         dt,
-        cache: Cell::new(None),
+        cache: None,
         lanes,
     };
     let (_, s, zdot) = sim.eval(0.0, &x0);

@@ -239,10 +239,9 @@ fn the_gait_system_runs_batches_in_lanes() {
         Kind::Plain,
     ]
     .iter()
-    .map(|&k| {
-        let mut c = rehabtune::Config::default();
-        c.gait = config(&mut rng, k);
-        c
+    .map(|&k| rehabtune::Config {
+        gait: config(&mut rng, k),
+        ..Default::default()
     })
     .collect();
     let refs: Vec<&rehabtune::Config> = configs.iter().collect();

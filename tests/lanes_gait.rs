@@ -125,7 +125,15 @@ fn configs() -> Vec<(Kind, GaitConfig)> {
                 15 if i == 15 => Kind::BadInput,
                 _ => Kind::Plain,
             };
-            (kind, config(&mut rng, kind))
+            let mut c = config(&mut rng, kind);
+            // Lanes whose forcing is not on the batch's common table grid.
+            if i % 16 == 1 {
+                c.oscillator.exact_forcing = true;
+            }
+            if i % 8 == 5 {
+                c.oscillator.kernels = 80;
+            }
+            (kind, c)
         })
         .collect()
 }
@@ -264,4 +272,33 @@ fn the_gait_system_runs_batches_in_lanes() {
         assert_eq!(got, one, "width {width}");
     }
     assert!(one[1].contains("diverged") && one[3].starts_with("error"));
+}
+
+/// Lanes that share the desired signal and a spasm (evaluated once for the batch), with
+/// different gains and patients, equal their scalar runs.
+#[test]
+fn lanes_sharing_the_desired_signal_and_a_spasm() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let cases: Vec<GaitConfig> = (0..5)
+        .map(|_| {
+            let mut c = config(&mut rng, Kind::Plain);
+            (c.duration, c.dt) = (10.0, 1e-3);
+            c.spasm.enabled = true;
+            c.spasm.cycles = vec![2, 3];
+            c.spasm.knee_flexion_deg = 20.0;
+            c
+        })
+        .collect();
+    let refs: Vec<&GaitConfig> = cases.iter().collect();
+    let want: Vec<String> = cases
+        .iter()
+        .map(|c| fingerprint(&gait::simulate(c, false)))
+        .collect();
+    for width in LANE_WIDTHS {
+        let got: Vec<String> = gait::simulate_batch(&refs, width)
+            .iter()
+            .map(fingerprint)
+            .collect();
+        assert_eq!(got, want, "width {width}");
+    }
 }

@@ -14,7 +14,7 @@
 use std::f64::consts::TAU;
 
 use super::config::OscillatorConfig;
-use crate::core::Real;
+use crate::core::{Mask, Real};
 
 /// Relative kernel value below which a kernel is taken as zero.
 const KERNEL_CUTOFF: f64 = 1e-17;
@@ -198,19 +198,42 @@ impl ForcingTable {
     /// f(φ) of [hip, knee], 4-point Lagrange interpolation on the table.
     #[inline(always)]
     pub fn eval(&self, phi: f64) -> [f64; 2] {
-        let mut u = phi * self.inv_step;
-        let p = self.points as f64;
-        if !(0.0..p).contains(&u) {
-            u -= (u / p).floor() * p;
+        Self::eval_lanes(|_| self, phi)
+    }
+
+    /// Do the two tables sample the same grid (so that [`Self::eval_lanes`] can take both)?
+    pub fn same_grid(&self, other: &ForcingTable) -> bool {
+        self.points == other.points
+    }
+
+    /// [`Self::eval`] per lane, lane `l` on `table(l)`; every table on the same grid
+    /// ([`Self::same_grid`]). The grid position and the interpolation weights are lane
+    /// arithmetic, only the table look-up is per lane.
+    #[inline(always)]
+    pub fn eval_lanes<'a, F: Real>(table: impl Fn(usize) -> &'a ForcingTable, phi: F) -> [F; 2] {
+        let grid = table(0);
+        let mut u = phi * grid.inv_step;
+        let p = grid.points as f64;
+        let inside = u.ge(F::splat(0.0)).and(u.lt(F::splat(p)));
+        if !inside.all() {
+            u = F::select(inside, u, u - (u / p).floor() * p);
         }
-        let j = (u as usize).min(self.points - 1);
-        let s = u - j as f64;
+        let zero = F::splat(0.0);
+        let (mut at, mut v) = (zero, [[zero; 2]; 4]);
+        for l in 0..F::LANES {
+            let j = (u.lane(l) as usize).min(grid.points - 1);
+            at.set_lane(l, j as f64);
+            for (vk, row) in v.iter_mut().zip(&table(l).values[j..j + 4]) {
+                vk[0].set_lane(l, row[0]);
+                vk[1].set_lane(l, row[1]);
+            }
+        }
+        let s = u - at;
         // weights of points j−1, j, j+1, j+2
         let c0 = -s * (s - 1.0) * (s - 2.0) / 6.0;
         let c1 = (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0;
         let c2 = -(s + 1.0) * s * (s - 2.0) / 2.0;
         let c3 = (s + 1.0) * s * (s - 1.0) / 6.0;
-        let v = &self.values[j..j + 4];
         [
             c0 * v[0][0] + c1 * v[1][0] + c2 * v[2][0] + c3 * v[3][0],
             c0 * v[0][1] + c1 * v[1][1] + c2 * v[2][1] + c3 * v[3][1],

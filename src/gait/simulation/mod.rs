@@ -361,6 +361,8 @@ struct GaitSim<'m, F: Real> {
     b_h: [F; 2],
     /// Every lane sees the same desired signal and spasm: evaluated once for all.
     shared_desired: bool,
+    /// Every lane's forcing is its table, on one grid: interpolated in lanes.
+    shared_grid: bool,
     /// Lanes with the inertia feed-forward M ÿ_r.
     feedforward: F::Mask,
     omega: F,
@@ -381,10 +383,14 @@ impl<F: Real> GaitSim<'_, F> {
         let mut f = [zero; 2];
         let mut k_h = self.k_h;
         // The per-lane look-ups: forcing table (or kernel sum), desired signal, spasm.
-        for (l, lane) in self.lanes.iter().enumerate() {
-            let fl = lane.forcing(x[0].lane(l));
-            f[0].set_lane(l, fl[0]);
-            f[1].set_lane(l, fl[1]);
+        if self.shared_grid {
+            f = ForcingTable::eval_lanes(|l| &self.lanes[l].table, x[0]);
+        } else {
+            for (l, lane) in self.lanes.iter().enumerate() {
+                let fl = lane.forcing(x[0].lane(l));
+                f[0].set_lane(l, fl[0]);
+                f[1].set_lane(l, fl[1]);
+            }
         }
         if self.shared_desired {
             let (y_d, yd_d, stiffer) = self.lanes[0].desired_at(t);
@@ -682,6 +688,9 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         k_h: [0, 1].map(|j| lane_f(&|lane| lane.model.k_h[j])),
         b_h: [0, 1].map(|j| lane_f(&|lane| lane.model.b_h[j])),
         shared_desired: lanes.iter().all(|lane| lane.same_desired(&lanes[0])),
+        shared_grid: lanes.iter().all(|lane| {
+            !lane.model.cfg.oscillator.exact_forcing && lane.table.same_grid(&lanes[0].table)
+        }),
         feedforward,
         omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
         omega_max: TAU / (10.0 * dt),

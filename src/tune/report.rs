@@ -1,7 +1,9 @@
 //! What a study leaves in its output folder: `evaluations.parquet` (one row per evaluation: id
-//! (and, merged from restarts of a solver study, the restart), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
-//! best feasible parameters with their objective(s), the study file's hash and text, and the
-//! tolerance for `rehabtune check`), `pareto.parquet` (two objectives: the non-dominated `ok`
+//! (and, merged from restarts of a solver study, the restart; of a phase chain or a polished
+//! study, the phase), parameters, every metric (arrays as one column per index, e.g. `rrmse_hip.3`), objective(s), status, message, wall time), `best.toml` (the
+//! best feasible parameters with their objective(s), the study file's hash and text, the
+//! tolerance for `rehabtune check`, and `[at_bound]`: each parameter of the best point that lies
+//! at a bound of its range, `"lower"` or `"upper"`), `pareto.parquet` (two objectives: the non-dominated `ok`
 //! evaluations) and `summary.json`. Everything but the wall-time column and `summary.json`'s
 //! timing is a pure function of the records, which are in (restart, id) order: reproducible bit
 //! for bit.
@@ -15,6 +17,8 @@ use serde_json::json;
 use super::budget::StopReason;
 use super::log::{EvalStatus, Record};
 use super::objective::pareto_front;
+use super::solver::SolverSpec;
+use super::space::Bound;
 use super::Study;
 use crate::output::{write_json, Column, Table};
 
@@ -30,9 +34,62 @@ pub fn best(records: &[Record]) -> Option<&Record> {
         })
 }
 
+/// The parameters of the point `values` that lie at a bound of the range the study searches
+/// (within 1 % of it on the parameter's scale: [`super::space::Parameter::at_bound`]; a grid study searches its
+/// grid values).
+pub fn at_bounds(study: &Study, values: &[f64]) -> Vec<(usize, Bound)> {
+    let grid = matches!(study.solver, SolverSpec::Grid(_));
+    study.space.at_bounds(values, grid)
+}
+
+/// One line per parameter of `values` at a bound: `key = value: at lower bound: widen the range`.
+pub fn bound_notes(study: &Study, values: &[f64]) -> Vec<String> {
+    at_bounds(study, values)
+        .into_iter()
+        .map(|(i, b)| {
+            let key = &study.space.params[i].key;
+            format!("{key} = {}: {}", values[i], b.advice())
+        })
+        .collect()
+}
+
 /// Records of restarts: the restarts' number, if any record has one.
 fn has_restarts(records: &[Record]) -> bool {
     records.iter().any(|r| r.restart.is_some())
+}
+
+/// A study of several phases (a `[[phase]]` chain, or polished): its tables have a `phase`
+/// column (0-based) and its summary a line per phase.
+fn has_phases(study: &Study, records: &[Record]) -> bool {
+    !study.chain.is_empty() || records.iter().any(|r| r.phase != 0)
+}
+
+/// Per phase (0-based, in order): its solver, its evaluations and its best feasible record —
+/// the study's phases, then a `--polish` phase (phase index past them) if it ran.
+pub fn phase_summary(study: &Study, records: &[Record]) -> serde_json::Value {
+    let phases = study.phases();
+    let last = records
+        .iter()
+        .map(|r| r.phase as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let rows: Vec<serde_json::Value> = (0..phases.len().max(last))
+        .map(|i| {
+            let of: Vec<Record> = records
+                .iter()
+                .filter(|r| r.phase as usize == i)
+                .cloned()
+                .collect();
+            let solver = phases.get(i).map_or("nelder-mead (polish)", |p| p.solver.name());
+            json!({
+                "phase": i,
+                "solver": solver,
+                "evaluations": of.len(),
+                "best": best(&of).map(|b| json!({"id": b.id, study.objectives[0].name.clone(): b.objectives[0]})),
+            })
+        })
+        .collect();
+    json!(rows)
 }
 
 /// The evaluations table.
@@ -47,6 +104,12 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
                     .map(|r| r.restart.map_or(0, i64::from))
                     .collect(),
             ),
+        );
+    }
+    if has_phases(study, records) {
+        t = t.with(
+            "phase",
+            Column::I64(records.iter().map(|r| i64::from(r.phase)).collect()),
         );
     }
     t = t.with(
@@ -75,6 +138,7 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
         .map(|p| p.key.clone())
         .chain(study.objectives.iter().map(|o| o.name.clone()))
         .chain(["id", "restart", "status", "message", "wall_time"].map(String::from))
+        .chain(has_phases(study, records).then(|| "phase".to_string()))
         .collect();
     for name in names {
         let col = if reserved.contains(name) {
@@ -112,7 +176,8 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
 }
 
 /// `best.toml` text: identification, the tolerance, the study's text, then the parameters and
-/// objectives.
+/// objectives, and `[at_bound]` when a parameter of the best point lies at a bound (also named
+/// in the opening comment).
 pub fn best_toml(study: &Study, best: &Record) -> String {
     #[derive(serde::Serialize)]
     struct BestFile {
@@ -122,10 +187,14 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
         id: i64,
         #[serde(skip_serializing_if = "Option::is_none")]
         restart: Option<i64>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        phase: Option<i64>,
         tolerance: f64,
         study_text: String,
         parameters: toml::Table,
         objectives: toml::Table,
+        #[serde(skip_serializing_if = "toml::Table::is_empty")]
+        at_bound: toml::Table,
     }
     let mut parameters = toml::Table::new();
     for (p, v) in study.space.params.iter().zip(&best.params) {
@@ -135,19 +204,29 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
     for (o, v) in study.objectives.iter().zip(&best.objectives) {
         objectives.insert(o.name.clone(), (*v).into());
     }
+    let mut at_bound = toml::Table::new();
+    for (i, b) in at_bounds(study, &best.params) {
+        at_bound.insert(study.space.params[i].key.clone(), b.as_str().into());
+    }
+    let mut notes = String::new();
+    for n in bound_notes(study, &best.params) {
+        notes.push_str(&format!("# {n}\n"));
+    }
     let doc = BestFile {
         study_file: study.path.display().to_string(),
         study_hash: study.hash.clone(),
         system: study.system.name().to_string(),
         id: best.id as i64,
         restart: best.restart.map(i64::from),
+        phase: (best.phase != 0).then_some(i64::from(best.phase)),
         tolerance: study.tolerance,
         study_text: study.text.clone(),
         parameters,
         objectives,
+        at_bound,
     };
     format!(
-        "# Best evaluation of a rehabtune study; `rehabtune check` re-evaluates it.\n{}",
+        "# Best evaluation of a rehabtune study; `rehabtune check` re-evaluates it.\n{notes}{}",
         toml::to_string(&doc).expect("best.toml serialises")
     )
 }
@@ -203,14 +282,22 @@ pub fn write(
                 "id": b.id,
                 "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
                 "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+                "at_bound": at_bounds(study, &b.params).into_iter().map(|(i, b)| (study.space.params[i].key.clone(), json!(b.as_str()))).collect::<serde_json::Map<_, _>>(),
             });
             if let Some(k) = b.restart {
                 j["restart"] = json!(k);
+            }
+            if b.phase != 0 {
+                j["phase"] = json!(b.phase);
             }
             j
         }),
         "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
         "run": extra,
     });
+    let mut summary = summary;
+    if has_phases(study, records) {
+        summary["phases"] = phase_summary(study, records);
+    }
     write_json(&out.join("summary.json"), &summary)
 }

@@ -65,6 +65,17 @@ fn unit(key: &str) -> &'static str {
     }
 }
 
+/// The unit of an objective, guessed from its name: RRMSE is dimensionless, a force error in N.
+pub(crate) fn objective_unit(name: &str) -> &'static str {
+    if name.contains("rrmse") {
+        "–"
+    } else if name.contains("force") {
+        "N"
+    } else {
+        "study units"
+    }
+}
+
 /// What the figures need from a study folder.
 struct StudyData {
     name: String,
@@ -118,7 +129,8 @@ impl StudyData {
             "{}: the study text names no parameter or objective",
             dir.display()
         );
-        let grid = matches!(outline.solver, SolverSpec::Grid(_));
+        // A single grid (a chain's grid phase is followed by off-grid points).
+        let grid = outline.chain.is_empty() && matches!(outline.solver, SolverSpec::Grid(_));
         let ev = Frame::read(&dir.join("evaluations.parquet"))?;
         let status = ev.str("status")?;
         let id = ev.f64("id")?;
@@ -175,14 +187,7 @@ impl StudyData {
 
     fn obj_label(&self, k: usize) -> String {
         let n = &self.objectives[k];
-        let u = if n.contains("rrmse") {
-            "–"
-        } else if n.contains("force") {
-            "N"
-        } else {
-            "study units"
-        };
-        format!("{n} ({u})")
+        format!("{n} ({})", objective_unit(n))
     }
 
     /// Is a log scale better for objective `k` (all feasible values positive, > 2 decades)?

@@ -243,6 +243,18 @@ pub trait Real:
     fn cos(self) -> Self {
         self.map(f64::cos)
     }
+    /// [`f64::sin_cos`], one libm call per lane (the one call the scalar path makes for both,
+    /// `sincos` where the platform has it, so a lane's bits are the scalar run's).
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let mut c = self;
+        let s = Self::from_fn(|i| {
+            let (s, ci) = self.lane(i).sin_cos();
+            c.set_lane(i, ci);
+            s
+        });
+        (s, c)
+    }
     /// [`f64::tanh`], one libm call per lane.
     #[inline(always)]
     fn tanh(self) -> Self {
@@ -346,6 +358,10 @@ impl Real for f64 {
     #[inline(always)]
     fn floor(self) -> Self {
         f64::floor(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
     }
 }
 
@@ -585,6 +601,11 @@ mod tests {
                     assert_eq!(bits(Real::sqrt(la).0[i]), bits(x.sqrt()));
                     assert_eq!(bits(Real::exp(la).0[i]), bits(x.exp()));
                     assert_eq!(bits(Real::atan2(la, lb).0[i]), bits(x.atan2(y)));
+                    let (ls, lc) = Real::sin_cos(la);
+                    assert_eq!(
+                        (bits(ls.0[i]), bits(lc.0[i])),
+                        (bits(x.sin()), bits(x.cos()))
+                    );
                     assert_eq!(bits(Real::signum(la).0[i]), bits(x.signum()));
                     assert_eq!(la.lt(lb).0[i], x < y);
                     assert_eq!(la.ge(lb).0[i], x >= y);

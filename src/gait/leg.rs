@@ -62,15 +62,12 @@ pub struct Trig<F: Real = f64> {
 }
 
 impl<F: Real> Trig<F> {
-    /// Of the joint angles q (`f64::sin_cos` is `(sin, cos)`: the same bits).
+    /// Of the joint angles q: one `sin_cos` per angle and lane, the call the scalar path makes.
     #[inline(always)]
     pub fn new(q: [F; 2]) -> Self {
-        Trig {
-            s1: q[0].sin(),
-            c1: q[0].cos(),
-            s2: q[1].sin(),
-            c2: q[1].cos(),
-        }
+        let (s1, c1) = q[0].sin_cos();
+        let (s2, c2) = q[1].sin_cos();
+        Trig { s1, c1, s2, c2 }
     }
 }
 

@@ -14,6 +14,7 @@
 use std::f64::consts::TAU;
 
 use super::config::OscillatorConfig;
+use crate::core::{Mask, Real};
 
 /// Relative kernel value below which a kernel is taken as zero.
 const KERNEL_CUTOFF: f64 = 1e-17;
@@ -60,12 +61,13 @@ impl Kernels {
     }
 
     /// ψ at phase distance d. [G] eq. (4).
-    #[inline]
+    #[inline(always)]
     pub fn psi(&self, d: f64) -> f64 {
         (self.width * (d.cos() - 1.0)).exp()
     }
 
     /// f(φ) by the exact N-kernel sum. [G] eq. (3).
+    #[inline(always)]
     pub fn forcing_exact(&self, w: &[f64], phi: f64) -> f64 {
         let (mut num, mut den) = (0.0, 0.0);
         for (i, &wi) in w.iter().enumerate() {
@@ -194,21 +196,44 @@ impl ForcingTable {
     }
 
     /// f(φ) of [hip, knee], 4-point Lagrange interpolation on the table.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, phi: f64) -> [f64; 2] {
-        let mut u = phi * self.inv_step;
-        let p = self.points as f64;
-        if !(0.0..p).contains(&u) {
-            u -= (u / p).floor() * p;
+        Self::eval_lanes(|_| self, phi)
+    }
+
+    /// Do the two tables sample the same grid (so that [`Self::eval_lanes`] can take both)?
+    pub fn same_grid(&self, other: &ForcingTable) -> bool {
+        self.points == other.points
+    }
+
+    /// [`Self::eval`] per lane, lane `l` on `table(l)`; every table on the same grid
+    /// ([`Self::same_grid`]). The grid position and the interpolation weights are lane
+    /// arithmetic, only the table look-up is per lane.
+    #[inline(always)]
+    pub fn eval_lanes<'a, F: Real>(table: impl Fn(usize) -> &'a ForcingTable, phi: F) -> [F; 2] {
+        let grid = table(0);
+        let mut u = phi * grid.inv_step;
+        let p = grid.points as f64;
+        let inside = u.ge(F::splat(0.0)).and(u.lt(F::splat(p)));
+        if !inside.all() {
+            u = F::select(inside, u, u - (u / p).floor() * p);
         }
-        let j = (u as usize).min(self.points - 1);
-        let s = u - j as f64;
+        let zero = F::splat(0.0);
+        let (mut at, mut v) = (zero, [[zero; 2]; 4]);
+        for l in 0..F::LANES {
+            let j = (u.lane(l) as usize).min(grid.points - 1);
+            at.set_lane(l, j as f64);
+            for (vk, row) in v.iter_mut().zip(&table(l).values[j..j + 4]) {
+                vk[0].set_lane(l, row[0]);
+                vk[1].set_lane(l, row[1]);
+            }
+        }
+        let s = u - at;
         // weights of points j−1, j, j+1, j+2
         let c0 = -s * (s - 1.0) * (s - 2.0) / 6.0;
         let c1 = (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0;
         let c2 = -(s + 1.0) * s * (s - 2.0) / 2.0;
         let c3 = (s + 1.0) * s * (s - 1.0) / 6.0;
-        let v = &self.values[j..j + 4];
         [
             c0 * v[0][0] + c1 * v[1][0] + c2 * v[2][0] + c3 * v[3][0],
             c0 * v[0][1] + c1 * v[1][1] + c2 * v[2][1] + c3 * v[3][1],
@@ -228,8 +253,48 @@ fn band_points(k: &Kernels, per_kernel: usize, points: usize) -> usize {
 /// The oscillator's right-hand side for one joint: (ẏ, ż) given (y, z), Ω and f. [G] eqs. (1)–(2).
 #[inline]
 pub fn oscillator_rhs(cfg: &OscillatorConfig, omega: f64, y: f64, z: f64, f: f64) -> (f64, f64) {
-    let zdot = omega * (cfg.alpha * (cfg.beta * (cfg.goal - y) - z) + f);
-    (omega * z, zdot)
+    OscillatorConstants::of(cfg).rhs(omega, y, z, f)
+}
+
+/// The oscillator's constants α, β, g per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct OscillatorConstants<F: Real> {
+    /// α.
+    pub alpha: F,
+    /// β.
+    pub beta: F,
+    /// g.
+    pub goal: F,
+}
+
+impl OscillatorConstants<f64> {
+    /// Of one configuration.
+    #[inline(always)]
+    pub fn of(cfg: &OscillatorConfig) -> Self {
+        OscillatorConstants {
+            alpha: cfg.alpha,
+            beta: cfg.beta,
+            goal: cfg.goal,
+        }
+    }
+}
+
+impl<F: Real> OscillatorConstants<F> {
+    /// Lane `i` from `cfg(i)`.
+    pub fn from_lanes<'a>(cfg: impl Fn(usize) -> &'a OscillatorConfig) -> Self {
+        OscillatorConstants {
+            alpha: F::from_fn(|i| cfg(i).alpha),
+            beta: F::from_fn(|i| cfg(i).beta),
+            goal: F::from_fn(|i| cfg(i).goal),
+        }
+    }
+
+    /// (ẏ, ż) given (y, z), Ω and f, per lane. [G] eqs. (1)–(2).
+    #[inline(always)]
+    pub fn rhs(&self, omega: F, y: F, z: F, f: F) -> (F, F) {
+        let zdot = omega * (self.alpha * (self.beta * (self.goal - y) - z) + f);
+        (omega * z, zdot)
+    }
 }
 
 /// Target forcing of a phase-domain sample (y, y′, y″): f = y″ − α(β(g − y) − y′).

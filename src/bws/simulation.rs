@@ -1,11 +1,14 @@
 //! The closed-loop body-weight-support simulation of [B]: the plant of `docs/model.md` §2 integrated
-//! by RK4 at its own step through [`crate::core::run`], the three controllers of §3 sampled at
-//! their own rate with zero-order hold, the safety monitor (B11–B14) and the metrics, for one
-//! scenario.
+//! by RK4 at its own step through [`crate::core::run_lanes`], the three controllers of
+//! §3 sampled at their own rate with zero-order hold, the safety monitor (B11–B14) and the
+//! metrics, for one scenario. One configuration ([`simulate`]) is the one-lane instance of the
+//! batch ([`simulate_batch`]): the plants of a batch are integrated in lockstep, each lane with
+//! its own parameters, and the discrete side (controllers, safety, metrics) runs lane by lane at
+//! each control tick.
 
 use serde::Serialize;
 
-use super::config::BwsConfig;
+use super::config::{Bounds, BwsConfig, Switching};
 use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
@@ -13,8 +16,8 @@ use super::controllers::{
 use super::metrics::{Accumulator, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyMonitor};
-use super::scenario::{CsvError, Scenario};
-use crate::core::{run, HybridSystem, Outcome, State, StepControl};
+use super::scenario::{CsvError, PatientSample, Scenario};
+use crate::core::{dispatch, run_lanes, LaneKernel, LaneSystem, Mask, Outcome, Real};
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -91,43 +94,150 @@ impl BwsRun {
     }
 }
 
-/// The closed loop as a hybrid system: continuous plant, discrete controllers between steps.
-struct Loop<'a> {
-    plant: Plant,
-    scenario: &'a Scenario,
-    tau: Torques,
-    rope_angle: RopeAngleController,
-    rope_force: RopeForceController,
-    plate_position: PlatePositionController,
-    steps_per_tick: usize,
-    /// Plant steps left until the next control tick.
-    until_tick: usize,
-    tc: f64,
-    f_d: f64,
+/// The per-lane discrete state of one configuration's closed loop that is not arithmetic: the
+/// safety monitor and its events, the metrics, the recorded series and how the run ended. A
+/// control tick updates it lane by lane.
+#[derive(Clone)]
+struct Control {
     safety: SafetyMonitor,
     halt: bool,
     metrics: Accumulator,
     series: Option<BwsSeries>,
-    runaway_force: f64,
-    runaway_tan: f64,
-    runaway_torque: f64,
     runaway_at: Option<f64>,
     halted_at: Option<f64>,
 }
 
-impl Loop<'_> {
-    /// One control tick at time `t` on the measured state `s`: safety, the three laws, hold.
-    fn tick(&mut self, t: f64, s: &PlantState, out: &Outputs) -> bool {
-        let p = self.scenario.sample(t);
-        let force_error = out.f_r * out.cos - self.f_d;
-        let event = self.safety.check(t, out.tan, force_error, s[ix::XR]);
+/// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant and
+/// the three controllers of each lane computed together, the safety monitor and metrics lane by
+/// lane ([`Control`]). The lanes share the scenario (the patient's motion is computed once and
+/// splatted), the plant step, the control rate, the switching function, the bounds and the winch
+/// brake.
+struct Loop<'a, F: Real> {
+    plant: Plant<F>,
+    scenario: &'a Scenario,
+    tau: Torques<F>,
+    rope_angle: RopeAngleController<F>,
+    rope_force: RopeForceController<F>,
+    plate_position: PlatePositionController<F>,
+    /// Desired vertical force after the safety clamp F_d, N.
+    f_d: F,
+    runaway_force: F,
+    runaway_tan: F,
+    runaway_torque: F,
+    /// Control period T_c, s.
+    tc: f64,
+    steps_per_tick: usize,
+    /// Plant steps left until the next control tick.
+    until_tick: usize,
+    lanes: Vec<Control>,
+}
 
+impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
+    /// The patient's position (x_p, z_p), the plant's only exogenous input, per lane.
+    type Input = (F, F);
+
+    #[inline(always)]
+    fn input(&self, t: f64) -> (F, F) {
+        let (x_p, z_p) = self.scenario.position(t);
+        (F::splat(x_p), F::splat(z_p))
+    }
+
+    #[inline(always)]
+    fn derivative(&self, _t: f64, x: &[F; N], &(x_p, z_p): &(F, F)) -> [F; N] {
+        self.plant.derivative(x, &self.tau, x_p, z_p)
+    }
+
+    #[inline(always)]
+    fn after_step(
+        &mut self,
+        _t0: f64,
+        _x0: &[F; N],
+        t1: f64,
+        x1: &mut [F; N],
+        u1: &(F, F),
+        active: F::Mask,
+    ) -> F::Mask {
+        // Inlined into the driver's loop, the control tick too (so that the 4-lane instance runs
+        // it in AVX2 registers).
+        self.until_tick -= 1;
+        if self.until_tick != 0 {
+            return F::Mask::splat(false);
+        }
+        self.until_tick = self.steps_per_tick;
+        self.control_tick(t1, x1, *u1, active)
+    }
+}
+
+impl<F: Real> Loop<'_, F> {
+    /// The step that ends on a control tick at `t1` in state `x1`, the patient at `u1`: sensors,
+    /// metrics (sampled at the control rate), then [`Loop::tick`]. Returns the lanes that stop
+    /// (runaway or a halting safety event).
+    #[inline(always)]
+    fn control_tick(&mut self, t1: f64, x1: &[F; N], u1: (F, F), active: F::Mask) -> F::Mask {
+        let out = self.plant.outputs(x1, u1.0, u1.1);
+        // Runaway: forces or rope angle far beyond anything physical → diverged.
+        let runaway = out
+            .f_r
+            .gt(self.runaway_force)
+            .or(out.f_s.gt(self.runaway_force))
+            .or(out.tan.abs().gt(self.runaway_tan));
+        let mut stop = F::Mask::splat(false);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if !active.lane(i) {
+                continue;
+            }
+            lane.metrics.observe(
+                t1,
+                self.tc,
+                out.f_r.lane(i),
+                out.cos.lane(i),
+                out.tan.lane(i),
+                x1[ix::XR].lane(i),
+                out.ds2.lane(i),
+            );
+            if runaway.lane(i) {
+                lane.runaway_at = Some(t1);
+                stop.set_lane(i, true);
+            }
+        }
+        let live = active.and(stop.not());
+        if live.any() {
+            let p = self.scenario.sample(t1);
+            stop = stop.or(self.tick(t1, &p, x1, &out, live));
+        }
+        stop
+    }
+
+    /// One control tick at time `t` of the lanes in `live` on the measured state `s` with the
+    /// patient at `p`: safety, the three laws, hold. Returns the lanes that stop.
+    #[inline(always)]
+    fn tick(
+        &mut self,
+        t: f64,
+        p: &PatientSample,
+        s: &[F; N],
+        out: &Outputs<F>,
+        live: F::Mask,
+    ) -> F::Mask {
+        let force_error = out.f_r * out.cos - self.f_d;
+        let mut event = F::Mask::splat(false);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if live.lane(i)
+                && lane
+                    .safety
+                    .check(t, out.tan.lane(i), force_error.lane(i), s[ix::XR].lane(i))
+            {
+                event.set_lane(i, true);
+            }
+        }
+
+        let (rope_force, plate_position) = (self.rope_force, self.plate_position);
         let tau3 = self.rope_angle.update(
             self.tc,
             &RopeAngleMeasurement {
-                x_p: p.x,
-                xd_p: p.xd,
-                xdd_p: p.xdd,
+                x_p: F::splat(p.x),
+                xd_p: F::splat(p.xd),
+                xdd_p: F::splat(p.xdd),
                 x: s[ix::X],
                 xd: s[ix::XD],
                 f_r: out.f_r,
@@ -146,7 +256,7 @@ impl Loop<'_> {
             },
         );
         let tau2 = if self.plant.winch_braked {
-            0.0
+            F::splat(0.0)
         } else {
             self.plate_position.update(
                 self.tc,
@@ -159,103 +269,68 @@ impl Loop<'_> {
                 },
             )
         };
+        if !live.all() {
+            // The lanes that ended keep their controllers' state.
+            self.rope_force.keep(live, &rope_force);
+            self.plate_position.keep(live, &plate_position);
+        }
         let lim = self.plant.limits;
         // A non-finite or absurd command means the discrete loop has gone unstable (e.g. the
         // reference filter at ω·T_c ≥ 0.83, or the sliding gains at too slow a rate): diverged.
-        let runaway = |v: f64, l: f64| !v.is_finite() || v.abs() > self.runaway_torque * l;
-        if runaway(tau1, lim.cylinder) || runaway(tau2, lim.winch) || runaway(tau3, lim.gantry) {
-            self.runaway_at = Some(t);
-            return false;
-        }
-        let sat = |v: f64, l: f64| (v.clamp(-l, l), v.abs() >= l);
+        let runaway = |v: F, l: F| v.is_finite().not().or(v.abs().gt(self.runaway_torque * l));
+        let runaway = runaway(tau1, lim.cylinder)
+            .or(runaway(tau2, lim.winch))
+            .or(runaway(tau3, lim.gantry));
+        let ok = live.and(runaway.not());
+        let sat = |v: F, l: F| (v.clamp(-l, l), v.abs().ge(l));
         let (c1, s1) = sat(tau1, lim.cylinder);
         let (c2, s2) = sat(tau2, lim.winch);
         let (c3, s3) = sat(tau3, lim.gantry);
         self.tau = Torques {
-            cylinder: c1,
-            winch: c2,
-            gantry: c3,
+            cylinder: F::select(ok, c1, self.tau.cylinder),
+            winch: F::select(ok, c2, self.tau.winch),
+            gantry: F::select(ok, c3, self.tau.gantry),
         };
-        self.metrics.tick([s1, s2 && !self.plant.winch_braked, s3]);
-
-        if let Some(r) = &mut self.series {
-            r.t.push(t);
-            r.x_p.push(p.x);
-            r.z_p.push(p.z);
-            r.x.push(s[ix::X]);
-            r.theta.push(out.theta());
-            r.f_r.push(out.f_r);
-            r.f_d.push(self.f_d);
-            r.f_s.push(out.f_s);
-            r.x_l.push(s[ix::XL]);
-            r.x_r.push(s[ix::XR]);
-            r.theta2.push(s[ix::TH2]);
-            r.tau1.push(self.tau.cylinder);
-            r.tau2.push(self.tau.winch);
-            r.tau3.push(self.tau.gantry);
+        let braked = self.plant.winch_braked;
+        let mut stop = F::Mask::splat(false);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            if !live.lane(i) {
+                continue;
+            }
+            if runaway.lane(i) {
+                lane.runaway_at = Some(t);
+                stop.set_lane(i, true);
+                continue;
+            }
+            lane.metrics
+                .tick([s1.lane(i), s2.lane(i) && !braked, s3.lane(i)]);
+            if let Some(r) = &mut lane.series {
+                let o = Outputs {
+                    sin: out.sin.lane(i),
+                    cos: out.cos.lane(i),
+                    ..Outputs::default()
+                };
+                r.t.push(t);
+                r.x_p.push(p.x);
+                r.z_p.push(p.z);
+                r.x.push(s[ix::X].lane(i));
+                r.theta.push(o.theta());
+                r.f_r.push(out.f_r.lane(i));
+                r.f_d.push(self.f_d.lane(i));
+                r.f_s.push(out.f_s.lane(i));
+                r.x_l.push(s[ix::XL].lane(i));
+                r.x_r.push(s[ix::XR].lane(i));
+                r.theta2.push(s[ix::TH2].lane(i));
+                r.tau1.push(self.tau.cylinder.lane(i));
+                r.tau2.push(self.tau.winch.lane(i));
+                r.tau3.push(self.tau.gantry.lane(i));
+            }
+            if event.lane(i) && lane.halt {
+                lane.halted_at = Some(t);
+                stop.set_lane(i, true);
+            }
         }
-        event
-    }
-}
-
-impl HybridSystem<N> for Loop<'_> {
-    /// The patient's position (x_p, z_p), the plant's only exogenous input.
-    type Input = (f64, f64);
-
-    #[inline(always)]
-    fn input(&self, t: f64) -> (f64, f64) {
-        self.scenario.position(t)
-    }
-
-    #[inline(always)]
-    fn derivative(&self, _t: f64, x: &State<N>, &(x_p, z_p): &(f64, f64)) -> State<N> {
-        self.plant.derivative(x, &self.tau, x_p, z_p)
-    }
-
-    #[inline(always)]
-    fn after_step(
-        &mut self,
-        _t0: f64,
-        _x0: &State<N>,
-        t1: f64,
-        x1: &mut State<N>,
-        u1: &(f64, f64),
-    ) -> StepControl {
-        // Inlined into the driver's loop: only a control tick is a call.
-        self.until_tick -= 1;
-        if self.until_tick != 0 {
-            return StepControl::Continue;
-        }
-        self.until_tick = self.steps_per_tick;
-        self.control_tick(t1, x1, u1)
-    }
-}
-
-impl Loop<'_> {
-    /// The step that ends on a control tick.
-    #[inline(never)]
-    fn control_tick(&mut self, t1: f64, x1: &State<N>, &(x_p, z_p): &(f64, f64)) -> StepControl {
-        // A control tick: sensors, metrics (sampled at the control rate), safety, the laws.
-        let out = self.plant.outputs(x1, x_p, z_p);
-        self.metrics
-            .observe(t1, self.tc, out.f_r, out.cos, out.tan, x1[ix::XR], out.ds2);
-        // Runaway: forces or rope angle far beyond anything physical → diverged.
-        if out.f_r > self.runaway_force
-            || out.f_s > self.runaway_force
-            || out.tan.abs() > self.runaway_tan
-        {
-            self.runaway_at = Some(t1);
-            return StepControl::Stop;
-        }
-        let event = self.tick(t1, x1, &out);
-        if self.runaway_at.is_some() {
-            return StepControl::Stop;
-        }
-        if event && self.halt {
-            self.halted_at = Some(t1);
-            return StepControl::Stop;
-        }
-        StepControl::Continue
+        stop
     }
 }
 
@@ -276,105 +351,263 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 /// plant, controllers and safety of `cfg`; `name` is the scenario's name in the metrics.
 /// `cfg.scenario` is not read.
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
-    let dt = cfg.control.plant_step;
-    let steps_per_tick = cfg.control.steps_per_tick().unwrap_or(1);
-    let tc = dt * steps_per_tick as f64;
+    let mut runs = simulate_lanes::<f64>(&[(cfg, name)], scenario, record);
+    runs.pop().expect("one run")
+}
 
-    // Just-taut rope at t = 0.
-    let p0 = scenario.sample(0.0);
-    let hang0 = (cfg.gantry.height - p0.z).abs();
-    let plant = Plant::new(cfg, hang0);
-    let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
+/// The plant step's bits, the steps per control tick, position control on, the switching
+/// function and the bounds.
+type LockstepKey = (u64, usize, bool, Switching, Bounds);
 
-    let (f_d, ratio_out) = clamp_desired_force(cfg);
-    let rope_angle = RopeAngleController::new(&cfg.rope_angle, &cfg.control, &plant);
-    let rope_force = RopeForceController::new(&cfg.rope_force, &cfg.control, &plant);
-    let plate_position = PlatePositionController::new(&cfg.position_control, &cfg.control, &plant);
-    let mut metrics = Accumulator::new(
-        scenario.pretension,
-        scenario.duration,
-        f_d,
-        cfg.metrics.settle_band,
-        cfg.metrics.steady_window,
-    );
-    metrics.set_plate_reference(x0[ix::XR]);
-    let n_steps = (scenario.duration / dt).round() as usize;
-    let mut sys = Loop {
-        plant,
-        scenario,
-        tau: Torques::default(),
-        rope_angle,
-        rope_force,
-        plate_position,
-        steps_per_tick,
-        until_tick: steps_per_tick,
-        tc,
-        f_d,
-        safety: SafetyMonitor::new(cfg, f_d, ratio_out, scenario.pretension),
-        halt: cfg.safety.halt,
-        metrics,
-        series: record.then(|| {
-            let n = n_steps / steps_per_tick + 1;
-            let v = || Vec::with_capacity(n);
-            BwsSeries {
-                t: v(),
-                x_p: v(),
-                z_p: v(),
-                x: v(),
-                theta: v(),
-                f_r: v(),
-                f_d: v(),
-                f_s: v(),
-                x_l: v(),
-                x_r: v(),
-                theta2: v(),
-                tau1: v(),
-                tau2: v(),
-                tau3: v(),
-            }
-        }),
-        runaway_force: cfg.control.runaway_force,
-        runaway_tan: cfg.control.runaway_angle.tan(),
-        runaway_torque: cfg.control.runaway_torque,
-        runaway_at: None,
-        halted_at: None,
-    };
+/// What a batch must share to run in lockstep, besides the scenario (its motion, pretension,
+/// start height and duration, compared whole): the plant step, the plant steps per control
+/// tick, the winch brake (position control off), the switching function and the bounds of the
+/// sliding-mode laws.
+fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
+    (
+        cfg.control.plant_step.to_bits(),
+        cfg.control.steps_per_tick().unwrap_or(1),
+        cfg.position_control.enabled,
+        cfg.control.switching,
+        cfg.control.bounds,
+    )
+}
 
-    // The first tick acts on the initial state; then the loop runs.
-    let out0 = sys.plant.outputs(&x0, p0.x, p0.z);
-    let halted = sys.tick(0.0, &x0, &out0) && sys.halt;
-    let (outcome, x_end) = if sys.runaway_at.is_some() {
-        (Outcome::Stopped { t: 0.0 }, x0)
-    } else if halted {
-        sys.halted_at = Some(0.0);
-        (Outcome::Stopped { t: 0.0 }, x0)
-    } else {
-        run(&mut sys, x0, 0.0, dt, n_steps)
-    };
-    let (status, end, diverged_at, stopped_at) = match outcome {
-        Outcome::Completed { t } => (Status::Ok, t, None, None),
-        Outcome::Diverged { t } => (Status::Diverged, t, Some(t), None),
-        Outcome::Stopped { t } => {
-            if let Some(tr) = sys.runaway_at {
-                (Status::Diverged, tr, Some(tr), None)
-            } else {
-                (Status::Stopped, t, None, sys.halted_at.or(Some(t)))
+/// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
+/// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. Configurations are
+/// grouped by what the lockstep shares — the scenario (motion incl. a CSV's samples,
+/// pretension, start height, duration), `control.plant_step`, the control rate's steps per tick,
+/// `control.switching`, `control.bounds` and `position_control.enabled` — and each group runs in batches of `width`, the last one
+/// padded with inactive lanes. No time series is recorded.
+pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
+    let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
+    let mut groups: Vec<(Scenario, LockstepKey, Vec<usize>)> = Vec::new();
+    for (i, cfg) in cfgs.iter().enumerate() {
+        match Scenario::new(cfg) {
+            Err(e) => out[i] = Some(Err(e)),
+            Ok(sc) => {
+                let key = lockstep_key(cfg);
+                match groups.iter_mut().find(|g| g.1 == key && g.0 == sc) {
+                    Some(g) => g.2.push(i),
+                    None => groups.push((sc, key, vec![i])),
+                }
             }
         }
+    }
+    for (scenario, _, members) in &groups {
+        let runs = dispatch(
+            width,
+            Batch {
+                scenario,
+                cfgs: members
+                    .iter()
+                    .map(|&i| (cfgs[i], cfgs[i].scenario.kind.name()))
+                    .collect(),
+            },
+        );
+        for (&i, r) in members.iter().zip(runs) {
+            out[i] = Some(Ok(r));
+        }
+    }
+    out.into_iter()
+        .map(|r| r.expect("every configuration run"))
+        .collect()
+}
+
+/// A group of configurations sharing a scenario, as a [`LaneKernel`]: batches of the lane width.
+struct Batch<'a> {
+    scenario: &'a Scenario,
+    cfgs: Vec<(&'a BwsConfig, &'a str)>,
+}
+
+impl LaneKernel for Batch<'_> {
+    type Output = Vec<BwsRun>;
+    #[inline(always)]
+    fn run<F: Real>(self) -> Vec<BwsRun> {
+        let mut out = Vec::with_capacity(self.cfgs.len());
+        for chunk in self.cfgs.chunks(F::LANES) {
+            out.extend(simulate_lanes::<F>(chunk, self.scenario, false));
+        }
+        out
+    }
+}
+
+/// Run up to `F::LANES` configurations (with their scenario names) on one scenario in lockstep;
+/// the missing lanes are padding (a copy of the first, never active).
+#[inline(always)]
+fn simulate_lanes<F: Real>(
+    cfgs: &[(&BwsConfig, &str)],
+    scenario: &Scenario,
+    record: bool,
+) -> Vec<BwsRun> {
+    let cfg0 = cfgs[0].0;
+    let dt = cfg0.control.plant_step;
+    let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
+    let n_steps = (scenario.duration / dt).round() as usize;
+
+    // Each lane's setup and initial state (just-taut rope at t = 0, the patient at p0).
+    let p0 = scenario.sample(0.0);
+    let mut setups: Vec<Setup> = cfgs
+        .iter()
+        .map(|&(cfg, _)| Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record))
+        .collect();
+    let real = setups.len();
+    while setups.len() < F::LANES {
+        setups.push(setups[0].clone());
+    }
+    let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
+    let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
+    let mut sys = Loop {
+        plant: Plant::gather(|i| setups[i].plant),
+        scenario,
+        tau: Torques::zero(),
+        rope_angle: RopeAngleController::gather(|i| setups[i].rope_angle),
+        rope_force: RopeForceController::gather(|i| setups[i].rope_force),
+        plate_position: PlatePositionController::gather(|i| setups[i].plate_position),
+        f_d: g(&|s| s.f_d),
+        runaway_force: g(&|s| s.runaway_force),
+        runaway_tan: g(&|s| s.runaway_tan),
+        runaway_torque: g(&|s| s.runaway_torque),
+        tc: dt * steps_per_tick as f64,
+        steps_per_tick,
+        until_tick: steps_per_tick,
+        lanes: setups.iter().map(|s| s.control.clone()).collect(),
     };
-    let metrics = sys.metrics.finish(
-        status,
-        end,
-        diverged_at,
-        stopped_at,
-        name,
-        cfg.position_control.enabled,
-        sys.safety.events.clone(),
-    );
-    BwsRun {
-        metrics,
-        series: sys.series,
-        final_state: x_end,
-        final_torques: sys.tau,
+    drop(setups);
+
+    // The first tick acts on the initial state; then the loop runs.
+    let mut lanes0 = F::Mask::splat(false);
+    for i in 0..real {
+        lanes0.set_lane(i, true);
+    }
+    let out0 = sys.plant.outputs(&x0, F::splat(p0.x), F::splat(p0.z));
+    let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);
+    let active = lanes0.and(stopped0.not());
+    let run = run_lanes(&mut sys, x0, 0.0, dt, n_steps, active);
+
+    let tau = sys.tau;
+    cfgs.iter()
+        .enumerate()
+        .zip(sys.lanes)
+        .map(|((i, &(cfg, name)), lane)| {
+            let outcome = if active.lane(i) {
+                run.outcomes[i]
+            } else {
+                Outcome::Stopped { t: 0.0 }
+            };
+            let (status, end, diverged_at, stopped_at) = match outcome {
+                Outcome::Completed { t } => (Status::Ok, t, None, None),
+                Outcome::Diverged { t } => (Status::Diverged, t, Some(t), None),
+                Outcome::Stopped { t } => {
+                    if let Some(tr) = lane.runaway_at {
+                        (Status::Diverged, tr, Some(tr), None)
+                    } else {
+                        (Status::Stopped, t, None, lane.halted_at.or(Some(t)))
+                    }
+                }
+            };
+            let metrics = lane.metrics.finish(
+                status,
+                end,
+                diverged_at,
+                stopped_at,
+                name,
+                cfg.position_control.enabled,
+                lane.safety.events.clone(),
+            );
+            BwsRun {
+                metrics,
+                series: lane.series,
+                final_state: PlantState::from_fn(|k, _| run.state[k].lane(i)),
+                final_torques: Torques {
+                    cylinder: tau.cylinder.lane(i),
+                    winch: tau.winch.lane(i),
+                    gantry: tau.gantry.lane(i),
+                },
+            }
+        })
+        .collect()
+}
+
+/// One configuration's plant, controllers and discrete state at rest on a scenario, before the
+/// lanes of a batch are gathered.
+#[derive(Clone)]
+struct Setup {
+    plant: Plant,
+    x0: [f64; N],
+    rope_angle: RopeAngleController,
+    rope_force: RopeForceController,
+    plate_position: PlatePositionController,
+    f_d: f64,
+    runaway_force: f64,
+    runaway_tan: f64,
+    runaway_torque: f64,
+    control: Control,
+}
+
+impl Setup {
+    /// `cfg` on `scenario`, the patient at `p0` at t = 0 (just-taut rope).
+    fn new(
+        cfg: &BwsConfig,
+        scenario: &Scenario,
+        p0: &PatientSample,
+        n_steps: usize,
+        steps_per_tick: usize,
+        record: bool,
+    ) -> Self {
+        let hang0 = (cfg.gantry.height - p0.z).abs();
+        let plant = Plant::new(cfg, hang0);
+        let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
+        let (f_d, ratio_out) = clamp_desired_force(cfg);
+        let mut metrics = Accumulator::new(
+            scenario.pretension,
+            scenario.duration,
+            f_d,
+            cfg.metrics.settle_band,
+            cfg.metrics.steady_window,
+        );
+        metrics.set_plate_reference(x0[ix::XR]);
+        Setup {
+            plant,
+            x0: std::array::from_fn(|k| x0[k]),
+            rope_angle: RopeAngleController::new(&cfg.rope_angle, &cfg.control, &plant),
+            rope_force: RopeForceController::new(&cfg.rope_force, &cfg.control, &plant),
+            plate_position: PlatePositionController::new(
+                &cfg.position_control,
+                &cfg.control,
+                &plant,
+            ),
+            f_d,
+            runaway_force: cfg.control.runaway_force,
+            runaway_tan: cfg.control.runaway_angle.tan(),
+            runaway_torque: cfg.control.runaway_torque,
+            control: Control {
+                safety: SafetyMonitor::new(cfg, f_d, ratio_out, scenario.pretension),
+                halt: cfg.safety.halt,
+                metrics,
+                series: record.then(|| {
+                    let n = n_steps / steps_per_tick + 1;
+                    let v = || Vec::with_capacity(n);
+                    BwsSeries {
+                        t: v(),
+                        x_p: v(),
+                        z_p: v(),
+                        x: v(),
+                        theta: v(),
+                        f_r: v(),
+                        f_d: v(),
+                        f_s: v(),
+                        x_l: v(),
+                        x_r: v(),
+                        theta2: v(),
+                        tau1: v(),
+                        tau2: v(),
+                        tau3: v(),
+                    }
+                }),
+                runaway_at: None,
+                halted_at: None,
+            },
+        }
     }
 }

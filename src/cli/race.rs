@@ -88,6 +88,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
             file,
             out: Some(r.dir.clone()),
             threads: a.threads,
+            lanes: None,
             resume: state == RunState::Partial,
             shard: None,
             quiet: a.quiet,

@@ -1,6 +1,7 @@
-//! `rehabtune study FILE [--out DIR] [--threads N] [--resume] [--shard K/N] [--polish [N]]`:
-//! run a study, or one shard (sampling) or restart (solver) of it, and say when its sensitivity
-//! analysis finds a better point than its best (`--polish` then runs a local phase from there).
+//! `rehabtune study FILE [--out DIR] [--threads N] [--lanes N] [--resume] [--shard K/N]
+//! [--polish [N]]`: run a study, or one shard (sampling) or restart (solver) of it, and say when
+//! its sensitivity analysis finds a better point than its best (`--polish` then runs a local
+//! phase from there).
 
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,10 @@ pub struct StudyArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Configurations simulated together in lockstep, 1, 2 or 4 (1: one by one; default: what
+    /// the CPU runs in SIMD registers, 4 with AVX2). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub lanes: Option<usize>,
     /// Continue the study in `--out` from its evaluation log.
     #[arg(long)]
     pub resume: bool,
@@ -126,6 +131,15 @@ pub fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     Ok(b.build()?)
 }
 
+/// `--lanes N`: one of [`crate::core::LANE_WIDTHS`]; default [`crate::core::lane_width`].
+pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
+    match lanes {
+        None => Ok(crate::core::lane_width()),
+        Some(n) if crate::core::LANE_WIDTHS.contains(&n) => Ok(n),
+        Some(n) => Err(UsageError(format!("--lanes {n}: allowed: 1, 2 or 4"))),
+    }
+}
+
 /// Refuse `--polish N` where it cannot run: with `--shard`, for two objectives, or a budget
 /// outside [parameters + 1, the study limit].
 fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
@@ -175,6 +189,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     check_out(&out)?;
     // Everything that can be refused is refused before the log is created.
     let pool = pool(a.threads)?;
+    let lanes = parse_lanes(a.lanes)?;
     let log_path = out.join(LOG_FILE);
     let header = Header {
         format: log::FORMAT.into(),
@@ -248,7 +263,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     budget.max_evaluations = budget.max_evaluations.saturating_add(polish.unwrap_or(0));
     let planned = solver::planned(&study, shard) + polish.unwrap_or(0);
     let progress = Progress::new(!a.quiet, planned);
-    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress);
+    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress).with_lanes(lanes);
     let mut stop = pool.install(|| solver::run(&ev, shard))?;
     let mut run_info = json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
                "threads": pool.current_num_threads()});

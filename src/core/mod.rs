@@ -1,24 +1,26 @@
 //! The shared simulation core: fixed-step RK4 over a fixed-size state, with discrete events
-//! (phase crossings, cycle ends, controller ticks) handled between steps.
+//! (phase crossings, cycle ends, controller ticks) handled between steps, for one configuration
+//! or a batch of them in SIMD lanes.
 //!
-//! Both systems are written as a [`HybridSystem`]: a continuous right-hand side that reads
-//! piecewise-constant discrete state (weights, Ω, held controller torques), and an
-//! [`HybridSystem::after_step`] hook that updates that discrete state between steps. The driver
-//! [`run`] detects a non-finite state and reports divergence instead of propagating NaN.
+//! Both systems are written once as a [`LaneSystem`] over a lane type [`Real`] (`f64`: one
+//! configuration, the scalar run; [`Lanes<N>`]: N configurations in lockstep, [`lanes`]): a
+//! continuous right-hand side that reads piecewise-constant discrete state (weights, Ω, held
+//! controller torques), and an [`LaneSystem::after_step`] hook that updates that discrete state
+//! between steps, lane by lane where an event is per lane. The driver [`run_lanes`] detects a
+//! non-finite state per lane and reports that lane's divergence instead of propagating NaN;
+//! the other lanes go on.
 
 mod interp;
-mod lane_run;
 pub mod lanes;
 pub mod memory;
 mod rk4;
 mod run;
 
 pub use interp::hermite;
-pub use lane_run::{run_lanes, LaneRun, LaneState, LaneSystem};
 pub use lanes::{dispatch, lane_width, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS};
 
 pub use rk4::{rk4_step, State};
-pub use run::{run, HybridSystem, Outcome, StepControl};
+pub use run::{run_lanes, LaneRun, LaneState, LaneSystem, Outcome};
 
 /// The time at which a linear interpolant between (t0, v0) and (t1, v1) reaches `level`.
 #[inline]

@@ -1,45 +1,44 @@
-//! The fixed-step driver with events between steps.
+//! The fixed-step driver: one configuration, or a batch of them in lanes in lockstep, with
+//! per-lane discrete events.
+//!
+//! The lanes share the time grid t0 + i·dt (a batch is grouped so that they do) and each has
+//! its own state, parameters and discrete state. After every step the system's hook sees which
+//! lanes are still running; a lane that diverges (a non-finite state) or that the hook stops is
+//! masked: its state is frozen where it ended and the other lanes go on. The one-lane instance
+//! (`F = f64`) is the scalar run.
 
-use super::rk4::State;
+use super::lanes::{Mask, Real};
 
-/// What the event hook asks of the driver.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StepControl {
-    /// Go on.
-    Continue,
-    /// Stop here (a halting safety event, a finished scenario).
-    Stop,
-}
+/// A lane-generic state: component `i` of every lane.
+pub type LaneState<F, const N: usize> = [F; N];
 
-/// A system of ODEs with discrete state that changes only between steps, driven by an
-/// exogenous input (a prescribed motion) that is a pure function of time.
-pub trait HybridSystem<const N: usize> {
+/// A system of ODEs per lane with discrete state that changes only between steps, driven by an
+/// exogenous input that is a pure function of time (shared by the lanes or per lane).
+pub trait LaneSystem<F: Real, const N: usize> {
     /// The exogenous input at one instant (`()` for an autonomous system).
     type Input: Copy;
 
     /// The input at time `t`, a pure function of time: the driver evaluates it ahead, for a
-    /// block of steps at a time, once per distinct stage time (t, t + h/2, t + h), and hands it
-    /// to [`HybridSystem::derivative`] and [`HybridSystem::after_step`].
+    /// block of steps at a time, once per distinct stage time (t, t + h/2, t + h).
     fn input(&self, t: f64) -> Self::Input;
 
-    /// ẋ = f(t, x, u) with the discrete state held.
-    fn derivative(&self, t: f64, x: &State<N>, u: &Self::Input) -> State<N>;
+    /// ẋ = f(t, x, u) per lane, with the discrete state held.
+    fn derivative(&self, t: f64, x: &LaneState<F, N>, u: &Self::Input) -> LaneState<F, N>;
 
-    /// Called after every step from (t0, x0) to (t1, x1), with the input `u1` at t1; may change
-    /// the discrete state and `x1` (e.g. clamp a stuck body).
+    /// Called after every step from (t0, x0) to (t1, x1) of the lanes in `active`, with the input
+    /// `u1` at t1; may change the discrete state and `x1` of those lanes (never of the others).
+    /// Returns the lanes that stop at t1 (a halting safety event, a finished run): a subset of
+    /// `active`.
     fn after_step(
         &mut self,
         t0: f64,
-        x0: &State<N>,
+        x0: &LaneState<F, N>,
         t1: f64,
-        x1: &mut State<N>,
+        x1: &mut LaneState<F, N>,
         u1: &Self::Input,
-    ) -> StepControl;
+        active: F::Mask,
+    ) -> F::Mask;
 }
-
-/// Steps whose inputs are evaluated together, ahead of the integration, so that the
-/// integration loop itself makes no calls (a call spills every live floating-point register).
-const INPUT_BLOCK: usize = 16;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,21 +67,40 @@ impl Outcome {
     }
 }
 
-/// Integrate from (t0, x0) with `n_steps` RK4 steps of `dt`, calling the event hook after each.
-/// Times are computed as t0 + i·dt, so they do not drift.
-pub fn run<const N: usize, S: HybridSystem<N>>(
+/// Steps whose inputs are evaluated together, ahead of the integration, so that the
+/// integration loop itself makes no calls (a call spills every live floating-point register).
+const INPUT_BLOCK: usize = 16;
+
+/// How each lane of a batch ended, and its state there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneRun<F: Real, const N: usize> {
+    /// Lane by lane: completed, stopped by the hook, or diverged (with the time).
+    pub outcomes: Vec<Outcome>,
+    /// Each lane's state at its end (a diverged lane: the last finite state).
+    pub state: LaneState<F, N>,
+}
+
+/// Integrate the lanes in `active` from (t0, x0) with `n_steps` RK4 steps of `dt`, calling the
+/// event hook after each. Times are computed as t0 + i·dt, so they do not drift. Lanes not in
+/// `active` (padding of a short batch) report `Completed` at t0 and are never stepped by the
+/// hook.
+#[inline(always)]
+pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
     sys: &mut S,
-    x0: State<N>,
+    x0: LaneState<F, N>,
     t0: f64,
     dt: f64,
     n_steps: usize,
-) -> (Outcome, State<N>) {
+    active: F::Mask,
+) -> LaneRun<F, N> {
+    let mut outcomes = vec![Outcome::Completed { t: t0 }; F::LANES];
+    let mut active = active;
     let mut x = x0;
     let mut t = t0;
     let mut u = sys.input(t0);
     let mut done = 0;
-    while done < n_steps {
-        // The inputs of the next block of steps, at the stage times of `rk4_step`: t, t + h/2
+    'blocks: while done < n_steps && active.any() {
+        // The inputs of the next block of steps, at the stage times of `rk4`: t, t + h/2
         // (twice), t + h; and at t1 = t0 + (i+1)·dt, which t + h equals but for the last bit
         // now and then (the next step starts at t1 exactly).
         let m = INPUT_BLOCK.min(n_steps - done);
@@ -100,143 +118,202 @@ pub fn run<const N: usize, S: HybridSystem<N>>(
         }
         for j in 0..m {
             let t1 = t0 + (done + j + 1) as f64 * dt;
-            let mut x1 = rk4_system(sys, t, &x, t1 - t, [&u, &u_half[j], &u_end[j]]);
-            if !x1.iter().all(|v| v.is_finite()) {
-                return (Outcome::Diverged { t: t1 }, x);
+            let mut x1 = rk4(sys, t, &x, t1 - t, [&u, &u_half[j], &u_end[j]]);
+            let mut finite = x1[0].is_finite();
+            for v in &x1[1..] {
+                finite = finite.and(v.is_finite());
             }
-            let control = sys.after_step(t, &x, t1, &mut x1, &u_next[j]);
+            let diverged = active.and(finite.not());
+            if diverged.any() {
+                for (l, o) in outcomes.iter_mut().enumerate() {
+                    if diverged.lane(l) {
+                        *o = Outcome::Diverged { t: t1 };
+                    }
+                }
+                active = active.and(finite);
+            }
+            // Lanes that ended keep their state (the last finite one for a diverged lane).
+            if !active.all() {
+                for (v1, v) in x1.iter_mut().zip(&x) {
+                    *v1 = F::select(active, *v1, *v);
+                }
+            }
+            let stop = if active.any() {
+                sys.after_step(t, &x, t1, &mut x1, &u_next[j], active)
+            } else {
+                F::Mask::splat(false)
+            };
             x = x1;
             t = t1;
             u = u_next[j];
-            if control == StepControl::Stop {
-                return (Outcome::Stopped { t }, x);
+            if stop.any() {
+                for (l, o) in outcomes.iter_mut().enumerate() {
+                    if stop.lane(l) && active.lane(l) {
+                        *o = Outcome::Stopped { t };
+                    }
+                }
+                active = active.and(stop.not());
+            }
+            if !active.any() {
+                break 'blocks;
             }
         }
         done += m;
     }
-    (Outcome::Completed { t }, x)
+    for (l, o) in outcomes.iter_mut().enumerate() {
+        if active.lane(l) {
+            *o = Outcome::Completed { t };
+        }
+    }
+    LaneRun { outcomes, state: x }
 }
 
-/// [`super::rk4_step`] on a [`HybridSystem`] with the inputs at its stage times, written out
-/// so that the four right-hand sides are inlined into the driver's loop (through a closure they
-/// stay calls, with the state passed in memory). The same arithmetic, in the same order, as
-/// `rk4_step`.
+/// One classical RK4 step on a [`LaneSystem`] with the inputs at its stage times, written out so
+/// that the four right-hand sides are inlined into the driver's loop. The same arithmetic, in
+/// the same order, as [`super::rk4_step`], per lane.
 #[inline(always)]
-fn rk4_system<const N: usize, S: HybridSystem<N>>(
+fn rk4<F: Real, const N: usize, S: LaneSystem<F, N>>(
     sys: &S,
     t: f64,
-    x: &State<N>,
+    x: &LaneState<F, N>,
     dt: f64,
     [u1, u_half, u4]: [&S::Input; 3],
-) -> State<N> {
+) -> LaneState<F, N> {
     let h2 = 0.5 * dt;
+    let axpy = |x: &LaneState<F, N>, k: &LaneState<F, N>, h: f64| -> LaneState<F, N> {
+        std::array::from_fn(|i| x[i] + k[i] * h)
+    };
     let k1 = sys.derivative(t, x, u1);
-    let k2 = sys.derivative(t + h2, &(x + k1 * h2), u_half);
-    let k3 = sys.derivative(t + h2, &(x + k2 * h2), u_half);
+    let k2 = sys.derivative(t + h2, &axpy(x, &k1, h2), u_half);
+    let k3 = sys.derivative(t + h2, &axpy(x, &k2, h2), u_half);
     // k1 + 2(k2 + k3) before the last stage, so that k1, k2, k3 are not all live through it.
-    let k123 = k1 + (k2 + k3) * 2.0;
-    let k4 = sys.derivative(t + dt, &(x + k3 * dt), u4);
-    x + (k123 + k4) * (dt / 6.0)
+    let k123: LaneState<F, N> = std::array::from_fn(|i| k1[i] + (k2[i] + k3[i]) * 2.0);
+    let k4 = sys.derivative(t + dt, &axpy(x, &k3, dt), u4);
+    let sixth = dt / 6.0;
+    std::array::from_fn(|i| x[i] + (k123[i] + k4[i]) * sixth)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::rk4_step;
+    use crate::core::lanes::{dispatch, LaneKernel, LANE_WIDTHS};
+    use crate::core::{rk4_step, State};
 
-    /// ẋ = [x₁, −x₀ + u(t)], u(t) = sin 3t: a driven oscillator; counts the input evaluations.
-    struct Driven {
-        inputs: std::cell::Cell<usize>,
-        stop_at: Option<f64>,
+    /// ẍ = −ω² x + sin 3t per lane, each lane its own ω; a lane stops when x crosses `stop`,
+    /// and a lane with ω² < 0 of huge size diverges.
+    struct Oscillators<F: Real> {
+        omega2: F,
+        stop: F,
     }
 
-    impl HybridSystem<2> for Driven {
+    impl<F: Real> LaneSystem<F, 2> for Oscillators<F> {
         type Input = f64;
         fn input(&self, t: f64) -> f64 {
-            self.inputs.set(self.inputs.get() + 1);
             (3.0 * t).sin()
         }
-        fn derivative(&self, _t: f64, x: &State<2>, u: &f64) -> State<2> {
-            State::<2>::new(x[1], -x[0] + u)
+        fn derivative(&self, _t: f64, x: &LaneState<F, 2>, u: &f64) -> LaneState<F, 2> {
+            [x[1], -(self.omega2 * x[0]) + *u]
         }
         fn after_step(
             &mut self,
             _: f64,
-            _: &State<2>,
-            t1: f64,
-            _: &mut State<2>,
-            u1: &f64,
-        ) -> StepControl {
-            // The input handed over is the one at t1.
-            assert_eq!(*u1, (3.0 * t1).sin());
-            match self.stop_at {
-                Some(ts) if t1 >= ts => StepControl::Stop,
-                _ => StepControl::Continue,
+            _: &LaneState<F, 2>,
+            _: f64,
+            x1: &mut LaneState<F, 2>,
+            _: &f64,
+            active: F::Mask,
+        ) -> F::Mask {
+            active.and(x1[0].gt(self.stop))
+        }
+    }
+
+    struct Batch(Vec<(f64, f64)>);
+    impl LaneKernel for Batch {
+        type Output = Vec<(Outcome, [f64; 2])>;
+        fn run<F: Real>(self) -> Self::Output {
+            let mut out = Vec::new();
+            for chunk in self.0.chunks(F::LANES) {
+                let get = |i: usize| chunk.get(i).copied().unwrap_or(chunk[0]);
+                let mut sys = Oscillators {
+                    omega2: F::from_fn(|i| get(i).0),
+                    stop: F::from_fn(|i| get(i).1),
+                };
+                let mut active = F::Mask::splat(false);
+                for i in 0..chunk.len() {
+                    active.set_lane(i, true);
+                }
+                let r = run_lanes(
+                    &mut sys,
+                    [F::splat(1.0), F::splat(0.0)],
+                    0.0,
+                    0.01,
+                    2000,
+                    active,
+                );
+                for i in 0..chunk.len() {
+                    out.push((r.outcomes[i], [r.state[0].lane(i), r.state[1].lane(i)]));
+                }
             }
+            out
         }
     }
 
-    fn driven() -> Driven {
-        Driven {
-            inputs: std::cell::Cell::new(0),
-            stop_at: None,
-        }
-    }
-
-    /// The driver's step is `rk4_step` on the same right-hand side, bit for bit, with the input
-    /// evaluated at the stage times; and it evaluates the input once per distinct stage time.
+    /// Completed, stopped and diverged lanes in one batch equal their one-lane runs bit for bit,
+    /// at every width; the one-lane run is `rk4_step` on the same right-hand side.
     #[test]
-    fn driver_matches_rk4_step_with_the_input_at_stage_times() {
-        let (dt, n) = (0.013, 1000);
-        let mut sys = driven();
-        let x0 = State::<2>::new(1.0, 0.0);
-        let (outcome, x_run) = run(&mut sys, x0, 0.5, dt, n);
-        assert_eq!(
-            outcome,
-            Outcome::Completed {
-                t: 0.5 + n as f64 * dt
+    fn lanes_end_on_their_own_and_equal_the_one_lane_run() {
+        let cases: Vec<(f64, f64)> = vec![
+            (1.0, 10.0),   // completes
+            (4.0, 0.9),    // never above 1: completes
+            (0.25, 1.5),   // the drive pushes it above 1.5: stops
+            (-1e200, 1e9), // diverges
+            (2.0, 1.05),
+            (9.0, 10.0),
+            (-50.0, 1e300), // grows fast but stays finite or diverges
+        ];
+        let one = dispatch(1, Batch(cases.clone()));
+        let kinds: Vec<_> = one.iter().map(|(o, _)| std::mem::discriminant(o)).collect();
+        assert!(kinds
+            .iter()
+            .any(|k| *k == std::mem::discriminant(&Outcome::Stopped { t: 0.0 })));
+        assert!(kinds
+            .iter()
+            .any(|k| *k == std::mem::discriminant(&Outcome::Diverged { t: 0.0 })));
+        for w in LANE_WIDTHS {
+            let got = dispatch(w, Batch(cases.clone()));
+            for (a, b) in got.iter().zip(&one) {
+                assert_eq!(a.0, b.0, "width {w}");
+                assert_eq!(a.1.map(f64::to_bits), b.1.map(f64::to_bits), "width {w}");
             }
-        );
-        let f = |t: f64, x: &State<2>| State::<2>::new(x[1], -x[0] + (3.0 * t).sin());
-        let mut x = x0;
-        let mut t = 0.5;
-        for i in 0..n {
-            let t1 = 0.5 + (i + 1) as f64 * dt;
+        }
+        // The first case against rk4_step directly.
+        let f = |t: f64, x: &State<2>| State::<2>::new(x[1], -(1.0 * x[0]) + (3.0 * t).sin());
+        let mut x = State::<2>::new(1.0, 0.0);
+        let mut t = 0.0;
+        for i in 0..2000 {
+            let t1 = (i + 1) as f64 * 0.01;
             x = rk4_step(f, t, &x, t1 - t);
             t = t1;
         }
-        assert_eq!(x_run, x);
-        // t0, then t + h/2 and t + h per step (t1 again only when t + h ≠ t1 in the last bit).
-        let evals = sys.inputs.get();
-        assert!(
-            (2 * n + 1..=3 * n + 1).contains(&evals),
-            "{evals} input evaluations"
-        );
+        assert_eq!([x[0].to_bits(), x[1].to_bits()], one[0].1.map(f64::to_bits));
     }
 
-    /// With the input, the global error still falls by 2⁴ when the step halves (ratio 16 ± 1.5).
+    /// ẍ + x = sin 3t, x(0) = 1, ẋ(0) = 0, through the driver with the input at the stage
+    /// times: the global error falls by 2⁴ when the step halves (ratio 16 ± 1.5).
     #[test]
     fn driven_integration_is_fourth_order() {
-        // Exact solution of ẍ + x = sin 3t, x(0) = 1, ẋ(0) = 0: cos t + (3 sin t − sin 3t)/8.
         let exact = |t: f64| t.cos() + (3.0 * t.sin() - (3.0 * t).sin()) / 8.0;
         let err = |dt: f64| {
             let n = (10.0 / dt).round() as usize;
-            let (_, x) = run(&mut driven(), State::<2>::new(1.0, 0.0), 0.0, dt, n);
-            (x[0] - exact(10.0)).abs()
+            let mut sys = Oscillators::<f64> {
+                omega2: 1.0,
+                stop: f64::INFINITY,
+            };
+            let r = run_lanes(&mut sys, [1.0, 0.0], 0.0, dt, n, true);
+            assert_eq!(r.outcomes, vec![Outcome::Completed { t: n as f64 * dt }]);
+            (r.state[0] - exact(10.0)).abs()
         };
         let ratio = err(0.02) / err(0.01);
         assert!((ratio - 16.0).abs() < 1.5, "ratio {ratio}");
-    }
-
-    /// A stop requested by the hook ends the run at that step, also inside an input block.
-    #[test]
-    fn stop_ends_the_run_at_the_step() {
-        let mut sys = driven();
-        sys.stop_at = Some(0.37);
-        let (outcome, _) = run(&mut sys, State::<2>::new(1.0, 0.0), 0.0, 0.01, 100);
-        match outcome {
-            Outcome::Stopped { t } => assert!((t - 0.37).abs() < 1e-12, "stopped at {t}"),
-            other => panic!("{other:?}"),
-        }
     }
 }

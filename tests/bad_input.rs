@@ -1082,6 +1082,8 @@ fn command_lines() {
     expect(&c, &[s("study"), s("/nonexistent/study.toml")], None);
     let c = case("bench_lanes_8", "", &["--lanes 8", "1, 2 or 4"]);
     expect(&c, &[s("bench"), s("bws"), s("--lanes"), s("8")], None);
+    let c = case("bench_gait_lanes_3", "", &["--lanes 3", "1, 2 or 4"]);
+    expect(&c, &[s("bench"), s("gait"), s("--lanes"), s("3")], None);
     // The refused `--threads 0` left nothing: the corrected command runs.
     let out = dir.join("threads_0");
     run_expect(

@@ -153,10 +153,11 @@ fn print_summary(run: &GaitRun) {
 }
 
 /// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording: one run (`--lanes 1`) and a
-/// batch of the same configuration at the CPU's lane width (time per evaluation = batch time /
-/// lanes), with the paper's fit; the least-squares and the constrained fit; and one constrained
+/// batch of the same configuration at `lanes` (default the CPU's lane width; time per evaluation
+/// = batch time / lanes), with the paper's fit; the least-squares and the constrained fit; and one constrained
 /// fit (N = 100, K = 200) with an active limit.
-pub fn bench(repeats: usize) -> anyhow::Result<()> {
+pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
+    let width = super::study::parse_lanes(lanes)?;
     let time_run = |cfg: &crate::gait::GaitConfig| -> anyhow::Result<Vec<f64>> {
         let model = gait::GaitModel::new(cfg)?;
         let mut times = Vec::with_capacity(repeats);
@@ -172,8 +173,7 @@ pub fn bench(repeats: usize) -> anyhow::Result<()> {
     let mut plain = time_run(&cfg)?;
     let plain_median =
         super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut plain);
-    // the same configuration in every lane of one batch at the CPU's lane width
-    let width = crate::core::lane_width();
+    // the same configuration in every lane of one batch
     let batch = vec![&cfg; width];
     let mut times = Vec::with_capacity(repeats);
     for _ in 0..repeats {

@@ -79,8 +79,11 @@ pub enum BenchTarget {
     /// The gait conditions.
     Gait {
         /// Repetitions per benchmark.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, alias = "repeat", default_value_t = 20)]
         repeats: usize,
+        /// Lane width of the batch figure, 1, 2 or 4 (default: the CPU's, 4 with AVX2).
+        #[arg(long, value_name = "N")]
+        lanes: Option<usize>,
     },
     /// The BWS walking scenario (25 s simulated).
     Bws(bws::BenchArgs),
@@ -184,11 +187,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Simulate(SimulateCommand::Bws(a)) => bws::simulate(&a),
         Command::Simulate(SimulateCommand::Full(a)) => full::simulate(&a),
         Command::Bench { target } => match target {
-            Some(BenchTarget::Gait { repeats }) => gait::bench(repeats).map(|()| 0),
+            Some(BenchTarget::Gait { repeats, lanes }) => gait::bench(repeats, lanes).map(|()| 0),
             Some(BenchTarget::Bws(args)) => bws::bench(&args),
             Some(BenchTarget::Full(args)) => full::bench(&args),
             None => {
-                gait::bench(20)?;
+                gait::bench(20, None)?;
                 bws::bench(&bws::BenchArgs {
                     repeat: 10,
                     lanes: None,

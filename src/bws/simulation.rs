@@ -17,7 +17,7 @@ use super::metrics::{Accumulator, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyMonitor};
 use super::scenario::{CsvError, PatientSample, Scenario};
-use crate::core::{dispatch, run_lanes, LaneKernel, LaneSystem, Mask, Outcome, Real};
+use crate::core::{dispatch, run_lanes, width_for, LaneKernel, LaneSystem, Mask, Outcome, Real};
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -377,8 +377,9 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 /// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. Configurations are
 /// grouped by what the lockstep shares — the scenario (motion incl. a CSV's samples,
 /// pretension, start height, duration), `control.plant_step`, the control rate's steps per tick,
-/// `control.switching`, `control.bounds` and `position_control.enabled` — and each group runs in batches of `width`, the last one
-/// padded with inactive lanes. No time series is recorded.
+/// `control.switching`, `control.bounds` and `position_control.enabled` — and each group runs in
+/// batches of `width`, a shorter last one at the narrowest width that holds it
+/// ([`width_for`]; padded with inactive lanes). No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
     let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
     let mut groups: Vec<(Scenario, LockstepKey, Vec<usize>)> = Vec::new();
@@ -395,18 +396,21 @@ pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, C
         }
     }
     for (scenario, _, members) in &groups {
-        let runs = dispatch(
-            width,
-            Batch {
-                scenario,
-                cfgs: members
-                    .iter()
-                    .map(|&i| (cfgs[i], cfgs[i].scenario.kind.name()))
-                    .collect(),
-            },
-        );
-        for (&i, r) in members.iter().zip(runs) {
-            out[i] = Some(Ok(r));
+        // Batches of `width`; a short one at the narrowest width that holds it.
+        for part in members.chunks(width.max(1)) {
+            let runs = dispatch(
+                width_for(part.len(), width),
+                Batch {
+                    scenario,
+                    cfgs: part
+                        .iter()
+                        .map(|&i| (cfgs[i], cfgs[i].scenario.kind.name()))
+                        .collect(),
+                },
+            );
+            for (&i, r) in part.iter().zip(runs) {
+                out[i] = Some(Ok(r));
+            }
         }
     }
     out.into_iter()

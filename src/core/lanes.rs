@@ -531,6 +531,18 @@ pub fn lane_width() -> usize {
 /// The lane counts [`dispatch`] runs: `--lanes` takes one of them.
 pub const LANE_WIDTHS: [usize; 3] = [1, 2, 4];
 
+/// The width to run `n` configurations at when up to `width` lanes are allowed: the narrowest
+/// of [`LANE_WIDTHS`] that holds them, at most `width` (one configuration runs on the scalar
+/// path: a 4-lane batch with one live lane costs nearly four scalar runs).
+pub fn width_for(n: usize, width: usize) -> usize {
+    LANE_WIDTHS
+        .iter()
+        .copied()
+        .filter(|&w| w <= width.max(1))
+        .find(|&w| w >= n)
+        .unwrap_or(width.max(1))
+}
+
 /// A batch computation written once over the lane type.
 pub trait LaneKernel {
     /// What it returns.
@@ -642,6 +654,16 @@ mod tests {
             }
             out
         }
+    }
+
+    #[test]
+    fn a_short_batch_runs_at_the_narrowest_width_that_holds_it() {
+        assert_eq!(width_for(1, 4), 1);
+        assert_eq!(width_for(2, 4), 2);
+        assert_eq!(width_for(3, 4), 4);
+        assert_eq!(width_for(9, 4), 4);
+        assert_eq!(width_for(3, 2), 2);
+        assert_eq!(width_for(5, 1), 1);
     }
 
     /// Every width gives the one-lane results.

@@ -17,7 +17,9 @@ mod rk4;
 mod run;
 
 pub use interp::hermite;
-pub use lanes::{dispatch, lane_width, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS};
+pub use lanes::{
+    dispatch, lane_width, width_for, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS,
+};
 
 pub use rk4::{rk4_step, State};
 pub use run::{run_lanes, LaneRun, LaneState, LaneSystem, Outcome};

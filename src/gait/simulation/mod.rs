@@ -612,10 +612,13 @@ pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<
         }
     }
     for (_, idx) in &groups {
-        let group: Vec<&GaitModel> = idx.iter().filter_map(|&i| models[i].as_ref()).collect();
-        let runs = core::dispatch(width, Batch(&group));
-        for (&i, r) in idx.iter().zip(runs) {
-            out[i] = Some(r);
+        // Batches of `width`; a short one at the narrowest width that holds it.
+        for part in idx.chunks(width.max(1)) {
+            let group: Vec<&GaitModel> = part.iter().filter_map(|&i| models[i].as_ref()).collect();
+            let runs = core::dispatch(core::width_for(group.len(), width), Batch(&group));
+            for (&i, r) in part.iter().zip(runs) {
+                out[i] = Some(r);
+            }
         }
     }
     out.into_iter()

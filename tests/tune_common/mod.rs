@@ -110,14 +110,25 @@ pub fn assert_frames_equal(a: &DataFrame, b: &DataFrame) {
 }
 
 /// The shipped rope-force study of the BWS (walk and squat patients, so that a batch mixes two
-/// scenarios), cut to `samples` Latin-hypercube samples of short runs.
+/// scenarios), its solver replaced by `samples` Latin-hypercube samples (batches of 16) of short
+/// runs.
 pub fn short_bws_force(samples: usize) -> String {
-    std::fs::read_to_string(concat!(
+    let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/studies/bws_force.toml"
     ))
-    .unwrap()
-    .replace("samples = 2048", &format!("samples = {samples}"))
+    .unwrap();
+    // The shipped solver (a `[solver]` table or a `[[phase]]` chain) runs up to `[check]`.
+    let from = text
+        .find("\n[[phase]]")
+        .or_else(|| text.find("\n[solver]"))
+        .expect("a solver");
+    let to = text.find("\n[check]").expect("[check]");
+    format!(
+        "{}\n[solver]\nname = \"lhs\"\nsamples = {samples}\nbatch = 16\n{}",
+        &text[..from],
+        &text[to..]
+    )
     .replacen(
         "\n[[parameter]]",
         "\n[config]\nbws.scenario.pretension = 0.5\nbws.scenario.walk.duration = 0.8\n\

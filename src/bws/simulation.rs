@@ -517,7 +517,7 @@ fn simulate_lanes<F: Real>(
                 stopped_at,
                 name,
                 cfg.position_control.enabled,
-                lane.safety.events.clone(),
+                lane.safety.events,
             );
             BwsRun {
                 metrics,

@@ -224,8 +224,6 @@ pub trait Real:
     fn clamp(self, lo: Self, hi: Self) -> Self;
     /// [`f64::signum`].
     fn signum(self) -> Self;
-    /// [`f64::copysign`].
-    fn copysign(self, sign: Self) -> Self;
     /// [`f64::floor`].
     fn floor(self) -> Self;
     /// [`f64::exp`], one libm call per lane.
@@ -254,11 +252,6 @@ pub trait Real:
             s
         });
         (s, c)
-    }
-    /// [`f64::tanh`], one libm call per lane.
-    #[inline(always)]
-    fn tanh(self) -> Self {
-        self.map(f64::tanh)
     }
     /// [`f64::atan2`], one libm call per lane.
     #[inline(always)]
@@ -350,10 +343,6 @@ impl Real for f64 {
     #[inline(always)]
     fn signum(self) -> Self {
         f64::signum(self)
-    }
-    #[inline(always)]
-    fn copysign(self, sign: Self) -> Self {
-        f64::copysign(self, sign)
     }
     #[inline(always)]
     fn floor(self) -> Self {
@@ -498,7 +487,7 @@ impl<const N: usize> Real for Lanes<N> {
         LaneMask(std::array::from_fn(|i| self.0[i].is_nan()))
     }
     lane_unary!(sqrt, abs, signum, floor);
-    lane_binary!(max, min, copysign);
+    lane_binary!(max, min);
     #[inline(always)]
     fn clamp(mut self, lo: Self, hi: Self) -> Self {
         for i in 0..N {

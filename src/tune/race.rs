@@ -34,7 +34,7 @@ use serde_json::json;
 
 use super::budget::MAX_EVALUATIONS;
 use super::log::{self, EvalStatus, LOG_FILE};
-use super::solver::SOLVERS;
+use super::solver::{SAMPLING_SOLVERS, SOLVERS};
 use super::Study;
 use crate::output::{write_json, write_text, Column, Table};
 
@@ -147,7 +147,6 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
         .map(|t| t.get("name").and_then(Value::as_str).unwrap_or(""))
         .collect();
     let names: Vec<&str> = solver.split('+').collect();
-    let sampling = |name: &str| matches!(name, "grid" | "random" | "lhs");
     let own_batch = own.iter().find_map(|t| t.get("batch")).cloned();
     let budgets = chain_budgets(names.len(), budget);
     let mut tables = Vec::new();
@@ -159,7 +158,7 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
             let mut t = toml::Table::new();
             t.insert("name".into(), (*name).into());
             if let (true, true, Some(b)) = (
-                sampling(name),
+                SAMPLING_SOLVERS.contains(name),
                 study.phases().iter().any(|p| p.solver.is_sampling()),
                 &own_batch,
             ) {
@@ -167,17 +166,13 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
             }
             t
         };
+        // The phase's budget: a sampling plan's size, or a chain phase's evaluations.
+        let n = Value::Integer(budgets[i] as i64);
         if matches!(*name, "random" | "lhs") {
-            t.insert("samples".into(), Value::Integer(budgets[i] as i64));
-        }
-        if names.len() > 1 {
-            t.remove("samples");
+            t.insert("samples".into(), n);
+        } else if names.len() > 1 {
             t.remove("best");
-            if matches!(*name, "random" | "lhs") {
-                t.insert("samples".into(), Value::Integer(budgets[i] as i64));
-            } else {
-                t.insert("max_evaluations".into(), Value::Integer(budgets[i] as i64));
-            }
+            t.insert("max_evaluations".into(), n);
         }
         tables.push(t);
     }

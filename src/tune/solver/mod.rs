@@ -45,6 +45,9 @@ pub const SOLVERS: &[&str] = &[
     "cmaes",
 ];
 
+/// The sampling solvers' names: planned up front ([`SolverSpec::is_sampling`]).
+pub const SAMPLING_SOLVERS: &[&str] = &["grid", "random", "lhs"];
+
 /// The `[solver]` table: the solver, by `name`, with its own settings.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "name", rename_all = "kebab-case")]
@@ -150,10 +153,7 @@ impl SolverSpec {
 
     /// Is it a sampling solver (grid, random, lhs), planned up front?
     pub fn is_sampling(&self) -> bool {
-        matches!(
-            self,
-            SolverSpec::Grid(_) | SolverSpec::Random(_) | SolverSpec::Lhs(_)
-        )
+        SAMPLING_SOLVERS.contains(&self.name())
     }
 
     /// Problems with the settings, as (key, message).

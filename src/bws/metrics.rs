@@ -6,7 +6,8 @@
 
 use serde::Serialize;
 
-use super::safety::{Event, EventKind, Latch};
+use super::safety::{Event, EventKind};
+use crate::core::{Mask, Real};
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -89,150 +90,201 @@ impl BwsMetrics {
     }
 }
 
-/// Online accumulation of the metrics.
+/// Online accumulation of the metrics, for one configuration (`F` = `f64`) or for each lane of a
+/// batch. Every update is masked by the lanes it applies to, so that a lane's figures are those
+/// of its one-lane run bit for bit. Counts are kept as `F` (exact integers up to 2^53); an
+/// unset time is NaN.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Accumulator {
+pub struct Accumulator<F: Real = f64> {
+    /// End of pretension, s.
+    pub pretension: F,
+    /// Start of the force-error window, s.
+    pub force_start: F,
+    /// Start of the angle / plate window, s.
+    pub window_start: F,
+    /// Desired vertical force, N.
+    pub f_d: F,
+    /// Settling band, N.
+    pub settle_band: F,
+    /// Start of the step's steady-state window, s.
+    pub steady_start: F,
+    err_max: F,
+    err_sq: F,
+    err_n: F,
+    tan_max: F,
+    /// Plate-2 reference x_r(t_ref); NaN until set.
+    plate_ref: F,
+    plate_min: F,
+    plate_max: F,
+    /// First time F_r cos θ ≥ 0.1 F_d; NaN until then.
+    t10: F,
+    /// First time F_r cos θ ≥ 0.9 F_d; NaN until then.
+    t90: F,
+    settle: F,
+    steady_max: F,
+    steady_n: F,
+    /// The rope-slack latch, per lane.
+    slack: F::Mask,
+    /// Rope-slack events, per lane.
+    slack_events: Vec<Vec<Event>>,
+    slack_time: F,
+    f_r_min: F,
+    stretch_min: F,
+    sat: [F; 3],
+    ticks: F,
+}
+
+/// The accumulator's constants of one configuration, before the lanes of a batch are gathered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccumulatorSetup {
     /// End of pretension, s.
     pub pretension: f64,
-    /// Start of the force-error window, s.
-    pub force_start: f64,
-    /// Start of the angle / plate window, s.
-    pub window_start: f64,
+    /// Run duration, s.
+    pub duration: f64,
     /// Desired vertical force, N.
     pub f_d: f64,
     /// Settling band, N.
     pub settle_band: f64,
-    /// Start of the step's steady-state window, s.
-    pub steady_start: f64,
-    err_max: f64,
-    err_sq: f64,
-    err_n: u64,
-    tan_max: f64,
-    plate_ref: Option<f64>,
-    plate_min: f64,
-    plate_max: f64,
-    t10: Option<f64>,
-    t90: Option<f64>,
-    settle: f64,
-    steady_max: f64,
-    steady_n: u64,
-    slack: Latch,
-    /// Rope-slack events.
-    pub slack_events: Vec<Event>,
-    slack_time: f64,
-    f_r_min: f64,
-    stretch_min: f64,
-    sat: [u64; 3],
-    ticks: u64,
+    /// Length of the step's steady-state window, s.
+    pub steady: f64,
+    /// Plate-2 position at t = 0, m (the reference of a run whose window starts at 0).
+    pub plate0: f64,
 }
 
-impl Accumulator {
-    /// For a run of `duration` s whose pretension ends at `pretension` s.
-    pub fn new(pretension: f64, duration: f64, f_d: f64, settle_band: f64, steady: f64) -> Self {
-        let has_motion = duration > pretension;
+impl<F: Real> Accumulator<F> {
+    /// Lane `i` set up by `lane(i)`; a run whose window starts at 0 takes `plate0` as its
+    /// plate-2 reference.
+    pub fn gather(lane: impl Fn(usize) -> AccumulatorSetup) -> Self {
+        let s: Vec<AccumulatorSetup> = (0..F::LANES).map(lane).collect();
+        let g = |f: &dyn Fn(&AccumulatorSetup) -> f64| F::from_fn(|i| f(&s[i]));
+        let has_motion = |s: &AccumulatorSetup| s.duration > s.pretension;
+        let window_start = |s: &AccumulatorSetup| if has_motion(s) { s.pretension } else { 0.0 };
         Accumulator {
-            pretension,
-            force_start: if has_motion {
-                pretension
-            } else {
-                (duration - steady).max(0.0)
-            },
-            window_start: if has_motion { pretension } else { 0.0 },
-            f_d,
-            settle_band,
-            steady_start: (pretension.min(duration) - steady).max(0.0),
-            err_max: 0.0,
-            err_sq: 0.0,
-            err_n: 0,
-            tan_max: 0.0,
-            plate_ref: None,
-            plate_min: 0.0,
-            plate_max: 0.0,
-            t10: None,
-            t90: None,
-            settle: 0.0,
-            steady_max: 0.0,
-            steady_n: 0,
-            slack: Latch::default(),
-            slack_events: Vec::new(),
-            slack_time: 0.0,
-            f_r_min: f64::INFINITY,
-            stretch_min: f64::INFINITY,
-            sat: [0; 3],
-            ticks: 0,
+            pretension: g(&|s| s.pretension),
+            force_start: g(&|s| {
+                if has_motion(s) {
+                    s.pretension
+                } else {
+                    (s.duration - s.steady).max(0.0)
+                }
+            }),
+            window_start: g(&window_start),
+            f_d: g(&|s| s.f_d),
+            settle_band: g(&|s| s.settle_band),
+            steady_start: g(&|s| (s.pretension.min(s.duration) - s.steady).max(0.0)),
+            err_max: F::splat(0.0),
+            err_sq: F::splat(0.0),
+            err_n: F::splat(0.0),
+            tan_max: F::splat(0.0),
+            plate_ref: g(&|s| {
+                if window_start(s) <= 0.0 {
+                    s.plate0
+                } else {
+                    f64::NAN
+                }
+            }),
+            plate_min: F::splat(0.0),
+            plate_max: F::splat(0.0),
+            t10: F::splat(f64::NAN),
+            t90: F::splat(f64::NAN),
+            settle: F::splat(0.0),
+            steady_max: F::splat(0.0),
+            steady_n: F::splat(0.0),
+            slack: F::Mask::splat(false),
+            slack_events: vec![Vec::new(); F::LANES],
+            slack_time: F::splat(0.0),
+            f_r_min: F::splat(f64::INFINITY),
+            stretch_min: F::splat(f64::INFINITY),
+            sat: [F::splat(0.0); 3],
+            ticks: F::splat(0.0),
         }
     }
 
-    /// Observe the plant after the step ending at `t` (step length `dt`); `tan` = tan θ_x.
-    #[inline]
+    /// Observe the plant of the lanes in `on` after the step ending at `t` (step length `dt`);
+    /// `tan` = tan θ_x.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub fn observe(&mut self, t: f64, dt: f64, f_r: f64, cos: f64, tan: f64, x_r: f64, ds2: f64) {
+    pub fn observe(
+        &mut self,
+        on: F::Mask,
+        t: f64,
+        dt: f64,
+        f_r: F,
+        cos: F,
+        tan: F,
+        x_r: F,
+        ds2: F,
+    ) {
+        let tt = F::splat(t);
         let f_v = f_r * cos;
         let e = f_v - self.f_d; // e = F_r cos θ − F_d
-        self.f_r_min = self.f_r_min.min(f_r);
-        if t <= self.pretension + 1e-12 {
+        let ea = e.abs();
+        self.f_r_min = F::select(on, self.f_r_min.min(f_r), self.f_r_min);
+        let pre = tt.le(self.pretension + 1e-12);
+        let in_pre = on.and(pre);
+        if in_pre.any() {
             // The pretension step, from t = 0.
-            if self.t10.is_none() && f_v >= 0.1 * self.f_d {
-                self.t10 = Some(t);
-            }
-            if self.t90.is_none() && f_v >= 0.9 * self.f_d {
-                self.t90 = Some(t);
-            }
-            if e.abs() > self.settle_band {
-                self.settle = t;
-            }
-            if t >= self.steady_start {
-                self.steady_max = self.steady_max.max(e.abs());
-                self.steady_n += 1;
-            }
-        } else {
+            let m = in_pre.and(self.t10.is_nan()).and(f_v.ge(self.f_d * 0.1));
+            self.t10 = F::select(m, tt, self.t10);
+            let m = in_pre.and(self.t90.is_nan()).and(f_v.ge(self.f_d * 0.9));
+            self.t90 = F::select(m, tt, self.t90);
+            let m = in_pre.and(ea.gt(self.settle_band));
+            self.settle = F::select(m, tt, self.settle);
+            let m = in_pre.and(tt.ge(self.steady_start));
+            self.steady_max = F::select(m, self.steady_max.max(ea), self.steady_max);
+            self.steady_n = F::select(m, self.steady_n + 1.0, self.steady_n);
+        }
+        let post = on.and(pre.not());
+        if post.any() {
             // After pretension: rope slack.
-            self.stretch_min = self.stretch_min.min(ds2);
-            let slack = ds2 <= 0.0;
-            if slack {
-                self.slack_time += dt;
+            self.stretch_min = F::select(post, self.stretch_min.min(ds2), self.stretch_min);
+            let slack = post.and(ds2.le(F::splat(0.0)));
+            self.slack_time = F::select(slack, self.slack_time + dt, self.slack_time);
+            // An event at the onset: latched until the rope is taut again.
+            let onset = slack.and(self.slack.not());
+            if onset.any() {
+                for (i, events) in self.slack_events.iter_mut().enumerate() {
+                    if onset.lane(i) {
+                        events.push(Event {
+                            time: t,
+                            kind: EventKind::RopeSlack,
+                        });
+                    }
+                }
             }
-            if self.slack.check(slack) {
-                self.slack_events.push(Event {
-                    time: t,
-                    kind: EventKind::RopeSlack,
-                });
-            }
+            self.slack = slack.or(post.not().and(self.slack)); // slack ⊂ post
         }
-        if t >= self.force_start - 1e-12 {
-            self.err_max = self.err_max.max(e.abs());
-            self.err_sq += e * e;
-            self.err_n += 1;
+        let m = on.and(tt.ge(self.force_start - 1e-12));
+        if m.any() {
+            self.err_max = F::select(m, self.err_max.max(ea), self.err_max);
+            self.err_sq = F::select(m, self.err_sq + e * e, self.err_sq);
+            self.err_n = F::select(m, self.err_n + 1.0, self.err_n);
         }
-        if t >= self.window_start - 1e-12 {
-            self.tan_max = self.tan_max.max(tan.abs());
-            let r = *self.plate_ref.get_or_insert(x_r);
-            let d = x_r - r;
-            self.plate_min = self.plate_min.min(d);
-            self.plate_max = self.plate_max.max(d);
+        let m = on.and(tt.ge(self.window_start - 1e-12));
+        if m.any() {
+            self.tan_max = F::select(m, self.tan_max.max(tan.abs()), self.tan_max);
+            self.plate_ref = F::select(m.and(self.plate_ref.is_nan()), x_r, self.plate_ref);
+            let d = x_r - self.plate_ref;
+            self.plate_min = F::select(m, self.plate_min.min(d), self.plate_min);
+            self.plate_max = F::select(m, self.plate_max.max(d), self.plate_max);
         }
     }
 
-    /// Plate-2 reference at t = 0 for a run whose window starts at 0.
-    pub fn set_plate_reference(&mut self, x_r: f64) {
-        if self.window_start <= 0.0 {
-            self.plate_ref = Some(x_r);
-        }
-    }
-
-    /// Count one control tick with the drives at their limits.
-    #[inline]
-    pub fn tick(&mut self, saturated: [bool; 3]) {
-        self.ticks += 1;
+    /// Count one control tick of the lanes in `on`, with the drives at their limits in
+    /// `saturated`.
+    #[inline(always)]
+    pub fn tick(&mut self, on: F::Mask, saturated: [F::Mask; 3]) {
+        self.ticks = F::select(on, self.ticks + 1.0, self.ticks);
         for (n, s) in self.sat.iter_mut().zip(saturated) {
-            *n += s as u64;
+            *n = F::select(on.and(s), *n + 1.0, *n);
         }
     }
 
-    /// The final metrics.
+    /// The final metrics of lane `i`.
     #[allow(clippy::too_many_arguments)]
     pub fn finish(
-        &self,
+        &mut self,
+        i: usize,
         status: Status,
         end_time: f64,
         diverged_at: Option<f64>,
@@ -241,15 +293,21 @@ impl Accumulator {
         position_control: bool,
         estops: Vec<Event>,
     ) -> BwsMetrics {
-        let frac = |n: u64| {
-            if self.ticks == 0 {
+        let ticks = self.ticks.lane(i);
+        let frac = |n: F| {
+            if ticks == 0.0 {
                 0.0
             } else {
-                n as f64 / self.ticks as f64
+                n.lane(i) / ticks
             }
         };
-        let has_err = self.err_n > 0;
-        let reached_pretension = end_time >= self.pretension - 1e-9;
+        let err_n = self.err_n.lane(i);
+        let has_err = err_n > 0.0;
+        let pretension = self.pretension.lane(i);
+        let reached_pretension = end_time >= pretension - 1e-9;
+        let (t10, t90) = (self.t10.lane(i), self.t90.lane(i));
+        let f_r_min = self.f_r_min.lane(i);
+        let stretch_min = self.stretch_min.lane(i);
         BwsMetrics {
             status,
             diverged_at,
@@ -257,35 +315,29 @@ impl Accumulator {
             scenario: scenario.to_string(),
             position_control,
             end_time,
-            desired_force: self.f_d,
-            force_error_max: has_err.then_some(self.err_max),
-            force_error_rms: has_err.then(|| (self.err_sq / self.err_n as f64).sqrt()),
-            force_window_start: self.force_start,
-            rope_angle_max_deg: self.tan_max.atan().to_degrees(), // max |θ| = atan(max |tan θ|)
-            plate2_min: self.plate_min,
-            plate2_max: self.plate_max,
-            rise_time: match (self.t10, self.t90) {
-                (Some(a), Some(b)) => Some(b - a),
-                _ => None,
-            },
-            settle_time: reached_pretension.then_some(self.settle),
-            steady_state_error: (reached_pretension && self.steady_n > 0)
-                .then_some(self.steady_max),
+            desired_force: self.f_d.lane(i),
+            force_error_max: has_err.then_some(self.err_max.lane(i)),
+            force_error_rms: has_err.then(|| (self.err_sq.lane(i) / err_n).sqrt()),
+            force_window_start: self.force_start.lane(i),
+            // max |θ| = atan(max |tan θ|)
+            rope_angle_max_deg: self.tan_max.lane(i).atan().to_degrees(),
+            plate2_min: self.plate_min.lane(i),
+            plate2_max: self.plate_max.lane(i),
+            rise_time: (!t10.is_nan() && !t90.is_nan()).then(|| t90 - t10),
+            settle_time: reached_pretension.then_some(self.settle.lane(i)),
+            steady_state_error: (reached_pretension && self.steady_n.lane(i) > 0.0)
+                .then_some(self.steady_max.lane(i)),
             estops,
-            slack_events: self.slack_events.clone(),
-            slack_time: self.slack_time,
-            rope_force_min: if self.f_r_min.is_finite() {
-                self.f_r_min
-            } else {
-                0.0
-            },
-            rope_stretch_min: self.stretch_min.is_finite().then_some(self.stretch_min),
+            slack_events: std::mem::take(&mut self.slack_events[i]),
+            slack_time: self.slack_time.lane(i),
+            rope_force_min: if f_r_min.is_finite() { f_r_min } else { 0.0 },
+            rope_stretch_min: stretch_min.is_finite().then_some(stretch_min),
             saturation: Saturation {
                 cylinder: frac(self.sat[0]),
                 winch: frac(self.sat[1]),
                 gantry: frac(self.sat[2]),
             },
-            control_ticks: self.ticks,
+            control_ticks: ticks as u64,
         }
     }
 }

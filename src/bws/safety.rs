@@ -7,6 +7,8 @@
 
 use serde::Serialize;
 
+use crate::core::{Mask, Real};
+
 /// What was violated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -32,89 +34,120 @@ pub struct Event {
     pub kind: EventKind,
 }
 
-/// Records an event at the onset of each violation (latched until the limit is met again).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Latch {
-    active: bool,
-}
-
-impl Latch {
-    /// Returns true at the onset of a violation.
-    #[inline]
-    pub fn check(&mut self, violated: bool) -> bool {
-        let onset = violated && !self.active;
-        self.active = violated;
-        onset
-    }
-}
-
-/// The safety limits and their latches.
+/// The safety limits of one configuration (`F` = `f64`) or of each lane of a batch, and their
+/// latches: an event is recorded at the onset of each violation (latched until the limit is
+/// met again).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SafetyMonitor {
-    /// θ_max, rad.
-    pub theta_max: f64,
-    /// tan θ_max = F_latm / F_d.
-    tan_max: f64,
+pub struct SafetyMonitor<F: Real = f64> {
+    /// tan θ_max = F_latm / F_d (θ_max = atan(F_latm/F_d)).
+    tan_max: F,
     /// Force band, N.
-    pub force_band: f64,
+    force_band: F,
     /// Plate-2 range, m.
-    pub plate_range: f64,
+    plate_range: F,
     /// Plate-2 centre s0 (x_r,d), m.
-    pub plate_centre: f64,
-    /// Is the requested unloading ratio outside [c_min, c_max]?
-    pub ratio_out_of_range: bool,
+    plate_centre: F,
+    /// Is the requested unloading ratio outside [c_min, c_max]? (B11)
+    ratio_out_of_range: F::Mask,
     /// Checks begin at this time (end of pretension), s.
-    pub start: f64,
-    latches: [Latch; 4],
-    /// Events so far.
-    pub events: Vec<Event>,
+    start: F,
+    /// Rope angle, force band, plate range, unloading ratio: violated at the last check.
+    latches: [F::Mask; 4],
+    /// Events so far, per lane.
+    events: Vec<Vec<Event>>,
 }
 
-impl SafetyMonitor {
-    /// Limits for the clamped desired force `f_d`.
+/// The limits of one configuration, before the lanes of a batch are gathered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyLimits {
+    tan_max: f64,
+    force_band: f64,
+    plate_range: f64,
+    plate_centre: f64,
+    ratio_out_of_range: bool,
+    start: f64,
+}
+
+impl SafetyLimits {
+    /// Limits for the clamped desired force `f_d`, checked from `start` (end of pretension).
     pub fn new(
         cfg: &super::config::BwsConfig,
         f_d: f64,
         ratio_out_of_range: bool,
         start: f64,
     ) -> Self {
-        SafetyMonitor {
-            theta_max: (cfg.safety.lateral_force_max / f_d).atan(), // θ_max = atan(F_latm/F_d)
-            tan_max: cfg.safety.lateral_force_max / f_d,
+        SafetyLimits {
+            tan_max: cfg.safety.lateral_force_max / f_d, // (B12–B13) tan θ_max = F_latm/F_d
             force_band: cfg.safety.force_band,
             plate_range: cfg.safety.plate_range,
             plate_centre: cfg.elastic.plate1_initial + cfg.elastic.spring_free_length,
             ratio_out_of_range,
             start,
-            latches: [Latch::default(); 4],
-            events: Vec::new(),
+        }
+    }
+}
+
+impl<F: Real> SafetyMonitor<F> {
+    /// Lane `i` with the limits `lane(i)`.
+    pub fn gather(lane: impl Fn(usize) -> SafetyLimits) -> Self {
+        let l: Vec<SafetyLimits> = (0..F::LANES).map(lane).collect();
+        let g = |f: &dyn Fn(&SafetyLimits) -> f64| F::from_fn(|i| f(&l[i]));
+        let mut ratio_out_of_range = F::Mask::splat(false);
+        for (i, l) in l.iter().enumerate() {
+            ratio_out_of_range.set_lane(i, l.ratio_out_of_range);
+        }
+        SafetyMonitor {
+            tan_max: g(&|l| l.tan_max),
+            force_band: g(&|l| l.force_band),
+            plate_range: g(&|l| l.plate_range),
+            plate_centre: g(&|l| l.plate_centre),
+            ratio_out_of_range,
+            start: g(&|l| l.start),
+            latches: [F::Mask::splat(false); 4],
+            events: vec![Vec::new(); F::LANES],
         }
     }
 
-    /// Check the limits at time `t` (`tan_theta` = tan θ_x; |θ| > θ_max ⇔ |tan θ| > tan θ_max
-    /// for |θ| < 90°); returns true if an event began.
-    #[inline]
-    pub fn check(&mut self, t: f64, tan_theta: f64, force_error: f64, x_r: f64) -> bool {
-        if t < self.start {
-            return false;
+    /// Check the limits of the lanes in `on` at time `t` (`tan_theta` = tan θ_x; |θ| > θ_max ⇔
+    /// |tan θ| > tan θ_max for |θ| < 90°); returns the lanes where an event began.
+    #[inline(always)]
+    pub fn check(&mut self, on: F::Mask, t: f64, tan_theta: F, force_error: F, x_r: F) -> F::Mask {
+        let on = on.and(F::splat(t).ge(self.start));
+        if !on.any() {
+            return on;
         }
-        let checks = [
-            (EventKind::RopeAngle, tan_theta.abs() > self.tan_max),
-            (EventKind::ForceBand, force_error.abs() > self.force_band),
-            (
-                EventKind::PlateRange,
-                (x_r - self.plate_centre).abs() > self.plate_range,
-            ),
-            (EventKind::UnloadingRatio, self.ratio_out_of_range),
+        let violated = [
+            tan_theta.abs().gt(self.tan_max),
+            force_error.abs().gt(self.force_band),
+            (x_r - self.plate_centre).abs().gt(self.plate_range),
+            self.ratio_out_of_range,
         ];
-        let mut any = false;
-        for (latch, (kind, violated)) in self.latches.iter_mut().zip(checks) {
-            if latch.check(violated) {
-                self.events.push(Event { time: t, kind });
-                any = true;
+        let kinds = [
+            EventKind::RopeAngle,
+            EventKind::ForceBand,
+            EventKind::PlateRange,
+            EventKind::UnloadingRatio,
+        ];
+        let mut any = F::Mask::splat(false);
+        for ((latch, v), kind) in self.latches.iter_mut().zip(violated).zip(kinds) {
+            let v = on.and(v);
+            let onset = v.and(latch.not());
+            *latch = v.or(on.not().and(*latch));
+            if onset.any() {
+                for (i, events) in self.events.iter_mut().enumerate() {
+                    if onset.lane(i) {
+                        events.push(Event { time: t, kind });
+                    }
+                }
+                any = any.or(onset);
             }
         }
         any
+    }
+
+    /// Lane `i`'s events, taken out.
+    pub fn take_events(&mut self, i: usize) -> Vec<Event> {
+        std::mem::take(&mut self.events[i])
     }
 }
 

@@ -13,9 +13,9 @@ use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
 };
-use super::metrics::{Accumulator, BwsMetrics, Status};
+use super::metrics::{Accumulator, AccumulatorSetup, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
-use super::safety::{clamp_desired_force, SafetyMonitor};
+use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, PatientSample, Scenario};
 use crate::core::{dispatch, run_lanes, width_for, LaneKernel, LaneSystem, Mask, Outcome, Real};
 
@@ -94,22 +94,24 @@ impl BwsRun {
     }
 }
 
-/// The per-lane discrete state of one configuration's closed loop that is not arithmetic: the
-/// safety monitor and its events, the metrics, the recorded series and how the run ended. A
-/// control tick updates it lane by lane.
-#[derive(Clone)]
-struct Control {
-    safety: SafetyMonitor,
-    halt: bool,
-    metrics: Accumulator,
-    series: Option<BwsSeries>,
-    runaway_at: Option<f64>,
-    halted_at: Option<f64>,
+/// The discrete state of the lanes' closed loops that is not the controllers': the safety
+/// monitor and its events, the metrics, the recorded series and how each run ended. Written
+/// over the lane type like the plant: a control tick updates every lane at once, masked.
+struct Control<F: Real> {
+    safety: SafetyMonitor<F>,
+    /// `bws.safety.halt`, per lane.
+    halt: F::Mask,
+    metrics: Accumulator<F>,
+    /// Per lane; recorded only by a one-configuration run.
+    series: Vec<Option<BwsSeries>>,
+    /// Time of a runaway, per lane; NaN if none.
+    runaway_at: F,
+    /// Time of a halting safety stop, per lane; NaN if none.
+    halted_at: F,
 }
 
 /// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant and
-/// the three controllers of each lane computed together, the safety monitor and metrics lane by
-/// lane ([`Control`]). The lanes share the scenario (the patient's motion is computed once and
+/// the three controllers, the safety monitor and the metrics of each lane computed together. The lanes share the scenario (the patient's motion is computed once and
 /// splatted), the plant step, the control rate, the switching function, the bounds and the winch
 /// brake.
 struct Loop<'a, F: Real> {
@@ -129,7 +131,7 @@ struct Loop<'a, F: Real> {
     steps_per_tick: usize,
     /// Plant steps left until the next control tick.
     until_tick: usize,
-    lanes: Vec<Control>,
+    control: Control<F>,
 }
 
 impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
@@ -181,25 +183,19 @@ impl<F: Real> Loop<'_, F> {
             .gt(self.runaway_force)
             .or(out.f_s.gt(self.runaway_force))
             .or(out.tan.abs().gt(self.runaway_tan));
-        let mut stop = F::Mask::splat(false);
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
-            if !active.lane(i) {
-                continue;
-            }
-            lane.metrics.observe(
-                t1,
-                self.tc,
-                out.f_r.lane(i),
-                out.cos.lane(i),
-                out.tan.lane(i),
-                x1[ix::XR].lane(i),
-                out.ds2.lane(i),
-            );
-            if runaway.lane(i) {
-                lane.runaway_at = Some(t1);
-                stop.set_lane(i, true);
-            }
-        }
+        let c = &mut self.control;
+        c.metrics.observe(
+            active,
+            t1,
+            self.tc,
+            out.f_r,
+            out.cos,
+            out.tan,
+            x1[ix::XR],
+            out.ds2,
+        );
+        let mut stop = active.and(runaway);
+        c.runaway_at = F::select(stop, F::splat(t1), c.runaway_at);
         let live = active.and(stop.not());
         if live.any() {
             let p = self.scenario.sample(t1);
@@ -220,16 +216,10 @@ impl<F: Real> Loop<'_, F> {
         live: F::Mask,
     ) -> F::Mask {
         let force_error = out.f_r * out.cos - self.f_d;
-        let mut event = F::Mask::splat(false);
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
-            if live.lane(i)
-                && lane
-                    .safety
-                    .check(t, out.tan.lane(i), force_error.lane(i), s[ix::XR].lane(i))
-            {
-                event.set_lane(i, true);
-            }
-        }
+        let event = self
+            .control
+            .safety
+            .check(live, t, out.tan, force_error, s[ix::XR]);
 
         let (rope_force, plate_position) = (self.rope_force, self.plate_position);
         let tau3 = self.rope_angle.update(
@@ -291,47 +281,56 @@ impl<F: Real> Loop<'_, F> {
             winch: F::select(ok, c2, self.tau.winch),
             gantry: F::select(ok, c3, self.tau.gantry),
         };
-        let braked = self.plant.winch_braked;
-        let mut stop = F::Mask::splat(false);
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
-            if !live.lane(i) {
-                continue;
-            }
-            if runaway.lane(i) {
-                lane.runaway_at = Some(t);
-                stop.set_lane(i, true);
-                continue;
-            }
-            lane.metrics
-                .tick([s1.lane(i), s2.lane(i) && !braked, s3.lane(i)]);
-            if let Some(r) = &mut lane.series {
-                let o = Outputs {
-                    sin: out.sin.lane(i),
-                    cos: out.cos.lane(i),
-                    ..Outputs::default()
-                };
-                r.t.push(t);
-                r.x_p.push(p.x);
-                r.z_p.push(p.z);
-                r.x.push(s[ix::X].lane(i));
-                r.theta.push(o.theta());
-                r.f_r.push(out.f_r.lane(i));
-                r.f_d.push(self.f_d.lane(i));
-                r.f_s.push(out.f_s.lane(i));
-                r.x_l.push(s[ix::XL].lane(i));
-                r.x_r.push(s[ix::XR].lane(i));
-                r.theta2.push(s[ix::TH2].lane(i));
-                r.tau1.push(self.tau.cylinder.lane(i));
-                r.tau2.push(self.tau.winch.lane(i));
-                r.tau3.push(self.tau.gantry.lane(i));
-            }
-            if event.lane(i) && lane.halt {
-                lane.halted_at = Some(t);
-                stop.set_lane(i, true);
+        let braked = F::Mask::splat(self.plant.winch_braked);
+        let c = &mut self.control;
+        let runaway = live.and(runaway);
+        c.runaway_at = F::select(runaway, F::splat(t), c.runaway_at);
+        c.metrics.tick(ok, [s1, s2.and(braked.not()), s3]);
+        if c.series.iter().any(Option::is_some) {
+            for (i, r) in c.series.iter_mut().enumerate() {
+                if let Some(r) = r.as_mut().filter(|_| ok.lane(i)) {
+                    record(r, t, p, s, out, self.f_d, &self.tau, i);
+                }
             }
         }
+        let halted = ok.and(event).and(c.halt);
+        c.halted_at = F::select(halted, F::splat(t), c.halted_at);
+        let stop = runaway.or(halted);
         stop
     }
+}
+
+/// Append lane `i` of a control tick at `t` to its recorded series.
+#[allow(clippy::too_many_arguments)]
+fn record<F: Real>(
+    r: &mut BwsSeries,
+    t: f64,
+    p: &PatientSample,
+    s: &[F; N],
+    out: &Outputs<F>,
+    f_d: F,
+    tau: &Torques<F>,
+    i: usize,
+) {
+    let o = Outputs {
+        sin: out.sin.lane(i),
+        cos: out.cos.lane(i),
+        ..Outputs::default()
+    };
+    r.t.push(t);
+    r.x_p.push(p.x);
+    r.z_p.push(p.z);
+    r.x.push(s[ix::X].lane(i));
+    r.theta.push(o.theta());
+    r.f_r.push(out.f_r.lane(i));
+    r.f_d.push(f_d.lane(i));
+    r.f_s.push(out.f_s.lane(i));
+    r.x_l.push(s[ix::XL].lane(i));
+    r.x_r.push(s[ix::XR].lane(i));
+    r.theta2.push(s[ix::TH2].lane(i));
+    r.tau1.push(tau.cylinder.lane(i));
+    r.tau2.push(tau.winch.lane(i));
+    r.tau3.push(tau.gantry.lane(i));
 }
 
 /// Simulate the configured scenario; with `record` the time series is kept (one row per control
@@ -475,7 +474,20 @@ fn simulate_lanes<F: Real>(
         tc: dt * steps_per_tick as f64,
         steps_per_tick,
         until_tick: steps_per_tick,
-        lanes: setups.iter().map(|s| s.control.clone()).collect(),
+        control: Control {
+            safety: SafetyMonitor::gather(|i| setups[i].limits),
+            halt: {
+                let mut m = F::Mask::splat(false);
+                for (i, s) in setups.iter().enumerate() {
+                    m.set_lane(i, s.halt);
+                }
+                m
+            },
+            metrics: Accumulator::gather(|i| setups[i].metrics),
+            series: setups.iter_mut().map(|s| s.series.take()).collect(),
+            runaway_at: F::splat(f64::NAN),
+            halted_at: F::splat(f64::NAN),
+        },
     };
     drop(setups);
 
@@ -490,10 +502,11 @@ fn simulate_lanes<F: Real>(
     let run = run_lanes(&mut sys, x0, 0.0, dt, n_steps, active);
 
     let tau = sys.tau;
+    let mut c = sys.control;
+    let some = |v: f64| (!v.is_nan()).then_some(v);
     cfgs.iter()
         .enumerate()
-        .zip(sys.lanes)
-        .map(|((i, &(cfg, name)), lane)| {
+        .map(|(i, &(cfg, name))| {
             let outcome = if active.lane(i) {
                 run.outcomes[i]
             } else {
@@ -503,25 +516,28 @@ fn simulate_lanes<F: Real>(
                 Outcome::Completed { t } => (Status::Ok, t, None, None),
                 Outcome::Diverged { t } => (Status::Diverged, t, Some(t), None),
                 Outcome::Stopped { t } => {
-                    if let Some(tr) = lane.runaway_at {
+                    if let Some(tr) = some(c.runaway_at.lane(i)) {
                         (Status::Diverged, tr, Some(tr), None)
                     } else {
-                        (Status::Stopped, t, None, lane.halted_at.or(Some(t)))
+                        let halted_at = some(c.halted_at.lane(i));
+                        (Status::Stopped, t, None, halted_at.or(Some(t)))
                     }
                 }
             };
-            let metrics = lane.metrics.finish(
+            let estops = c.safety.take_events(i);
+            let metrics = c.metrics.finish(
+                i,
                 status,
                 end,
                 diverged_at,
                 stopped_at,
                 name,
                 cfg.position_control.enabled,
-                lane.safety.events,
+                estops,
             );
             BwsRun {
                 metrics,
-                series: lane.series,
+                series: c.series[i].take(),
                 final_state: PlantState::from_fn(|k, _| run.state[k].lane(i)),
                 final_torques: Torques {
                     cylinder: tau.cylinder.lane(i),
@@ -546,7 +562,10 @@ struct Setup {
     runaway_force: f64,
     runaway_tan: f64,
     runaway_torque: f64,
-    control: Control,
+    limits: SafetyLimits,
+    halt: bool,
+    metrics: AccumulatorSetup,
+    series: Option<BwsSeries>,
 }
 
 impl Setup {
@@ -563,14 +582,6 @@ impl Setup {
         let plant = Plant::new(cfg, hang0);
         let x0 = plant.initial_state(p0.x, cfg.elastic.plate1_initial);
         let (f_d, ratio_out) = clamp_desired_force(cfg);
-        let mut metrics = Accumulator::new(
-            scenario.pretension,
-            scenario.duration,
-            f_d,
-            cfg.metrics.settle_band,
-            cfg.metrics.steady_window,
-        );
-        metrics.set_plate_reference(x0[ix::XR]);
         Setup {
             plant,
             x0: std::array::from_fn(|k| x0[k]),
@@ -585,33 +596,36 @@ impl Setup {
             runaway_force: cfg.control.runaway_force,
             runaway_tan: cfg.control.runaway_angle.tan(),
             runaway_torque: cfg.control.runaway_torque,
-            control: Control {
-                safety: SafetyMonitor::new(cfg, f_d, ratio_out, scenario.pretension),
-                halt: cfg.safety.halt,
-                metrics,
-                series: record.then(|| {
-                    let n = n_steps / steps_per_tick + 1;
-                    let v = || Vec::with_capacity(n);
-                    BwsSeries {
-                        t: v(),
-                        x_p: v(),
-                        z_p: v(),
-                        x: v(),
-                        theta: v(),
-                        f_r: v(),
-                        f_d: v(),
-                        f_s: v(),
-                        x_l: v(),
-                        x_r: v(),
-                        theta2: v(),
-                        tau1: v(),
-                        tau2: v(),
-                        tau3: v(),
-                    }
-                }),
-                runaway_at: None,
-                halted_at: None,
+            limits: SafetyLimits::new(cfg, f_d, ratio_out, scenario.pretension),
+            halt: cfg.safety.halt,
+            metrics: AccumulatorSetup {
+                pretension: scenario.pretension,
+                duration: scenario.duration,
+                f_d,
+                settle_band: cfg.metrics.settle_band,
+                steady: cfg.metrics.steady_window,
+                plate0: x0[ix::XR],
             },
+            series: record.then(|| {
+                let n = n_steps / steps_per_tick + 1;
+                let v = || Vec::with_capacity(n);
+                BwsSeries {
+                    t: v(),
+                    x_p: v(),
+                    z_p: v(),
+                    x: v(),
+                    theta: v(),
+                    f_r: v(),
+                    f_d: v(),
+                    f_s: v(),
+                    x_l: v(),
+                    x_r: v(),
+                    theta2: v(),
+                    tau1: v(),
+                    tau2: v(),
+                    tau3: v(),
+                }
+            }),
         }
     }
 }

@@ -323,7 +323,7 @@ impl<F: Real> Accumulator<F> {
             rope_angle_max_deg: self.tan_max.lane(i).atan().to_degrees(),
             plate2_min: self.plate_min.lane(i),
             plate2_max: self.plate_max.lane(i),
-            rise_time: (!t10.is_nan() && !t90.is_nan()).then(|| t90 - t10),
+            rise_time: (!t10.is_nan() && !t90.is_nan()).then_some(t90 - t10),
             settle_time: reached_pretension.then_some(self.settle.lane(i)),
             steady_state_error: (reached_pretension && self.steady_n.lane(i) > 0.0)
                 .then_some(self.steady_max.lane(i)),

@@ -295,8 +295,7 @@ impl<F: Real> Loop<'_, F> {
         }
         let halted = ok.and(event).and(c.halt);
         c.halted_at = F::select(halted, F::splat(t), c.halted_at);
-        let stop = runaway.or(halted);
-        stop
+        runaway.or(halted)
     }
 }
 

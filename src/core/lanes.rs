@@ -80,23 +80,37 @@ impl Mask for bool {
     }
 }
 
-/// N per-lane booleans.
+/// N per-lane booleans, each lane all ones (true) or all zeros (false) like a SIMD comparison's
+/// result: a comparison, a select and `any` then compile to one vector instruction each
+/// (`vcmppd`, a bitwise blend, `vmovmskpd`), where per-lane `bool` bytes would be packed and
+/// unpacked around every use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct LaneMask<const N: usize>(pub [bool; N]);
+#[repr(C, align(32))]
+pub struct LaneMask<const N: usize>(pub [u64; N]);
+
+/// A lane of a [`LaneMask`].
+#[inline(always)]
+const fn lane_bits(b: bool) -> u64 {
+    if b {
+        u64::MAX
+    } else {
+        0
+    }
+}
 
 impl<const N: usize> Mask for LaneMask<N> {
     const LANES: usize = N;
     #[inline(always)]
     fn splat(b: bool) -> Self {
-        LaneMask([b; N])
+        LaneMask([lane_bits(b); N])
     }
     #[inline(always)]
     fn lane(self, i: usize) -> bool {
-        self.0[i]
+        self.0[i] != 0
     }
     #[inline(always)]
     fn set_lane(&mut self, i: usize, b: bool) {
-        self.0[i] = b;
+        self.0[i] = lane_bits(b);
     }
     #[inline(always)]
     fn and(mut self, o: Self) -> Self {
@@ -121,11 +135,19 @@ impl<const N: usize> Mask for LaneMask<N> {
     }
     #[inline(always)]
     fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
+        let mut m = 0;
+        for i in 0..N {
+            m |= self.0[i];
+        }
+        m != 0
     }
     #[inline(always)]
     fn all(self) -> bool {
-        self.0.iter().all(|&b| b)
+        let mut m = u64::MAX;
+        for i in 0..N {
+            m &= self.0[i];
+        }
+        m != 0
     }
 }
 
@@ -439,9 +461,9 @@ macro_rules! lane_cmp {
     ($($f:ident $op:tt),*) => {$(
         #[inline(always)]
         fn $f(self, o: Self) -> LaneMask<N> {
-            let mut m = [false; N];
+            let mut m = [0; N];
             for i in 0..N {
-                m[i] = self.0[i] $op o.0[i];
+                m[i] = lane_bits(self.0[i] $op o.0[i]);
             }
             LaneMask(m)
         }
@@ -470,30 +492,32 @@ impl<const N: usize> Real for Lanes<N> {
     }
     #[inline(always)]
     fn select(m: LaneMask<N>, mut a: Self, b: Self) -> Self {
+        // A bitwise blend: each lane is a's or b's bits whole.
         for i in 0..N {
-            if !m.0[i] {
-                a.0[i] = b.0[i];
-            }
+            a.0[i] = f64::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]));
         }
         a
     }
     lane_cmp!(lt <, le <=, eq_lanes ==);
     #[inline(always)]
     fn is_finite(self) -> LaneMask<N> {
-        LaneMask(std::array::from_fn(|i| self.0[i].is_finite()))
+        // finite ⇔ |x| < ∞ (false for NaN)
+        LaneMask(std::array::from_fn(|i| {
+            lane_bits(self.0[i].abs() < f64::INFINITY)
+        }))
     }
     #[inline(always)]
     fn is_nan(self) -> LaneMask<N> {
-        LaneMask(std::array::from_fn(|i| self.0[i].is_nan()))
+        LaneMask(std::array::from_fn(|i| lane_bits(self.0[i].is_nan())))
     }
     lane_unary!(sqrt, abs, signum, floor);
     lane_binary!(max, min);
     #[inline(always)]
-    fn clamp(mut self, lo: Self, hi: Self) -> Self {
-        for i in 0..N {
-            self.0[i] = f64::clamp(self.0[i], lo.0[i], hi.0[i]);
-        }
-        self
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        // `f64::clamp`'s steps (below lo → lo, then above hi → hi; NaN stays) without its
+        // lo ≤ hi assertion, whose branch per lane would keep the lanes out of one register.
+        let x = Self::select(self.lt(lo), lo, self);
+        Self::select(x.gt(hi), hi, x)
     }
 }
 
@@ -608,8 +632,10 @@ mod tests {
                         (bits(x.sin()), bits(x.cos()))
                     );
                     assert_eq!(bits(Real::signum(la).0[i]), bits(x.signum()));
-                    assert_eq!(la.lt(lb).0[i], x < y);
-                    assert_eq!(la.ge(lb).0[i], x >= y);
+                    assert_eq!(la.lt(lb).lane(i), x < y);
+                    assert_eq!(la.ge(lb).lane(i), x >= y);
+                    assert_eq!(la.is_finite().lane(i), x.is_finite());
+                    assert_eq!(la.is_nan().lane(i), x.is_nan());
                     let sel = Lanes::select(la.lt(lb), la, lb);
                     assert_eq!(bits(sel.0[i]), bits(if x < y { x } else { y }));
                 }

@@ -109,12 +109,12 @@ struct Control {
 
 /// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant and
 /// the three controllers of each lane computed together, the safety monitor and metrics lane by
-/// lane ([`Control`]). The lanes share the scenario (the patient's motion is computed once and
-/// splatted), the plant step, the control rate, the switching function, the bounds and the winch
-/// brake.
+/// lane ([`Control`]). The lanes share the plant step, the control rate (and the number of plant
+/// steps), the switching function, the bounds and the winch brake; each lane has its scenario
+/// (the patient's motion computed once and splatted when they are all one, [`LaneScenarios`]).
 struct Loop<'a, F: Real> {
     plant: Plant<F>,
-    scenario: &'a Scenario,
+    scenario: LaneScenarios<'a>,
     tau: Torques<F>,
     rope_angle: RopeAngleController<F>,
     rope_force: RopeForceController<F>,
@@ -138,8 +138,21 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
 
     #[inline(always)]
     fn input(&self, t: f64) -> (F, F) {
-        let (x_p, z_p) = self.scenario.position(t);
-        (F::splat(x_p), F::splat(z_p))
+        match &self.scenario {
+            LaneScenarios::Shared(sc) => {
+                let (x_p, z_p) = sc.position(t);
+                (F::splat(x_p), F::splat(z_p))
+            }
+            LaneScenarios::PerLane(scs) => {
+                let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
+                for (i, sc) in scs.iter().enumerate() {
+                    let (x, z) = sc.position(t);
+                    x_p.set_lane(i, x);
+                    z_p.set_lane(i, z);
+                }
+                (x_p, z_p)
+            }
+        }
     }
 
     #[inline(always)]
@@ -202,10 +215,25 @@ impl<F: Real> Loop<'_, F> {
         }
         let live = active.and(stop.not());
         if live.any() {
-            let p = self.scenario.sample(t1);
+            let p = self.patient_sample(t1);
             stop = stop.or(self.tick(t1, &p, x1, &out, live));
         }
         stop
+    }
+
+    /// Each lane's patient position, velocity and acceleration at time `t`.
+    #[inline(always)]
+    fn patient_sample(&self, t: f64) -> PatientLanes<F> {
+        match &self.scenario {
+            LaneScenarios::Shared(sc) => PatientLanes::splat(&sc.sample(t)),
+            LaneScenarios::PerLane(scs) => {
+                let mut p = PatientLanes::splat(&PatientSample::default());
+                for (i, sc) in scs.iter().enumerate() {
+                    p.set_lane(i, &sc.sample(t));
+                }
+                p
+            }
+        }
     }
 
     /// One control tick at time `t` of the lanes in `live` on the measured state `s` with the
@@ -214,7 +242,7 @@ impl<F: Real> Loop<'_, F> {
     fn tick(
         &mut self,
         t: f64,
-        p: &PatientSample,
+        p: &PatientLanes<F>,
         s: &[F; N],
         out: &Outputs<F>,
         live: F::Mask,
@@ -235,9 +263,9 @@ impl<F: Real> Loop<'_, F> {
         let tau3 = self.rope_angle.update(
             self.tc,
             &RopeAngleMeasurement {
-                x_p: F::splat(p.x),
-                xd_p: F::splat(p.xd),
-                xdd_p: F::splat(p.xdd),
+                x_p: p.x,
+                xd_p: p.xd,
+                xdd_p: p.xdd,
                 x: s[ix::X],
                 xd: s[ix::XD],
                 f_r: out.f_r,
@@ -311,8 +339,8 @@ impl<F: Real> Loop<'_, F> {
                     ..Outputs::default()
                 };
                 r.t.push(t);
-                r.x_p.push(p.x);
-                r.z_p.push(p.z);
+                r.x_p.push(p.x.lane(i));
+                r.z_p.push(p.z.lane(i));
                 r.x.push(s[ix::X].lane(i));
                 r.theta.push(o.theta());
                 r.f_r.push(out.f_r.lane(i));
@@ -351,7 +379,7 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 /// plant, controllers and safety of `cfg`; `name` is the scenario's name in the metrics.
 /// `cfg.scenario` is not read.
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
-    let mut runs = simulate_lanes::<f64>(&[(cfg, name)], scenario, record);
+    let mut runs = simulate_lanes::<f64>(&[(cfg, scenario, name)], record);
     runs.pop().expect("one run")
 }
 
@@ -396,21 +424,12 @@ pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, C
         }
     }
     for (scenario, _, members) in &groups {
-        // Batches of `width`; a short one at the narrowest width that holds it.
-        for part in members.chunks(width.max(1)) {
-            let runs = dispatch(
-                width_for(part.len(), width),
-                Batch {
-                    scenario,
-                    cfgs: part
-                        .iter()
-                        .map(|&i| (cfgs[i], cfgs[i].scenario.kind.name()))
-                        .collect(),
-                },
-            );
-            for (&i, r) in part.iter().zip(runs) {
-                out[i] = Some(Ok(r));
-            }
+        let runs: Vec<(&BwsConfig, &Scenario, &str)> = members
+            .iter()
+            .map(|&i| (cfgs[i], scenario, cfgs[i].scenario.kind.name()))
+            .collect();
+        for (&i, r) in members.iter().zip(run_group(&runs, width)) {
+            out[i] = Some(Ok(r));
         }
     }
     out.into_iter()
@@ -418,47 +437,154 @@ pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, C
         .collect()
 }
 
-/// A group of configurations sharing a scenario, as a [`LaneKernel`]: batches of the lane width.
+/// The plant steps of a run of `cfg` on `scenario`: round(duration / plant step).
+fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
+    (scenario.duration / cfg.control.plant_step).round() as usize
+}
+
+/// Simulate configurations each on its own scenario (the coupled gaits of [`crate::full`]),
+/// up to `width` (1, 2 or 4) in lockstep, each `(cfg, scenario, name)` as in
+/// [`simulate_scenario`]: result `i` is bit for bit
+/// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a batch may run different
+/// scenarios (their pretension, start height, motion and duration are per lane: the safety
+/// monitor and the metrics take them lane by lane); they share the [`lockstep_key`] and the
+/// number of plant steps round(duration / plant step). Each such group runs in batches of
+/// `width`, a shorter last one at the narrowest width that holds it ([`width_for`]). No time
+/// series is recorded.
+pub fn simulate_scenarios_batch(
+    runs: &[(&BwsConfig, &Scenario, &str)],
+    width: usize,
+) -> Vec<BwsRun> {
+    let mut out: Vec<Option<BwsRun>> = (0..runs.len()).map(|_| None).collect();
+    let mut groups: Vec<((LockstepKey, usize), Vec<usize>)> = Vec::new();
+    for (i, &(cfg, scenario, _)) in runs.iter().enumerate() {
+        let key = (lockstep_key(cfg), plant_steps(cfg, scenario));
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1.push(i),
+            None => groups.push((key, vec![i])),
+        }
+    }
+    for (_, members) in &groups {
+        let group: Vec<(&BwsConfig, &Scenario, &str)> = members.iter().map(|&i| runs[i]).collect();
+        for (&i, r) in members.iter().zip(run_group(&group, width)) {
+            out[i] = Some(r);
+        }
+    }
+    out.into_iter()
+        .map(|r| r.expect("every configuration run"))
+        .collect()
+}
+
+/// Run a group that can share a lockstep in batches of `width`; a short one at the narrowest
+/// width that holds it.
+fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun> {
+    let mut out = Vec::with_capacity(runs.len());
+    for part in runs.chunks(width.max(1)) {
+        out.extend(dispatch(
+            width_for(part.len(), width),
+            Batch {
+                runs: part.to_vec(),
+            },
+        ));
+    }
+    out
+}
+
+/// A group of configurations that can share a lockstep, each with its scenario and scenario
+/// name, as a [`LaneKernel`]: batches of the lane width.
 struct Batch<'a> {
-    scenario: &'a Scenario,
-    cfgs: Vec<(&'a BwsConfig, &'a str)>,
+    runs: Vec<(&'a BwsConfig, &'a Scenario, &'a str)>,
 }
 
 impl LaneKernel for Batch<'_> {
     type Output = Vec<BwsRun>;
     #[inline(always)]
     fn run<F: Real>(self) -> Vec<BwsRun> {
-        let mut out = Vec::with_capacity(self.cfgs.len());
-        for chunk in self.cfgs.chunks(F::LANES) {
-            out.extend(simulate_lanes::<F>(chunk, self.scenario, false));
+        let mut out = Vec::with_capacity(self.runs.len());
+        for chunk in self.runs.chunks(F::LANES) {
+            out.extend(simulate_lanes::<F>(chunk, false));
         }
         out
     }
 }
 
-/// Run up to `F::LANES` configurations (with their scenario names) on one scenario in lockstep;
-/// the missing lanes are padding (a copy of the first, never active).
+/// The scenarios of a batch's lanes.
+enum LaneScenarios<'a> {
+    /// One scenario for every lane: the patient's motion is computed once and splatted.
+    Shared(&'a Scenario),
+    /// One per lane (a padding lane repeats the first), computed lane by lane.
+    PerLane(Vec<&'a Scenario>),
+}
+
+/// The patient's motion at one instant, per lane: what the rope-angle law and the recorded
+/// series read of a [`PatientSample`].
+#[derive(Clone, Copy)]
+struct PatientLanes<F: Real> {
+    x: F,
+    xd: F,
+    xdd: F,
+    z: F,
+}
+
+impl<F: Real> PatientLanes<F> {
+    /// `p` in every lane.
+    #[inline(always)]
+    fn splat(p: &PatientSample) -> Self {
+        PatientLanes {
+            x: F::splat(p.x),
+            xd: F::splat(p.xd),
+            xdd: F::splat(p.xdd),
+            z: F::splat(p.z),
+        }
+    }
+
+    /// `p` in lane `i`.
+    #[inline(always)]
+    fn set_lane(&mut self, i: usize, p: &PatientSample) {
+        self.x.set_lane(i, p.x);
+        self.xd.set_lane(i, p.xd);
+        self.xdd.set_lane(i, p.xdd);
+        self.z.set_lane(i, p.z);
+    }
+}
+
+/// Run up to `F::LANES` configurations (each with its scenario and scenario name; one plant
+/// step count, [`lockstep_key`]) in lockstep; the missing lanes are padding (a copy of the
+/// first, never active).
 #[inline(always)]
-fn simulate_lanes<F: Real>(
-    cfgs: &[(&BwsConfig, &str)],
-    scenario: &Scenario,
-    record: bool,
-) -> Vec<BwsRun> {
-    let cfg0 = cfgs[0].0;
+fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool) -> Vec<BwsRun> {
+    let (cfg0, scenario0, _) = runs[0];
     let dt = cfg0.control.plant_step;
     let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
-    let n_steps = (scenario.duration / dt).round() as usize;
+    let n_steps = plant_steps(cfg0, scenario0);
+    debug_assert!(runs
+        .iter()
+        .all(|r| plant_steps(r.0, r.1) == n_steps && lockstep_key(r.0) == lockstep_key(cfg0)));
 
     // Each lane's setup and initial state (just-taut rope at t = 0, the patient at p0).
-    let p0 = scenario.sample(0.0);
-    let mut setups: Vec<Setup> = cfgs
+    let mut setups: Vec<Setup> = runs
         .iter()
-        .map(|&(cfg, _)| Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record))
+        .map(|&(cfg, scenario, _)| {
+            let p0 = scenario.sample(0.0);
+            Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record)
+        })
         .collect();
     let real = setups.len();
     while setups.len() < F::LANES {
         setups.push(setups[0].clone());
     }
+    let shared = runs
+        .iter()
+        .all(|r| std::ptr::eq(r.1, scenario0) || *r.1 == *scenario0);
+    let scenario = if shared {
+        LaneScenarios::Shared(scenario0)
+    } else {
+        LaneScenarios::PerLane(
+            (0..F::LANES)
+                .map(|i| runs.get(i).map_or(scenario0, |r| r.1))
+                .collect(),
+        )
+    };
     let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
     let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
     let mut sys = Loop {
@@ -484,16 +610,17 @@ fn simulate_lanes<F: Real>(
     for i in 0..real {
         lanes0.set_lane(i, true);
     }
-    let out0 = sys.plant.outputs(&x0, F::splat(p0.x), F::splat(p0.z));
+    let p0 = sys.patient_sample(0.0);
+    let out0 = sys.plant.outputs(&x0, p0.x, p0.z);
     let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);
     let active = lanes0.and(stopped0.not());
     let run = run_lanes(&mut sys, x0, 0.0, dt, n_steps, active);
 
     let tau = sys.tau;
-    cfgs.iter()
+    runs.iter()
         .enumerate()
         .zip(sys.lanes)
-        .map(|((i, &(cfg, name)), lane)| {
+        .map(|((i, &(cfg, _, name)), lane)| {
             let outcome = if active.lane(i) {
                 run.outcomes[i]
             } else {

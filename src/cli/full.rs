@@ -40,6 +40,9 @@ pub struct BenchArgs {
     /// Repetitions.
     #[arg(long, default_value_t = 5)]
     pub repeat: usize,
+    /// Lane width of the batch figure, 1, 2 or 4 (default: the CPU's, 4 with AVX2).
+    #[arg(long, value_name = "N")]
+    pub lanes: Option<usize>,
     /// Configuration file and `--set` overrides (over condition 3).
     #[command(flatten)]
     pub config: ConfigArgs,
@@ -179,15 +182,19 @@ fn median(times: &mut [f64]) -> f64 {
 }
 
 /// `rehabtune bench full`: the coupled condition-3 run (40 s of gait after the BWS
-/// pretension) against the gait-only run and the BWS-only run of the same motion.
+/// pretension) against the gait-only run and the BWS-only run of the same motion, and the
+/// coupled run as a batch of `lanes` copies in lockstep ([`full::simulate_batch`]; the copies'
+/// BWS lanes share one motion), the batch time amortised per evaluation.
 pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
+    let lanes = super::study::parse_lanes(args.lanes)?;
     let cfg = full_config(GaitPreset(gait::Condition::Three), false, &args.config)?;
     let repeat = args.repeat.max(1);
+    let copies = vec![&cfg; lanes];
     // the motion of the BWS-only run: the coupling of one gait run, built once outside the timing
     let g = gait::simulate(&cfg.gait, true)?;
     let coupling = full::couple_run(&cfg, &g)?;
     let sc = full::scenario(&cfg, &coupling);
-    let (mut tg, mut tb, mut tf) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut tg, mut tb, mut tf, mut tbatch) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut last = None;
     for _ in 0..repeat {
         let t0 = Instant::now();
@@ -201,10 +208,21 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
         let t0 = Instant::now();
         let run = full::simulate(&cfg, false)?;
         tf.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let runs = full::simulate_batch(&copies, lanes);
+        tbatch.push(t0.elapsed().as_secs_f64() / lanes as f64);
+        // The batch's lanes are the scalar run, bit for bit.
+        for r in runs {
+            anyhow::ensure!(
+                r?.metrics_json() == run.metrics_json(),
+                "a batch lane differs from the scalar run"
+            );
+        }
         last = Some(run);
     }
     let run = last.expect("at least one repetition");
     let (mg, mb, mf) = (median(&mut tg), median(&mut tb), median(&mut tf));
+    let mbatch = median(&mut tbatch);
     let sim = run.bws.metrics.end_time;
     println!(
         "full condition 3 ({} s gait + {} s pretension = {sim} s simulated), median of {repeat} runs:",
@@ -221,6 +239,12 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
         mf * 1e3,
         mf / (mg + mb),
         sim / mf
+    );
+    println!(
+        "  {:<31}{:8.2} ms  per evaluation; coupled / batch {:.2}",
+        format!("coupled, batch (--lanes {lanes})"),
+        mbatch * 1e3,
+        mf / mbatch
     );
     println!("  status {}", run.status());
     Ok(0)

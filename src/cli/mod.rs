@@ -199,6 +199,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
                 })?;
                 full::bench(&full::BenchArgs {
                     repeat: 5,
+                    lanes: None,
                     config: ConfigArgs::default(),
                 })
             }

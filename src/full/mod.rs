@@ -24,7 +24,7 @@ pub use config::{Config, FullConfig};
 pub use coupling::Coupling;
 
 use crate::bws::scenario::{Motion, Scenario};
-use crate::bws::simulation::simulate_scenario;
+use crate::bws::simulation::{simulate_scenario, simulate_scenarios_batch};
 use crate::bws::{BwsRun, Status};
 use crate::gait::{self, GaitRun};
 
@@ -197,6 +197,59 @@ pub fn simulate(cfg: &Config, record: bool) -> anyhow::Result<FullRun> {
         coupling_metrics,
         series,
     })
+}
+
+/// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4,
+/// [`crate::core::lanes`]) in lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`.
+/// The gaits run through [`gait::simulate_models_batch`] (recording, for the coupling; grouped
+/// by their time grid), each is coupled and its series dropped, and the BWS runs on the coupled
+/// motions through [`simulate_scenarios_batch`] (a lane per configuration with its own motion;
+/// grouped by the BWS lockstep key and the plant step count, which a gait that diverges
+/// shortens). A configuration whose gait cannot be built or fitted is an error in its own slot.
+pub fn simulate_batch(cfgs: &[&Config], width: usize) -> Vec<anyhow::Result<FullRun>> {
+    let models: Vec<anyhow::Result<gait::GaitModel>> =
+        cfgs.iter().map(|c| gait::GaitModel::new(&c.gait)).collect();
+    let gait_runs = {
+        let built: Vec<&gait::GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
+        gait::simulate_models_batch(&built, true, width)
+    };
+    let mut gait_runs = gait_runs.into_iter();
+    // The coupling of each gait run, its figures and the BWS scenario; the gait's series dropped.
+    let coupled: Vec<anyhow::Result<(GaitRun, Coupling, CouplingMetrics, Scenario)>> = cfgs
+        .iter()
+        .zip(models)
+        .map(|(cfg, model)| {
+            let model = model?;
+            let mut gait_run = gait_runs.next().expect("a gait run per model")?;
+            let coupling = couple_with_model(cfg, &model, &gait_run)?;
+            let sc = scenario(cfg, &coupling);
+            let ts = gait_run.timeseries.take().expect("recorded above");
+            let metrics = coupling_metrics(&ts, &coupling, cfg);
+            Ok((gait_run, coupling, metrics, sc))
+        })
+        .collect();
+    let bws_runs = {
+        let lanes: Vec<(&crate::bws::BwsConfig, &Scenario, &str)> = cfgs
+            .iter()
+            .zip(&coupled)
+            .filter_map(|(cfg, c)| c.as_ref().ok().map(|c| (&cfg.bws, &c.3, "full")))
+            .collect();
+        simulate_scenarios_batch(&lanes, width)
+    };
+    let mut bws_runs = bws_runs.into_iter();
+    coupled
+        .into_iter()
+        .map(|c| {
+            let (gait, coupling, coupling_metrics, _) = c?;
+            Ok(FullRun {
+                gait,
+                bws: bws_runs.next().expect("a BWS run per coupling"),
+                coupling,
+                coupling_metrics,
+                series: None,
+            })
+        })
+        .collect()
 }
 
 fn coupling_metrics(ts: &gait::TimeSeries, c: &Coupling, cfg: &Config) -> CouplingMetrics {

@@ -17,7 +17,9 @@ pub mod trajectory;
 
 pub use config::{Condition, GaitConfig};
 pub use metrics::GaitMetrics;
-pub use simulation::{simulate, simulate_batch, simulate_model, GaitModel, GaitRun, TimeSeries};
+pub use simulation::{
+    simulate, simulate_batch, simulate_model, simulate_models_batch, GaitModel, GaitRun, TimeSeries,
+};
 
 use config::{DesiredConfig, DesiredSource};
 use trajectory::{Fourier, Normative};

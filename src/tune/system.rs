@@ -137,6 +137,16 @@ mod adapters {
             Ok(crate::full::simulate(config, false)?.metrics_json())
         }
 
+        /// [`crate::full::simulate_batch`]: the gaits on one time grid in lockstep, then the
+        /// BWS runs on their coupled motions (one lane each) sharing the BWS lockstep key and
+        /// plant step count, `lanes` at a time.
+        fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
+            crate::full::simulate_batch(configs, lanes)
+                .into_iter()
+                .map(|r| r.map(|run| run.metrics_json()))
+                .collect()
+        }
+
         fn schema(&self) -> Schema {
             schema::full()
         }

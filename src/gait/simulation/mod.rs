@@ -592,50 +592,69 @@ fn lockstep_key(cfg: &GaitConfig) -> (u64, usize) {
 /// `simulate(cfgs[i], false)`: a lane that diverges or whose refit fails is handled on its own
 /// while the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
-    let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..cfgs.len()).map(|_| None).collect();
-    let mut models = Vec::with_capacity(cfgs.len());
+    let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();
+    let built: Vec<&GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
+    let mut runs = simulate_models_batch(&built, false, width).into_iter();
+    models
+        .into_iter()
+        .map(|m| match m {
+            Ok(_) => runs.next().expect("a run per model"),
+            Err(e) => Err(e),
+        })
+        .collect()
+}
+
+/// [`simulate_batch`] of prebuilt models, recording each lane's time series with `record`:
+/// result `i` is bit for bit [`simulate_model`]`(models[i], record)`. Models on one time grid
+/// ([`lockstep_key`]) run in batches of `width`.
+pub fn simulate_models_batch(
+    models: &[&GaitModel],
+    record: bool,
+    width: usize,
+) -> Vec<anyhow::Result<GaitRun>> {
+    let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..models.len()).map(|_| None).collect();
     let mut groups: Vec<((u64, usize), Vec<usize>)> = Vec::new();
-    for (i, cfg) in cfgs.iter().enumerate() {
-        match GaitModel::new(cfg) {
-            Ok(m) => {
-                let key = lockstep_key(cfg);
-                match groups.iter_mut().find(|(k, _)| *k == key) {
-                    Some((_, g)) => g.push(i),
-                    None => groups.push((key, vec![i])),
-                }
-                models.push(Some(m));
-            }
-            Err(e) => {
-                out[i] = Some(Err(e));
-                models.push(None);
-            }
+    for (i, model) in models.iter().enumerate() {
+        let key = lockstep_key(&model.cfg);
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(i),
+            None => groups.push((key, vec![i])),
         }
     }
     for (_, idx) in &groups {
         // Batches of `width`; a short one at the narrowest width that holds it.
         for part in idx.chunks(width.max(1)) {
-            let group: Vec<&GaitModel> = part.iter().filter_map(|&i| models[i].as_ref()).collect();
-            let runs = core::dispatch(core::width_for(group.len(), width), Batch(&group));
+            let group: Vec<&GaitModel> = part.iter().map(|&i| models[i]).collect();
+            let runs = core::dispatch(
+                core::width_for(group.len(), width),
+                Batch {
+                    models: &group,
+                    record,
+                },
+            );
             for (&i, r) in part.iter().zip(runs) {
                 out[i] = Some(r);
             }
         }
     }
     out.into_iter()
-        .map(|r| r.expect("every configuration ran"))
+        .map(|r| r.expect("every model ran"))
         .collect()
 }
 
 /// A group of models with one time grid, run `F::LANES` at a time.
-struct Batch<'a, 'm>(&'a [&'m GaitModel]);
+struct Batch<'a, 'm> {
+    models: &'a [&'m GaitModel],
+    record: bool,
+}
 
 impl core::LaneKernel for Batch<'_, '_> {
     type Output = Vec<anyhow::Result<GaitRun>>;
     #[inline(always)]
     fn run<F: Real>(self) -> Self::Output {
-        let mut out = Vec::with_capacity(self.0.len());
-        for chunk in self.0.chunks(F::LANES) {
-            out.extend(run_lockstep::<F>(chunk, false));
+        let mut out = Vec::with_capacity(self.models.len());
+        for chunk in self.models.chunks(F::LANES) {
+            out.extend(run_lockstep::<F>(chunk, self.record));
         }
         out
     }

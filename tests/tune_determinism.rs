@@ -120,6 +120,47 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
 }
 
 #[test]
+fn a_full_study_is_identical_at_every_lane_width_and_thread_count() {
+    // The shipped joint study of the full system, 20 samples of short runs: gait gains differ
+    // per point, so the BWS lanes of a batch run different coupled motions.
+    let dir = tmp("determinism-lanes-full");
+    let file = write(&dir, "joint.toml", &short_full_joint(20));
+    let f = file.to_str().unwrap();
+    let runs = [("1", "1"), ("2", "2"), ("4", "1"), ("4", "2")];
+    for (lanes, threads) in runs {
+        let o = dir.join(format!("l{lanes}-t{threads}"));
+        run_expect(
+            &[
+                "study",
+                f,
+                "--out",
+                o.to_str().unwrap(),
+                "--lanes",
+                lanes,
+                "--threads",
+                threads,
+                "-q",
+                "--no-plots",
+                "--no-sensitivity",
+            ],
+            0,
+        );
+    }
+    let first = dir.join("l1-t1");
+    let a = parquet_no_wall(&first.join("evaluations.parquet"));
+    assert_eq!(a.height(), 20);
+    for (lanes, threads) in &runs[1..] {
+        let o = dir.join(format!("l{lanes}-t{threads}"));
+        assert_frames_equal(&a, &parquet_no_wall(&o.join("evaluations.parquet")));
+        assert_eq!(
+            std::fs::read(first.join("best.toml")).unwrap(),
+            std::fs::read(o.join("best.toml")).unwrap(),
+            "--lanes {lanes} --threads {threads}"
+        );
+    }
+}
+
+#[test]
 fn a_bws_study_is_identical_at_every_lane_width_and_thread_count() {
     // The shipped rope-force study (two scenarios), 24 samples of short runs.
     let dir = tmp("determinism-lanes");

@@ -138,3 +138,28 @@ pub fn short_bws_force(samples: usize) -> String {
         1,
     )
 }
+
+/// `studies/full_joint.toml` with a Latin hypercube of `samples` instead of its solver, on a
+/// 4 s gait (condition 3) after a 0.5 s pretension.
+pub fn short_full_joint(samples: usize) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/full_joint.toml"
+    ))
+    .unwrap();
+    let from = text
+        .find("\n[[phase]]")
+        .or_else(|| text.find("\n[solver]"))
+        .expect("a solver");
+    let to = text.find("\n[check]").expect("[check]");
+    format!(
+        "{}\n[solver]\nname = \"lhs\"\nsamples = {samples}\nbatch = 16\n{}",
+        &text[..from],
+        &text[to..]
+    )
+    .replacen(
+        "\n[[parameter]]",
+        "\n[config]\ngait.duration = 4.0\nbws.scenario.pretension = 0.5\n\n[[parameter]]",
+        1,
+    )
+}

@@ -14,6 +14,7 @@
 use std::path::Path;
 
 use super::config::{BwsConfig, ScenarioKind, SquatConfig, WalkConfig};
+use crate::core::{hermite_lanes, Real};
 
 /// The patient's motion at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -28,6 +29,42 @@ pub struct PatientSample {
     pub z: f64,
     /// ż_p, m/s.
     pub zd: f64,
+}
+
+/// The patient's motion at one instant in each lane of a batch: what the rope-angle law and
+/// the recorded series read of a [`PatientSample`].
+#[derive(Debug, Clone, Copy)]
+pub struct PatientLanes<F: Real> {
+    /// x_p, m.
+    pub x: F,
+    /// ẋ_p, m/s.
+    pub xd: F,
+    /// ẍ_p, m/s².
+    pub xdd: F,
+    /// z_p, m.
+    pub z: F,
+}
+
+impl<F: Real> PatientLanes<F> {
+    /// `p` in every lane.
+    #[inline(always)]
+    pub fn splat(p: &PatientSample) -> Self {
+        PatientLanes {
+            x: F::splat(p.x),
+            xd: F::splat(p.xd),
+            xdd: F::splat(p.xdd),
+            z: F::splat(p.z),
+        }
+    }
+
+    /// `p` in lane `i`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, p: &PatientSample) {
+        self.x.set_lane(i, p.x);
+        self.xd.set_lane(i, p.xd);
+        self.xdd.set_lane(i, p.xdd);
+        self.z.set_lane(i, p.z);
+    }
 }
 
 /// The most plant steps one run may take (the configuration's limit for the other scenarios).
@@ -296,6 +333,98 @@ impl Sampled {
                 self.hermite(&self.z, &self.zd, i, u).0,
             ),
             None => self.rest(tau),
+        }
+    }
+
+    /// Do `self` and `other` have one grid (spacing and sample count), so that a time falls
+    /// on the same segment of both?
+    pub fn same_grid(&self, other: &Sampled) -> bool {
+        self.dt.to_bits() == other.dt.to_bits() && self.x.len() == other.x.len()
+    }
+
+    /// [`Sampled::position`] of lane l's motion `motions[l]` at τ, the motions on one grid
+    /// ([`Sampled::same_grid`]): the segment located once, the Hermite in lanes (each lane's
+    /// bits those of its own motion's position).
+    #[inline(always)]
+    pub fn position_lanes<F: Real>(motions: &[&Sampled], tau: f64) -> (F, F) {
+        macro_rules! at {
+            ($v:ident, $k:expr) => {
+                F::from_fn(|l| motions[l].$v[$k])
+            };
+        }
+        let m0 = motions[0];
+        match m0.locate(tau) {
+            Some((i, u)) => {
+                let (x, _) = hermite_lanes(
+                    at!(x, i),
+                    at!(x, i + 1),
+                    at!(xd, i),
+                    at!(xd, i + 1),
+                    u,
+                    m0.dt,
+                );
+                let (z, _) = hermite_lanes(
+                    at!(z, i),
+                    at!(z, i + 1),
+                    at!(zd, i),
+                    at!(zd, i + 1),
+                    u,
+                    m0.dt,
+                );
+                (x, z)
+            }
+            None => {
+                let k = if tau <= 0.0 { 0 } else { m0.x.len() - 1 };
+                (at!(x, k), at!(z, k))
+            }
+        }
+    }
+
+    /// [`Sampled::sample`] per lane, as [`Sampled::position_lanes`].
+    #[inline(always)]
+    pub fn sample_lanes<F: Real>(motions: &[&Sampled], tau: f64) -> PatientLanes<F> {
+        macro_rules! at {
+            ($v:ident, $k:expr) => {
+                F::from_fn(|l| motions[l].$v[$k])
+            };
+        }
+        let m0 = motions[0];
+        match m0.locate(tau) {
+            Some((i, u)) => {
+                let (x, xd) = hermite_lanes(
+                    at!(x, i),
+                    at!(x, i + 1),
+                    at!(xd, i),
+                    at!(xd, i + 1),
+                    u,
+                    m0.dt,
+                );
+                let (z, _) = hermite_lanes(
+                    at!(z, i),
+                    at!(z, i + 1),
+                    at!(zd, i),
+                    at!(zd, i + 1),
+                    u,
+                    m0.dt,
+                );
+                let (a0, a1) = (at!(xdd, i), at!(xdd, i + 1));
+                PatientLanes {
+                    x,
+                    xd,
+                    // as in `sample`: ẍ_p linearly interpolated
+                    xdd: a0 + (a1 - a0) * u,
+                    z,
+                }
+            }
+            None => {
+                let k = if tau <= 0.0 { 0 } else { m0.x.len() - 1 };
+                PatientLanes {
+                    x: at!(x, k),
+                    xd: F::splat(0.0),
+                    xdd: F::splat(0.0),
+                    z: at!(z, k),
+                }
+            }
         }
     }
 

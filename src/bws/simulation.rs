@@ -16,7 +16,7 @@ use super::controllers::{
 use super::metrics::{Accumulator, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyMonitor};
-use super::scenario::{CsvError, PatientSample, Scenario};
+use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
 use crate::core::{dispatch, run_lanes, width_for, LaneKernel, LaneSystem, Mask, Outcome, Real};
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
@@ -143,6 +143,10 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
                 let (x_p, z_p) = sc.position(t);
                 (F::splat(x_p), F::splat(z_p))
             }
+            LaneScenarios::Sampled {
+                pretension,
+                motions,
+            } => Sampled::position_lanes(motions, t - pretension),
             LaneScenarios::PerLane(scs) => {
                 let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
                 for (i, sc) in scs.iter().enumerate() {
@@ -226,6 +230,10 @@ impl<F: Real> Loop<'_, F> {
     fn patient_sample(&self, t: f64) -> PatientLanes<F> {
         match &self.scenario {
             LaneScenarios::Shared(sc) => PatientLanes::splat(&sc.sample(t)),
+            LaneScenarios::Sampled {
+                pretension,
+                motions,
+            } => Sampled::sample_lanes(motions, t - pretension),
             LaneScenarios::PerLane(scs) => {
                 let mut p = PatientLanes::splat(&PatientSample::default());
                 for (i, sc) in scs.iter().enumerate() {
@@ -512,39 +520,45 @@ impl LaneKernel for Batch<'_> {
 enum LaneScenarios<'a> {
     /// One scenario for every lane: the patient's motion is computed once and splatted.
     Shared(&'a Scenario),
+    /// Sampled motions (the coupled gaits) on one grid after one pretension, one per lane (a
+    /// padding lane repeats the first): the segment located once, the Hermite in lanes.
+    Sampled {
+        /// t_pre, s.
+        pretension: f64,
+        motions: Vec<&'a Sampled>,
+    },
     /// One per lane (a padding lane repeats the first), computed lane by lane.
     PerLane(Vec<&'a Scenario>),
 }
 
-/// The patient's motion at one instant, per lane: what the rope-angle law and the recorded
-/// series read of a [`PatientSample`].
-#[derive(Clone, Copy)]
-struct PatientLanes<F: Real> {
-    x: F,
-    xd: F,
-    xdd: F,
-    z: F,
-}
-
-impl<F: Real> PatientLanes<F> {
-    /// `p` in every lane.
-    #[inline(always)]
-    fn splat(p: &PatientSample) -> Self {
-        PatientLanes {
-            x: F::splat(p.x),
-            xd: F::splat(p.xd),
-            xdd: F::splat(p.xdd),
-            z: F::splat(p.z),
+impl<'a> LaneScenarios<'a> {
+    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first).
+    fn new(scenarios: &[&'a Scenario], lanes: usize) -> Self {
+        let s0 = scenarios[0];
+        if scenarios.iter().all(|s| std::ptr::eq(*s, s0) || **s == *s0) {
+            return LaneScenarios::Shared(s0);
         }
-    }
-
-    /// `p` in lane `i`.
-    #[inline(always)]
-    fn set_lane(&mut self, i: usize, p: &PatientSample) {
-        self.x.set_lane(i, p.x);
-        self.xd.set_lane(i, p.xd);
-        self.xdd.set_lane(i, p.xdd);
-        self.z.set_lane(i, p.z);
+        let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or(s0));
+        if let Motion::Sampled(m0) = &s0.motion {
+            let on_grid: Option<Vec<&Sampled>> = padded
+                .clone()
+                .map(|s| match &s.motion {
+                    Motion::Sampled(m)
+                        if m.same_grid(m0) && s.pretension.to_bits() == s0.pretension.to_bits() =>
+                    {
+                        Some(m)
+                    }
+                    _ => None,
+                })
+                .collect();
+            if let Some(motions) = on_grid {
+                return LaneScenarios::Sampled {
+                    pretension: s0.pretension,
+                    motions,
+                };
+            }
+        }
+        LaneScenarios::PerLane(padded.collect())
     }
 }
 
@@ -573,18 +587,8 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     while setups.len() < F::LANES {
         setups.push(setups[0].clone());
     }
-    let shared = runs
-        .iter()
-        .all(|r| std::ptr::eq(r.1, scenario0) || *r.1 == *scenario0);
-    let scenario = if shared {
-        LaneScenarios::Shared(scenario0)
-    } else {
-        LaneScenarios::PerLane(
-            (0..F::LANES)
-                .map(|i| runs.get(i).map_or(scenario0, |r| r.1))
-                .collect(),
-        )
-    };
+    let scenarios: Vec<&Scenario> = runs.iter().map(|r| r.1).collect();
+    let scenario = LaneScenarios::new(&scenarios, F::LANES);
     let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
     let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
     let mut sys = Loop {

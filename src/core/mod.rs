@@ -16,7 +16,7 @@ pub mod memory;
 mod rk4;
 mod run;
 
-pub use interp::hermite;
+pub use interp::{hermite, hermite_lanes};
 pub use lanes::{
     dispatch, lane_width, width_for, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS,
 };

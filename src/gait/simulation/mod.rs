@@ -84,6 +84,29 @@ pub struct TimeSeries {
     pub joints: [JointSeries; 2],
 }
 
+impl TimeSeries {
+    /// Empty columns with room for `rows` rows (a run's steps + 1: no reallocation while
+    /// recording).
+    pub fn with_capacity(rows: usize) -> Self {
+        let v = || Vec::with_capacity(rows);
+        let joint = || JointSeries {
+            y_d: v(),
+            y_r: v(),
+            q: v(),
+            qd: v(),
+            tau_r: v(),
+            tau_h: v(),
+        };
+        TimeSeries {
+            t: v(),
+            phi: v(),
+            omega: v(),
+            delta_s: v(),
+            joints: [joint(), joint()],
+        }
+    }
+}
+
 /// One joint's columns.
 #[derive(Debug, Clone, Default)]
 pub struct JointSeries {
@@ -172,7 +195,7 @@ impl<'m> Lane<'m> {
             cycles_done: 0,
             ref_cycle_start: vec![0.0],
             windows: WindowAccumulator::new(cfg.dt, cfg.desired_period),
-            series: record.then(TimeSeries::default),
+            series: record.then(|| TimeSeries::with_capacity(lockstep_key(cfg).1 + 1)),
             diverged: false,
             fit_failures: Vec::new(),
             desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),

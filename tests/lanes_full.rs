@@ -252,6 +252,27 @@ fn copies_of_one_configuration_equal_the_scalar_run() {
     }
 }
 
+/// Two lanes on the same plant step count after different pretensions (0.3 s + a 3.2 s gait,
+/// 0.5 s + 3.0 s): one lockstep whose motions are sampled lane by lane; each lane is its
+/// scalar run.
+#[test]
+fn lanes_after_different_pretensions_equal_the_scalar_runs() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut a = config(&mut rng, Kind::Plain);
+    let mut b = a.clone();
+    (a.gait.duration, a.bws.scenario.pretension) = (3.2, 0.3);
+    (b.gait.duration, b.bws.scenario.pretension) = (3.0, 0.5);
+    b.gait.waveform.gains.hip.k_s *= 0.5;
+    let want = [&a, &b].map(|c| fingerprint(&full::simulate(c, false)));
+    for width in LANE_WIDTHS {
+        let got = full::simulate_batch(&[&a, &b, &a], width);
+        assert_eq!(got.len(), 3);
+        assert_eq!(fingerprint(&got[0]), want[0], "width {width}");
+        assert_eq!(fingerprint(&got[1]), want[1], "width {width}");
+        assert_eq!(fingerprint(&got[2]), want[0], "width {width}");
+    }
+}
+
 /// The tuning engine's `full` system runs a batch through the lanes: its metrics equal
 /// `System::run` of each configuration, at every width.
 #[test]

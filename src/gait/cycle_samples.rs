@@ -1,48 +1,37 @@
 //! The samples of one reference cycle that the waveform adaptation (G9–G11) reads: the
 //! reference and the actual joint motion at every step, indexed by oscillator phase.
 
-/// The samples of one reference cycle, indexed by oscillator phase.
+/// One step's sample: φ, Ω, then per joint [hip, knee] the reference y, y′, y″ and the actual
+/// q, q̇, q̈ (per lane in a batch).
+pub type SampleRow<F = f64> = [F; 14];
+
+/// Column of φ (unwrapped, rad) in a [`SampleRow`].
+pub const PHI: usize = 0;
+/// Column of Ω (rad/s).
+pub const OMEGA: usize = 1;
+
+/// Column of joint `j`'s reference y (y′, y″ follow).
+pub const fn reference(j: usize) -> usize {
+    2 + 6 * j
+}
+
+/// Column of joint `j`'s actual q (q̇, q̈ follow).
+pub const fn actual(j: usize) -> usize {
+    5 + 6 * j
+}
+
+/// The samples of one reference cycle, indexed by oscillator phase: one row per step, so that
+/// a step appends one row.
 #[derive(Debug, Clone, Default)]
 pub struct CycleSamples {
-    /// Oscillator phase φ (unwrapped), rad.
-    pub phi: Vec<f64>,
-    /// Ω at the sample, rad/s.
-    pub omega: Vec<f64>,
-    /// Per joint: reference y, y′ = z, y″ = ż/Ω (phase domain).
-    pub reference: [[Vec<f64>; 3]; 2],
-    /// Per joint: actual q, q̇, q̈ (time domain).
-    pub actual: [[Vec<f64>; 3]; 2],
+    /// Per step: φ, Ω, and per joint the reference y, y′ = z, y″ = ż/Ω (phase domain) and the
+    /// actual q, q̇, q̈ (time domain); the columns [`PHI`], [`OMEGA`], [`reference`], [`actual`].
+    pub rows: Vec<SampleRow>,
 }
 
 impl CycleSamples {
-    /// Empty for the next cycle.
-    pub(crate) fn clear(&mut self) {
-        self.phi.clear();
-        self.omega.clear();
-        for j in 0..2 {
-            for k in 0..3 {
-                self.reference[j][k].clear();
-                self.actual[j][k].clear();
-            }
-        }
-    }
-
-    /// Append one sample: the phase φ, Ω, and per joint the reference (y, y′, y″) and the
-    /// actual (q, q̇, q̈).
-    pub(crate) fn push(
-        &mut self,
-        phi: f64,
-        omega: f64,
-        reference: [[f64; 3]; 2],
-        actual: [[f64; 3]; 2],
-    ) {
-        self.phi.push(phi);
-        self.omega.push(omega);
-        for j in 0..2 {
-            for k in 0..3 {
-                self.reference[j][k].push(reference[j][k]);
-                self.actual[j][k].push(actual[j][k]);
-            }
-        }
+    /// Column `c` of every sample.
+    pub fn column(&self, c: usize) -> Vec<f64> {
+        self.rows.iter().map(|r| r[c]).collect()
     }
 }

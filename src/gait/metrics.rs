@@ -7,9 +7,11 @@
 use serde::Serialize;
 
 use super::config::GaitConfig;
+use crate::core::{Mask, Real};
 
+/// The RRMSE sums of one window.
 #[derive(Debug, Clone, Copy)]
-struct Window {
+pub struct Window {
     sum_sq: [f64; 2],
     n: usize,
     min: [f64; 2],
@@ -47,22 +49,12 @@ impl WindowAccumulator {
         }
     }
 
-    /// Add the sample of step `step` (t = step·dt).
-    #[inline]
-    pub fn add(&mut self, step: usize, y_r: [f64; 2], y_d: [f64; 2]) {
-        let k = (step as f64 * self.dt / self.period + 1e-9).floor() as usize;
+    /// Set window `k`'s sums (the windows before it that got no sample stay empty).
+    pub fn close(&mut self, k: usize, w: Window) {
         if k >= self.windows.len() {
             self.windows.resize(k + 1, Window::default());
         }
-        let w = &mut self.windows[k];
-        w.n += 1;
-        for j in 0..2 {
-            let e = y_r[j] - y_d[j];
-            w.sum_sq[j] += e * e;
-            w.min[j] = w.min[j].min(y_d[j]);
-            w.max[j] = w.max[j].max(y_d[j]);
-        }
-        self.last_step = step;
+        self.windows[k] = w;
     }
 
     /// RRMSE of every complete window, [hip, knee] per window.
@@ -77,6 +69,96 @@ impl WindowAccumulator {
             })
             .map(|(_, w)| [0, 1].map(|j| (w.sum_sq[j] / w.n as f64).sqrt() / (w.max[j] - w.min[j])))
             .collect()
+    }
+}
+
+/// The open window of every lane of a batch (one lane: the scalar run), its sums accumulated in
+/// lane arithmetic at every step; a lane's window is closed into its [`WindowAccumulator`] when
+/// the lane enters the next one (a per-lane event) and at the end of the run.
+#[derive(Debug, Clone, Copy)]
+pub struct OpenWindows<F: Real> {
+    /// T_d per lane.
+    period: F,
+    /// Index of the open window per lane (−1 before the first sample).
+    k: F,
+    sum_sq: [F; 2],
+    n: F,
+    min: [F; 2],
+    max: [F; 2],
+    /// Step of the last sample per lane.
+    last_step: F,
+}
+
+impl<F: Real> OpenWindows<F> {
+    /// No window open yet, windows of `period` (T_d per lane).
+    pub fn new(period: F) -> Self {
+        let empty = Window::default();
+        OpenWindows {
+            period,
+            k: F::splat(-1.0),
+            sum_sq: empty.sum_sq.map(F::splat),
+            n: F::splat(0.0),
+            min: empty.min.map(F::splat),
+            max: empty.max.map(F::splat),
+            last_step: F::splat(0.0),
+        }
+    }
+
+    /// Lane `l`'s open window.
+    fn lane(&self, l: usize) -> Window {
+        Window {
+            sum_sq: self.sum_sq.map(|v| v.lane(l)),
+            n: self.n.lane(l) as usize,
+            min: self.min.map(|v| v.lane(l)),
+            max: self.max.map(|v| v.lane(l)),
+        }
+    }
+
+    /// Add the sample of step `step` (t = step·dt) of the lanes in `active`. A lane that enters
+    /// a new window first closes its open one through `close(lane, k, sums)`.
+    #[inline(always)]
+    pub fn add(
+        &mut self,
+        step: usize,
+        dt: f64,
+        y_r: [F; 2],
+        y_d: [F; 2],
+        active: F::Mask,
+        mut close: impl FnMut(usize, usize, Window),
+    ) {
+        let k = (F::splat(step as f64 * dt) / self.period + 1e-9).floor();
+        let enters = active.and(k.eq_lanes(self.k).not());
+        if enters.any() {
+            let empty = Window::default();
+            for l in (0..F::LANES).filter(|&l| enters.lane(l)) {
+                if self.k.lane(l) >= 0.0 {
+                    close(l, self.k.lane(l) as usize, self.lane(l));
+                }
+                self.k.set_lane(l, k.lane(l));
+                self.n.set_lane(l, 0.0);
+                for j in 0..2 {
+                    self.sum_sq[j].set_lane(l, empty.sum_sq[j]);
+                    self.min[j].set_lane(l, empty.min[j]);
+                    self.max[j].set_lane(l, empty.max[j]);
+                }
+            }
+        }
+        self.n = F::select(active, self.n + 1.0, self.n);
+        for j in 0..2 {
+            let e = y_r[j] - y_d[j];
+            self.sum_sq[j] = F::select(active, self.sum_sq[j] + e * e, self.sum_sq[j]);
+            self.min[j] = F::select(active, self.min[j].min(y_d[j]), self.min[j]);
+            self.max[j] = F::select(active, self.max[j].max(y_d[j]), self.max[j]);
+        }
+        self.last_step = F::select(active, F::splat(step as f64), self.last_step);
+    }
+
+    /// Close lane `l`'s open window into `acc` at the end of the run.
+    pub fn finish(&self, l: usize, acc: &mut WindowAccumulator) {
+        if self.k.lane(l) >= 0.0 {
+            acc.close(self.k.lane(l) as usize, self.lane(l));
+        }
+        acc.last_step = self.last_step.lane(l) as usize;
     }
 }
 

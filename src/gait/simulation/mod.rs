@@ -6,9 +6,10 @@
 //!
 //! The loop is written once over the lane type ([`crate::core::lanes`]) and run by
 //! [`core::run_lanes`]: [`simulate`] is the one-lane instance; [`simulate_batch`] runs
-//! configurations with one time grid in lockstep, the continuous dynamics per lane in SIMD,
-//! and each lane's discrete events (the cycle-end refit, the period window, the metrics'
-//! sums, a runaway) lane by lane.
+//! configurations with one time grid in lockstep: the continuous dynamics and every step's
+//! bookkeeping (the open RRMSE and period windows' sums, the test for a cycle's or window's
+//! end, a runaway) in lane arithmetic, each lane's discrete events (the cycle-end refit, the
+//! period update, the closing of a window) lane by lane, only at the steps where they occur.
 //!
 //! The loop is here; the model and its fit are in `model`, the desired signal in `desired`,
 //! the spasm in `spasm`, and the samples the waveform adaptation reads in
@@ -22,11 +23,13 @@ use std::f64::consts::TAU;
 
 use crate::core::{self, LaneState, LaneSystem, Mask, Outcome, Real};
 
-use super::adaptation::{phase_deviation_lanes, PeriodAdaptation, WaveformAdaptation};
+use super::adaptation::{
+    phase_deviation_lanes, PeriodAdaptation, PeriodWindows, WaveformAdaptation,
+};
 use super::config::{GaitConfig, PhaseSource};
-use super::cycle_samples::CycleSamples;
+use super::cycle_samples::{CycleSamples, SampleRow, PHI};
 use super::leg::{LegDynamics, Trig};
-use super::metrics::{GaitMetrics, WindowAccumulator};
+use super::metrics::{GaitMetrics, OpenWindows, WindowAccumulator};
 use super::oscillator::{ForcingTable, OscillatorConstants};
 use desired::DesiredSignal;
 pub use model::GaitModel;
@@ -122,8 +125,9 @@ impl GaitRun {
 }
 
 /// One lane's discrete state: its model, weights and forcing table, the adaptations' memory,
-/// the cycle's samples, the metrics' accumulators and the events. Only the lane's own
-/// after-step work changes it, and only while the lane runs.
+/// the cycle's samples, the metrics' closed windows and the events. Only the lane's own
+/// events change it, and only while the lane runs; what every step adds (the open RRMSE and
+/// period windows, the samples) is kept for all lanes in lane arithmetic by [`GaitSim`].
 #[derive(Debug, Clone)]
 struct Lane<'m> {
     model: &'m GaitModel,
@@ -223,15 +227,13 @@ impl<'m> Lane<'m> {
     /// samples refitted per joint (eq. (8), least squares or the constrained QP); a failed fit
     /// keeps the joint's previous weights and is reported with the cycle.
     fn end_cycle(&mut self, dt: f64, omega: f64) {
-        if !self.model.cfg.waveform.enabled {
-            return;
-        }
         let mut new = [Vec::new(), Vec::new()];
+        let phi = self.samples.column(PHI);
         for (j, slot) in new.iter_mut().enumerate() {
             let adapted = self.waveform.adapt(j, &self.samples, dt);
             let w = self.model.fit(
                 j,
-                &self.samples.phi,
+                &phi,
                 &adapted[0],
                 &adapted[1],
                 &adapted[2],
@@ -251,68 +253,40 @@ impl<'m> Lane<'m> {
         self.weight_history.push(self.weights.clone());
     }
 
-    /// The lane's discrete events of the step from φ0 to φ1 ending at t1, with its Δs and y_d
-    /// at t1: the period window's area, the RRMSE sums, the reference cycle's end (waveform
-    /// adaptation) and the period window's end. Returns Ω after the step and whether the
-    /// weights or Ω changed.
-    #[allow(clippy::too_many_arguments)]
-    fn events(
+    /// The lane's discrete events of the step from φ0 to φ1 ending at t1, called only when φ
+    /// crossed a multiple of 2π or of the period window's 2π/n_win: the reference cycle's end
+    /// (waveform adaptation on the cycle's samples, which end at the step before) and the period
+    /// window's end (lane `l` of `window`). Returns Ω after the step.
+    fn events<F: Real>(
         &mut self,
-        step: usize,
+        l: usize,
         dt: f64,
         t1: f64,
         (phi0, phi1): (f64, f64),
-        delta_s: f64,
-        y_r: [f64; 2],
-        y_d: [f64; 2],
         omega: f64,
-    ) -> (f64, bool) {
+        window: &mut PeriodWindows<F>,
+    ) -> f64 {
         let cfg = &self.model.cfg;
-        self.period.accumulate(delta_s, dt);
-        self.windows.add(step, y_r, y_d);
         let mut omega = omega;
-        let mut changed = false;
         // Reference cycle end: φ crossed 2π k.
         if let Some(k) = core::multiple_crossed(phi0, phi1, TAU) {
             let tc = core::crossing_time(t1 - dt, t1, phi0, phi1, k as f64 * TAU);
             self.ref_cycle_start.push(tc);
             self.cycles_done = k as usize;
-            self.end_cycle(dt, omega);
-            self.samples.clear();
-            changed = true;
+            if self.model.cfg.waveform.enabled {
+                self.end_cycle(dt, omega);
+            }
+            self.samples.rows.clear();
         }
         // Period window end: φ crossed a multiple of 2π/n_win. [G] eqs. (13)–(15)
         if cfg.period.enabled {
             let spacing = TAU / cfg.period.n_win as f64;
             if core::multiple_crossed(phi0, phi1, spacing).is_some() {
-                let o = self.period.update(omega);
+                let o = self.period.update(window.take(l), omega);
                 omega = o.max(cfg.oscillator.omega_min);
-                changed = true;
             }
         }
-        (omega, changed)
-    }
-
-    /// Append lane `l` of the sample of state `x` to the cycle's samples: per joint the
-    /// reference (y, y′ = z, y″ = ż/Ω) and the actual (q, q̇, q̈).
-    fn push_sample<F: Real>(
-        &mut self,
-        l: usize,
-        x: &LaneState<F, N>,
-        omega: f64,
-        s: &Signals<F>,
-        zdot: [F; 2],
-    ) {
-        let v = |i: usize| x[i].lane(l);
-        let joint = |j: usize| {
-            (
-                [v(1 + 2 * j), v(2 + 2 * j), zdot[j].lane(l) / omega],
-                [v(5 + j), v(7 + j), s.qdd[j].lane(l)],
-            )
-        };
-        let (hip, knee) = (joint(0), joint(1));
-        self.samples
-            .push(v(0), omega, [hip.0, knee.0], [hip.1, knee.1]);
+        omega
     }
 
     /// Record lane `l` of the step's row, if the lane records.
@@ -365,6 +339,18 @@ struct GaitSim<'m, F: Real> {
     shared_grid: bool,
     /// Lanes with the inertia feed-forward M ÿ_r.
     feedforward: F::Mask,
+    /// Lanes whose period adaptation reads the hip's Δs, the knee's, or their sum.
+    source_hip: F::Mask,
+    source_both: F::Mask,
+    /// Lanes with the period adaptation, and their window 2π/n_win.
+    period_on: F::Mask,
+    window_spacing: F,
+    /// The open period windows' areas.
+    period_windows: PeriodWindows<F>,
+    /// The open RRMSE windows.
+    open_windows: OpenWindows<F>,
+    /// Does any lane record its time series?
+    record: bool,
     omega: F,
     omega_max: f64,
     step: usize,
@@ -462,11 +448,65 @@ impl<F: Real> GaitSim<'_, F> {
     fn delta_s(&self, x: &LaneState<F, N>, s: &Signals<F>) -> F {
         let ds = |j: usize| phase_deviation_lanes(x[1 + 2 * j], s.yd_r[j], x[5 + j], x[7 + j]);
         let (hip, knee) = (ds(0), ds(1));
-        F::from_fn(|l| match self.lanes[l].model.cfg.period.source {
-            PhaseSource::Hip => hip.lane(l),
-            PhaseSource::Knee => knee.lane(l),
-            PhaseSource::Both => hip.lane(l) + knee.lane(l),
-        })
+        F::select(
+            self.source_both,
+            hip + knee,
+            F::select(self.source_hip, hip, knee),
+        )
+    }
+
+    /// The step's bookkeeping of the lanes in `active`, in lane arithmetic: the period window's
+    /// area, the RRMSE window's sums (a lane entering a new window closes its open one).
+    #[inline(always)]
+    fn accumulate(&mut self, x: &LaneState<F, N>, s: &Signals<F>, delta_s: F, active: F::Mask) {
+        self.period_windows.accumulate(delta_s, self.dt, active);
+        let lanes = &mut self.lanes;
+        self.open_windows.add(
+            self.step,
+            self.dt,
+            [x[1], x[3]],
+            s.y_d,
+            active,
+            |l, k, w| lanes[l].windows.close(k, w),
+        );
+    }
+
+    /// Append the step's sample to the cycle's samples of the lanes in `active`: φ, Ω, and per
+    /// joint the reference (y, y′ = z, y″ = ż/Ω) and the actual (q, q̇, q̈).
+    #[inline(always)]
+    fn push_sample(&mut self, x: &LaneState<F, N>, s: &Signals<F>, zdot: [F; 2], active: F::Mask) {
+        let omega = self.omega;
+        let row: SampleRow<F> = [
+            x[0],
+            omega,
+            x[1],
+            x[2],
+            zdot[0] / omega,
+            x[5],
+            x[7],
+            s.qdd[0],
+            x[3],
+            x[4],
+            zdot[1] / omega,
+            x[6],
+            x[8],
+            s.qdd[1],
+        ];
+        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
+            self.lanes[l].samples.rows.push(row.map(|v| v.lane(l)));
+        }
+    }
+
+    /// Record the step's row of the lanes in `active` that record.
+    #[inline(always)]
+    fn record(&mut self, t: f64, x: &LaneState<F, N>, s: &Signals<F>, delta_s: F, active: F::Mask) {
+        if !self.record {
+            return;
+        }
+        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
+            let omega = self.omega.lane(l);
+            self.lanes[l].record(l, t, x, omega, s, delta_s.lane(l));
+        }
     }
 }
 
@@ -501,32 +541,32 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         self.step += 1;
         let (mut dx, mut s, mut zdot) = self.eval(t1, x1);
         let delta_s = self.delta_s(x1, &s);
-        let mut changed = false;
-        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
-            let (omega, c) = self.lanes[l].events(
-                self.step,
-                self.dt,
-                t1,
-                (x0[0].lane(l), x1[0].lane(l)),
-                delta_s.lane(l),
-                [x1[1].lane(l), x1[3].lane(l)],
-                [s.y_d[0].lane(l), s.y_d[1].lane(l)],
-                self.omega.lane(l),
-            );
-            self.omega.set_lane(l, omega);
-            changed |= c;
-        }
-        if changed {
+        self.accumulate(x1, &s, delta_s, active);
+        // The lanes whose φ crossed a multiple of 2π (a cycle's end) or of 2π/n_win (a period
+        // window's end): the same test as `core::multiple_crossed`, in lanes.
+        let (phi0, phi1) = (x0[0], x1[0]);
+        let crossed = |spacing: F| (phi1 / spacing).floor().gt((phi0 / spacing).floor());
+        let cycle_end = crossed(F::splat(TAU));
+        let window_end = self.period_on.and(crossed(self.window_spacing));
+        let events = active.and(cycle_end.or(window_end));
+        if events.any() {
+            for l in (0..F::LANES).filter(|&l| events.lane(l)) {
+                let o = self.lanes[l].events(
+                    l,
+                    self.dt,
+                    t1,
+                    (phi0.lane(l), phi1.lane(l)),
+                    self.omega.lane(l),
+                    &mut self.period_windows,
+                );
+                self.omega.set_lane(l, o);
+            }
             // The lanes that changed nothing evaluate to the same values again.
             (dx, s, zdot) = self.eval(t1, x1);
         }
         self.cache = Some((t1, *x1, dx));
-        for l in (0..F::LANES).filter(|&l| active.lane(l)) {
-            let omega = self.omega.lane(l);
-            let lane = &mut self.lanes[l];
-            lane.push_sample(l, x1, omega, &s, zdot);
-            lane.record(l, t1, x1, omega, &s, delta_s.lane(l));
-        }
+        self.push_sample(x1, &s, zdot, active);
+        self.record(t1, x1, &s, delta_s, active);
         // A runaway is a divergence: angles beyond a full turn, or Ω beyond the step's resolution.
         let bound = F::splat(4.0 * TAU);
         let mut runaway = self.omega.gt(F::splat(self.omega_max));
@@ -678,10 +718,17 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
     let cfg0 = &lanes[0].model.cfg;
     let (dt, n_steps) = (cfg0.dt, lockstep_key(cfg0).1);
     let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
-    let mut feedforward = F::Mask::splat(false);
-    for (l, lane) in lanes.iter().enumerate() {
-        feedforward.set_lane(l, lane.model.cfg.leg.inertia_feedforward);
-    }
+    let lane_mask = |f: &dyn Fn(&GaitConfig) -> bool| {
+        let mut m = F::Mask::splat(false);
+        for (l, lane) in lanes.iter().enumerate() {
+            m.set_lane(l, f(&lane.model.cfg));
+        }
+        m
+    };
+    let feedforward = lane_mask(&|c| c.leg.inertia_feedforward);
+    let source_hip = lane_mask(&|c| c.period.source == PhaseSource::Hip);
+    let source_both = lane_mask(&|c| c.period.source == PhaseSource::Both);
+    let period_on = lane_mask(&|c| c.period.enabled);
     let x0: LaneState<F, N> = std::array::from_fn(|i| lane_f(&|lane| lane.x0[i]));
     let mut sim = GaitSim {
         osc: OscillatorConstants::from_lanes(|l| &lanes[l].model.cfg.oscillator),
@@ -695,6 +742,13 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
             !lane.model.cfg.oscillator.exact_forcing && lane.table.same_grid(&lanes[0].table)
         }),
         feedforward,
+        source_hip,
+        source_both,
+        period_on,
+        window_spacing: lane_f(&|lane| TAU / lane.model.cfg.period.n_win as f64),
+        period_windows: PeriodWindows::new(),
+        open_windows: OpenWindows::new(lane_f(&|lane| lane.model.cfg.desired_period)),
+        record,
         omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
         omega_max: TAU / (10.0 * dt),
         step: 0,
@@ -704,23 +758,23 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
     };
     let (_, s, zdot) = sim.eval(0.0, &x0);
     let ds0 = sim.delta_s(&x0, &s);
-    for l in (0..F::LANES).filter(|&l| active.lane(l)) {
-        let omega0 = sim.omega.lane(l);
-        let lane = &mut sim.lanes[l];
-        let v = |i: usize| x0[i].lane(l);
-        lane.windows
-            .add(0, [v(1), v(3)], [s.y_d[0].lane(l), s.y_d[1].lane(l)]);
-        lane.push_sample(l, &x0, omega0, &s, zdot);
-        lane.record(l, 0.0, &x0, omega0, &s, ds0.lane(l));
-    }
+    // Step 0's samples (the period window starts after it).
+    let lanes = &mut sim.lanes;
+    sim.open_windows
+        .add(0, dt, [x0[1], x0[3]], s.y_d, active, |l, k, w| {
+            lanes[l].windows.close(k, w)
+        });
+    sim.push_sample(&x0, &s, zdot, active);
+    sim.record(0.0, &x0, &s, ds0, active);
     let run = core::run_lanes(&mut sim, x0, 0.0, dt, n_steps, active);
     let omega = sim.omega;
+    let open_windows = sim.open_windows;
     sim.lanes
         .into_iter()
         .zip(errors)
         .enumerate()
         .take(models.len())
-        .map(|(l, (lane, error))| {
+        .map(|(l, (mut lane, error))| {
             if let Some(e) = error {
                 return Err(e);
             }
@@ -729,6 +783,7 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
                 Outcome::Stopped { t } if lane.diverged => Some(t),
                 _ => None,
             };
+            open_windows.finish(l, &mut lane.windows);
             let metrics = GaitMetrics::new(
                 &lane.model.cfg,
                 &lane.windows,

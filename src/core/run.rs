@@ -180,17 +180,29 @@ fn rk4<F: Real, const N: usize, S: LaneSystem<F, N>>(
     [u1, u_half, u4]: [&S::Input; 3],
 ) -> LaneState<F, N> {
     let h2 = 0.5 * dt;
-    let axpy = |x: &LaneState<F, N>, k: &LaneState<F, N>, h: f64| -> LaneState<F, N> {
-        std::array::from_fn(|i| x[i] + k[i] * h)
-    };
+    // The stage points and sums in place (arrays built by `from_fn` are copied through memory).
+    let mut y = *x;
     let k1 = sys.derivative(t, x, u1);
-    let k2 = sys.derivative(t + h2, &axpy(x, &k1, h2), u_half);
-    let k3 = sys.derivative(t + h2, &axpy(x, &k2, h2), u_half);
+    for i in 0..N {
+        y[i] = x[i] + k1[i] * h2;
+    }
+    let k2 = sys.derivative(t + h2, &y, u_half);
+    for i in 0..N {
+        y[i] = x[i] + k2[i] * h2;
+    }
+    let k3 = sys.derivative(t + h2, &y, u_half);
     // k1 + 2(k2 + k3) before the last stage, so that k1, k2, k3 are not all live through it.
-    let k123: LaneState<F, N> = std::array::from_fn(|i| k1[i] + (k2[i] + k3[i]) * 2.0);
-    let k4 = sys.derivative(t + dt, &axpy(x, &k3, dt), u4);
+    let mut k123 = k1;
+    for i in 0..N {
+        k123[i] = k1[i] + (k2[i] + k3[i]) * 2.0;
+        y[i] = x[i] + k3[i] * dt;
+    }
+    let k4 = sys.derivative(t + dt, &y, u4);
     let sixth = dt / 6.0;
-    std::array::from_fn(|i| x[i] + (k123[i] + k4[i]) * sixth)
+    for i in 0..N {
+        y[i] = x[i] + (k123[i] + k4[i]) * sixth;
+    }
+    y
 }
 
 #[cfg(test)]

@@ -162,8 +162,27 @@ impl ForcingTable {
     }
 
     /// Σ_i ψ(φ_j − c_i) w_i at every grid point j, for both weight vectors: each kernel's band of
-    /// ψ values is added, weighted, into the table (a periodic banded convolution).
+    /// ψ values is added, weighted, into the table (a periodic banded convolution). In AVX2
+    /// registers where the CPU has them: the same products and sums in the same order.
     fn convolve(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { self.convolve_avx2(w) };
+        }
+        self.convolve_in(w)
+    }
+
+    /// [`Self::convolve`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn convolve_avx2(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+        self.convolve_in(w)
+    }
+
+    /// [`Self::convolve`] in the instruction set of its caller.
+    #[inline(always)]
+    fn convolve_in(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
         let points = self.points;
         let mut acc = vec![[0.0f64; 2]; points];
         for (i, (&wa, &wb)) in w[0].iter().zip(w[1]).enumerate() {

@@ -149,9 +149,9 @@ impl ForcingTable {
         // r/Σψ from the same banded sum with unit weights.
         let ones = vec![1.0; table.kernels.n];
         table.norm = table
-            .convolve([&ones, &ones])
+            .convolve(&ones)
             .iter()
-            .map(|s| table.kernels.amplitude / s[0])
+            .map(|s| table.kernels.amplitude / s)
             .collect();
         table
     }
@@ -161,10 +161,10 @@ impl ForcingTable {
         &self.kernels
     }
 
-    /// Σ_i ψ(φ_j − c_i) w_i at every grid point j, for both weight vectors: each kernel's band of
-    /// ψ values is added, weighted, into the table (a periodic banded convolution). In AVX2
-    /// registers where the CPU has them: the same products and sums in the same order.
-    fn convolve(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+    /// Σ_i ψ(φ_j − c_i) w_i at every grid point j: each kernel's band of ψ values is added,
+    /// weighted, into the table (a periodic banded convolution). In AVX2 registers where the CPU
+    /// has them: the same products and sums in the same order.
+    fn convolve(&self, w: &[f64]) -> Vec<f64> {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2, checked just above.
@@ -176,16 +176,16 @@ impl ForcingTable {
     /// [`Self::convolve`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn convolve_avx2(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+    unsafe fn convolve_avx2(&self, w: &[f64]) -> Vec<f64> {
         self.convolve_in(w)
     }
 
     /// [`Self::convolve`] in the instruction set of its caller.
     #[inline(always)]
-    fn convolve_in(&self, w: [&[f64]; 2]) -> Vec<[f64; 2]> {
+    fn convolve_in(&self, w: &[f64]) -> Vec<f64> {
         let points = self.points;
-        let mut acc = vec![[0.0f64; 2]; points];
-        for (i, (&wa, &wb)) in w[0].iter().zip(w[1]).enumerate() {
+        let mut acc = vec![0.0f64; points];
+        for (i, &wi) in w.iter().enumerate() {
             // grid index of offset d from centre i: (i·pk + d) mod points, d ∈ [−band, band]
             let start = (i * self.per_kernel + points - self.band) % points;
             let mut k = 0;
@@ -193,8 +193,7 @@ impl ForcingTable {
                 let j0 = (start + k) % points;
                 let run = (points - j0).min(self.psi_band.len() - k);
                 for (a, &p) in acc[j0..j0 + run].iter_mut().zip(&self.psi_band[k..k + run]) {
-                    a[0] += p * wa;
-                    a[1] += p * wb;
+                    *a += p * wi;
                 }
                 k += run;
             }
@@ -204,9 +203,9 @@ impl ForcingTable {
 
     /// Rebuild the table for new weights of both joints.
     pub fn set_weights(&mut self, w: [&[f64]; 2]) {
-        let acc = self.convolve(w);
-        for (j, (a, s)) in acc.iter().zip(&self.norm).enumerate() {
-            self.values[j + 1] = [a[0] * s, a[1] * s];
+        let (hip, knee) = (self.convolve(w[0]), self.convolve(w[1]));
+        for (j, ((a, b), s)) in hip.iter().zip(&knee).zip(&self.norm).enumerate() {
+            self.values[j + 1] = [a * s, b * s];
         }
         let p = self.points;
         self.values[0] = self.values[p];

@@ -6,6 +6,7 @@
 //! - [`fit_least_squares`]: minimise Σ_t (f_target(φ_t) − f(φ_t; w))², linear in w, through the
 //!   (banded) normal equations.
 
+use std::cell::OnceCell;
 use std::f64::consts::TAU;
 
 use nalgebra::{DMatrix, DVector};
@@ -29,14 +30,43 @@ pub enum FitError {
     Solver(String),
 }
 
-/// [G] eq. (8): w_i = f_target(c_i)/r. `phi` ascending within one period [φ_0, φ_0 + 2π).
-pub fn fit_eq8(k: &Kernels, phi: &[f64], f: &[f64]) -> Result<Vec<f64>, FitError> {
-    let m = phi.len();
+/// The phases of a set of samples and their reduction to [0, 2π), computed once when first read:
+/// the joints of one cycle are fitted on the same phases.
+#[derive(Debug)]
+pub struct Phases<'a> {
+    phi: &'a [f64],
+    reduced: OnceCell<Vec<f64>>,
+}
+
+impl<'a> Phases<'a> {
+    /// Of the samples' (unwrapped) phases.
+    pub fn new(phi: &'a [f64]) -> Self {
+        Phases {
+            phi,
+            reduced: OnceCell::new(),
+        }
+    }
+
+    /// The phases, rad.
+    pub fn phi(&self) -> &'a [f64] {
+        self.phi
+    }
+
+    /// The phases reduced to [0, 2π).
+    pub fn reduced(&self) -> &[f64] {
+        self.reduced
+            .get_or_init(|| self.phi.iter().map(|p| p.rem_euclid(TAU)).collect())
+    }
+}
+
+/// [G] eq. (8): w_i = f_target(c_i)/r. The phases ascending within one period [φ_0, φ_0 + 2π).
+pub fn fit_eq8(k: &Kernels, phases: &Phases, f: &[f64]) -> Result<Vec<f64>, FitError> {
+    let m = phases.phi().len();
     if m < 2 {
         return Err(FitError::TooFewSamples);
     }
     // Phases reduced to [0, 2π) are ascending after a rotation; find the wrap point.
-    let u: Vec<f64> = phi.iter().map(|p| p.rem_euclid(TAU)).collect();
+    let u = phases.reduced();
     let start = (1..m).find(|&j| u[j] < u[j - 1]).unwrap_or(0);
     let ord: Vec<usize> = (0..m).map(|j| (start + j) % m).collect();
     let mut w = Vec::with_capacity(k.n);
@@ -151,7 +181,7 @@ mod tests {
             .map(|j| 3.0 + (j as f64 + 0.3) * TAU / m as f64)
             .collect();
         let f: Vec<f64> = phi.iter().map(|p| p.sin()).collect();
-        let w = fit_eq8(&k, &phi, &f).unwrap();
+        let w = fit_eq8(&k, &Phases::new(&phi), &f).unwrap();
         for (i, wi) in w.iter().enumerate() {
             assert!((wi - k.centre(i).sin()).abs() < 1e-4, "kernel {i}");
         }

@@ -28,6 +28,7 @@ use super::adaptation::{
 };
 use super::config::{GaitConfig, PhaseSource};
 use super::cycle_samples::{CycleSamples, SampleRow, PHI};
+use super::fitting::Phases;
 use super::leg::{LegDynamics, Trig};
 use super::metrics::{GaitMetrics, OpenWindows, WindowAccumulator};
 use super::oscillator::{ForcingTable, OscillatorConstants};
@@ -229,11 +230,12 @@ impl<'m> Lane<'m> {
     fn end_cycle(&mut self, dt: f64, omega: f64) {
         let mut new = [Vec::new(), Vec::new()];
         let phi = self.samples.column(PHI);
+        let phases = Phases::new(&phi);
         for (j, slot) in new.iter_mut().enumerate() {
             let adapted = self.waveform.adapt(j, &self.samples, dt);
             let w = self.model.fit(
                 j,
-                &phi,
+                &phases,
                 &adapted[0],
                 &adapted[1],
                 &adapted[2],

@@ -9,7 +9,7 @@ use std::sync::{Arc, OnceLock};
 use super::spasm::Spasm;
 use crate::gait::config::{FitMethod, GaitConfig, JointLimits};
 use crate::gait::constrained::{ConstrainedFit, SteadyStateMap};
-use crate::gait::fitting::{fit_eq8, fit_least_squares, FitError};
+use crate::gait::fitting::{fit_eq8, fit_least_squares, FitError, Phases};
 use crate::gait::leg::Leg;
 use crate::gait::oscillator::{target_forcing, Kernels};
 use crate::gait::trajectory::Fourier;
@@ -68,25 +68,26 @@ impl GaitModel {
         })
     }
 
-    /// Fit joint `j`'s weights to phase samples of a trajectory (y, y′, y″) by the configured
-    /// method. The constrained fit imposes the joint's limits at Ω = `omega`, and its trust
+    /// Fit joint `j`'s weights to phase samples of a trajectory (y, y′, y″) at `phases` by the
+    /// configured method. The constrained fit imposes the joint's limits at Ω = `omega`, and its trust
     /// region around `w_prev` when given.
     #[allow(clippy::too_many_arguments)]
     pub fn fit(
         &self,
         j: usize,
-        phi: &[f64],
+        phases: &Phases,
         y: &[f64],
         yp: &[f64],
         ypp: &[f64],
         omega: f64,
         w_prev: Option<&[f64]>,
     ) -> Result<Vec<f64>, FitError> {
+        let phi = phases.phi();
         let f: Vec<f64> = (0..phi.len())
             .map(|t| target_forcing(&self.cfg.oscillator, y[t], yp[t], ypp[t]))
             .collect();
         match self.cfg.fit.method {
-            FitMethod::Eq8 => fit_eq8(&self.kernels, phi, &f),
+            FitMethod::Eq8 => fit_eq8(&self.kernels, phases, &f),
             FitMethod::LeastSquares => fit_least_squares(&self.kernels, phi, &f),
             FitMethod::Constrained => ConstrainedFit {
                 kernels: &self.kernels,
@@ -117,6 +118,14 @@ impl GaitModel {
         let phi: Vec<f64> = (0..m).map(|i| i as f64 * TAU / m as f64).collect();
         let e: Vec<[f64; 3]> = phi.iter().map(|&p| traj.eval(p)).collect();
         let col = |k: usize| e.iter().map(|v| v[k]).collect::<Vec<_>>();
-        self.fit(j, &phi, &col(0), &col(1), &col(2), omega, None)
+        self.fit(
+            j,
+            &Phases::new(&phi),
+            &col(0),
+            &col(1),
+            &col(2),
+            omega,
+            None,
+        )
     }
 }

@@ -95,7 +95,10 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
 ) -> LaneRun<F, N> {
     let mut outcomes = vec![Outcome::Completed { t: t0 }; F::LANES];
     let mut active = active;
-    let mut x = x0;
+    // The step's start and end states, two buffers whose roles swap after each step (a state
+    // of many lanes is copied through memory).
+    let (mut xa, mut xb) = (x0, x0);
+    let (mut x, mut x1) = (&mut xa, &mut xb);
     let mut t = t0;
     let mut u = sys.input(t0);
     let mut done = 0;
@@ -118,7 +121,7 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
         }
         for j in 0..m {
             let t1 = t0 + (done + j + 1) as f64 * dt;
-            let mut x1 = rk4(sys, t, &x, t1 - t, [&u, &u_half[j], &u_end[j]]);
+            rk4(sys, t, x, t1 - t, [&u, &u_half[j], &u_end[j]], x1);
             let mut finite = x1[0].is_finite();
             for v in &x1[1..] {
                 finite = finite.and(v.is_finite());
@@ -134,16 +137,16 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
             }
             // Lanes that ended keep their state (the last finite one for a diverged lane).
             if !active.all() {
-                for (v1, v) in x1.iter_mut().zip(&x) {
+                for (v1, v) in x1.iter_mut().zip(x.iter()) {
                     *v1 = F::select(active, *v1, *v);
                 }
             }
             let stop = if active.any() {
-                sys.after_step(t, &x, t1, &mut x1, &u_next[j], active)
+                sys.after_step(t, x, t1, x1, &u_next[j], active)
             } else {
                 F::Mask::splat(false)
             };
-            x = x1;
+            std::mem::swap(&mut x, &mut x1);
             t = t1;
             u = u_next[j];
             if stop.any() {
@@ -165,12 +168,15 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
             *o = Outcome::Completed { t };
         }
     }
-    LaneRun { outcomes, state: x }
+    LaneRun {
+        outcomes,
+        state: *x,
+    }
 }
 
-/// One classical RK4 step on a [`LaneSystem`] with the inputs at its stage times, written out so
-/// that the four right-hand sides are inlined into the driver's loop. The same arithmetic, in
-/// the same order, as [`super::rk4_step`], per lane.
+/// One classical RK4 step on a [`LaneSystem`] with the inputs at its stage times, into `y`,
+/// written out so that the four right-hand sides are inlined into the driver's loop. The same
+/// arithmetic, in the same order, as [`super::rk4_step`], per lane.
 #[inline(always)]
 fn rk4<F: Real, const N: usize, S: LaneSystem<F, N>>(
     sys: &S,
@@ -178,31 +184,31 @@ fn rk4<F: Real, const N: usize, S: LaneSystem<F, N>>(
     x: &LaneState<F, N>,
     dt: f64,
     [u1, u_half, u4]: [&S::Input; 3],
-) -> LaneState<F, N> {
+    y: &mut LaneState<F, N>,
+) {
     let h2 = 0.5 * dt;
-    // The stage points and sums in place (arrays built by `from_fn` are copied through memory).
-    let mut y = *x;
-    let k1 = sys.derivative(t, x, u1);
+    // The stage points and sums in place, the stage points in `y` (arrays built by `from_fn`
+    // or copied whole go through memcpy).
+    let mut k1 = sys.derivative(t, x, u1);
     for i in 0..N {
         y[i] = x[i] + k1[i] * h2;
     }
-    let k2 = sys.derivative(t + h2, &y, u_half);
+    let k2 = sys.derivative(t + h2, y, u_half);
     for i in 0..N {
         y[i] = x[i] + k2[i] * h2;
     }
-    let k3 = sys.derivative(t + h2, &y, u_half);
-    // k1 + 2(k2 + k3) before the last stage, so that k1, k2, k3 are not all live through it.
-    let mut k123 = k1;
+    let k3 = sys.derivative(t + h2, y, u_half);
+    // k1 + 2(k2 + k3) (into k1) before the last stage, so that k1, k2, k3 are not all live
+    // through it.
     for i in 0..N {
-        k123[i] = k1[i] + (k2[i] + k3[i]) * 2.0;
+        k1[i] += (k2[i] + k3[i]) * 2.0;
         y[i] = x[i] + k3[i] * dt;
     }
-    let k4 = sys.derivative(t + dt, &y, u4);
+    let k4 = sys.derivative(t + dt, y, u4);
     let sixth = dt / 6.0;
     for i in 0..N {
-        y[i] = x[i] + (k123[i] + k4[i]) * sixth;
+        y[i] = x[i] + (k1[i] + k4[i]) * sixth;
     }
-    y
 }
 
 #[cfg(test)]

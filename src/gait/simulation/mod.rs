@@ -362,12 +362,12 @@ struct GaitSim<'m, F: Real> {
 }
 
 impl<F: Real> GaitSim<'_, F> {
-    /// Right-hand side and the step's signals at (t, x), per lane.
+    /// Right-hand side and ż at (t, x), per lane, and the step's signals into `s` (every field
+    /// written; filled in place, as a returned struct of many lanes is copied through memory).
     #[inline(always)]
-    fn eval(&self, t: f64, x: &LaneState<F, N>) -> (LaneState<F, N>, Signals<F>, [F; 2]) {
+    fn eval(&self, t: f64, x: &LaneState<F, N>, s: &mut Signals<F>) -> (LaneState<F, N>, [F; 2]) {
         let omega = self.omega;
         let zero = F::splat(0.0);
-        let mut s = Signals::<F>::default();
         let mut f = [zero; 2];
         let mut k_h = self.k_h;
         // The per-lane look-ups: forcing table (or kernel sum), desired signal, spasm.
@@ -442,7 +442,7 @@ impl<F: Real> GaitSim<'_, F> {
         dx[6] = qd[1];
         dx[7] = s.qdd[0];
         dx[8] = s.qdd[1];
-        (dx, s, zdot)
+        (dx, zdot)
     }
 
     /// Δs of each lane's period-adaptation source. [G] eq. (12)
@@ -527,7 +527,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 return *dx;
             }
         }
-        self.eval(t, x).0
+        self.eval(t, x, &mut Signals::default()).0
     }
 
     #[inline(always)]
@@ -541,7 +541,8 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         active: F::Mask,
     ) -> F::Mask {
         self.step += 1;
-        let (mut dx, mut s, mut zdot) = self.eval(t1, x1);
+        let mut s = Signals::default();
+        let (mut dx, mut zdot) = self.eval(t1, x1, &mut s);
         let delta_s = self.delta_s(x1, &s);
         self.accumulate(x1, &s, delta_s, active);
         // The lanes whose φ crossed a multiple of 2π (a cycle's end) or of 2π/n_win (a period
@@ -564,7 +565,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 self.omega.set_lane(l, o);
             }
             // The lanes that changed nothing evaluate to the same values again.
-            (dx, s, zdot) = self.eval(t1, x1);
+            (dx, zdot) = self.eval(t1, x1, &mut s);
         }
         self.cache = Some((t1, *x1, dx));
         self.push_sample(x1, &s, zdot, active);
@@ -758,7 +759,8 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         cache: None,
         lanes,
     };
-    let (_, s, zdot) = sim.eval(0.0, &x0);
+    let mut s = Signals::default();
+    let (_, zdot) = sim.eval(0.0, &x0, &mut s);
     let ds0 = sim.delta_s(&x0, &s);
     // Step 0's samples (the period window starts after it).
     let lanes = &mut sim.lanes;

@@ -146,7 +146,14 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
             } else {
                 F::Mask::splat(false)
             };
-            std::mem::swap(&mut x, &mut x1);
+            if F::LANES == 1 {
+                // One lane: a copy of a few registers, and with the two buffers fixed the
+                // compiler keeps the state in registers (swapped references would keep it in
+                // memory: 11 % of a scalar BWS run).
+                *x = *x1;
+            } else {
+                std::mem::swap(&mut x, &mut x1);
+            }
             t = t1;
             u = u_next[j];
             if stop.any() {

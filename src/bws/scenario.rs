@@ -342,45 +342,18 @@ impl Sampled {
         self.dt.to_bits() == other.dt.to_bits() && self.x.len() == other.x.len()
     }
 
-    /// [`Sampled::position`] of lane l's motion `motions[l]` at τ, the motions on one grid
-    /// ([`Sampled::same_grid`]): the segment located once, the Hermite in lanes (each lane's
-    /// bits those of its own motion's position).
+    /// [`Sampled::position`] per lane, as [`Sampled::sample_lanes`].
     #[inline(always)]
     pub fn position_lanes<F: Real>(motions: &[&Sampled], tau: f64) -> (F, F) {
-        macro_rules! at {
-            ($v:ident, $k:expr) => {
-                F::from_fn(|l| motions[l].$v[$k])
-            };
-        }
-        let m0 = motions[0];
-        match m0.locate(tau) {
-            Some((i, u)) => {
-                let (x, _) = hermite_lanes(
-                    at!(x, i),
-                    at!(x, i + 1),
-                    at!(xd, i),
-                    at!(xd, i + 1),
-                    u,
-                    m0.dt,
-                );
-                let (z, _) = hermite_lanes(
-                    at!(z, i),
-                    at!(z, i + 1),
-                    at!(zd, i),
-                    at!(zd, i + 1),
-                    u,
-                    m0.dt,
-                );
-                (x, z)
-            }
-            None => {
-                let k = if tau <= 0.0 { 0 } else { m0.x.len() - 1 };
-                (at!(x, k), at!(z, k))
-            }
-        }
+        // The position's arithmetic is the sample's; inlined, the unused velocity and
+        // acceleration are dropped by the compiler.
+        let p = Self::sample_lanes::<F>(motions, tau);
+        (p.x, p.z)
     }
 
-    /// [`Sampled::sample`] per lane, as [`Sampled::position_lanes`].
+    /// [`Sampled::sample`] of lane l's motion `motions[l]` at τ, the motions on one grid
+    /// ([`Sampled::same_grid`]): the segment located once, the Hermite in lanes (each lane's
+    /// bits those of its own motion's sample).
     #[inline(always)]
     pub fn sample_lanes<F: Real>(motions: &[&Sampled], tau: f64) -> PatientLanes<F> {
         macro_rules! at {

@@ -92,16 +92,12 @@ impl<F: Real> SafetyMonitor<F> {
     pub fn gather(lane: impl Fn(usize) -> SafetyLimits) -> Self {
         let l: Vec<SafetyLimits> = (0..F::LANES).map(lane).collect();
         let g = |f: &dyn Fn(&SafetyLimits) -> f64| F::from_fn(|i| f(&l[i]));
-        let mut ratio_out_of_range = F::Mask::splat(false);
-        for (i, l) in l.iter().enumerate() {
-            ratio_out_of_range.set_lane(i, l.ratio_out_of_range);
-        }
         SafetyMonitor {
             tan_max: g(&|l| l.tan_max),
             force_band: g(&|l| l.force_band),
             plate_range: g(&|l| l.plate_range),
             plate_centre: g(&|l| l.plate_centre),
-            ratio_out_of_range,
+            ratio_out_of_range: F::Mask::from_fn(|i| l[i].ratio_out_of_range),
             start: g(&|l| l.start),
             latches: [F::Mask::splat(false); 4],
             events: vec![Vec::new(); F::LANES],

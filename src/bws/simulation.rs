@@ -17,7 +17,9 @@ use super::metrics::{Accumulator, AccumulatorSetup, BwsMetrics, Status};
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
-use crate::core::{dispatch, run_lanes, width_for, LaneKernel, LaneSystem, Mask, Outcome, Real};
+use crate::core::{
+    dispatch_chunks, lockstep_groups, run_lanes, LaneKernel, LaneSystem, Mask, Outcome, Real,
+};
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -417,26 +419,24 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 /// ([`width_for`]; padded with inactive lanes). No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
     let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
-    let mut groups: Vec<(Scenario, LockstepKey, Vec<usize>)> = Vec::new();
-    for (i, cfg) in cfgs.iter().enumerate() {
-        match Scenario::new(cfg) {
-            Err(e) => out[i] = Some(Err(e)),
-            Ok(sc) => {
-                let key = lockstep_key(cfg);
-                match groups.iter_mut().find(|g| g.1 == key && g.0 == sc) {
-                    Some(g) => g.2.push(i),
-                    None => groups.push((sc, key, vec![i])),
-                }
-            }
-        }
-    }
-    for (scenario, _, members) in &groups {
+    let scenarios: Vec<Result<Scenario, CsvError>> =
+        cfgs.iter().map(|c| Scenario::new(c)).collect();
+    let keyed = scenarios.iter().enumerate().filter_map(|(i, sc)| {
+        let sc = sc.as_ref().ok()?;
+        Some((i, (lockstep_key(cfgs[i]), sc)))
+    });
+    for ((_, scenario), members) in lockstep_groups(keyed) {
         let runs: Vec<(&BwsConfig, &Scenario, &str)> = members
             .iter()
             .map(|&i| (cfgs[i], scenario, cfgs[i].scenario.kind.name()))
             .collect();
         for (&i, r) in members.iter().zip(run_group(&runs, width)) {
             out[i] = Some(Ok(r));
+        }
+    }
+    for (i, sc) in scenarios.into_iter().enumerate() {
+        if let Err(e) = sc {
+            out[i] = Some(Err(e));
         }
     }
     out.into_iter()
@@ -463,15 +463,11 @@ pub fn simulate_scenarios_batch(
     width: usize,
 ) -> Vec<BwsRun> {
     let mut out: Vec<Option<BwsRun>> = (0..runs.len()).map(|_| None).collect();
-    let mut groups: Vec<((LockstepKey, usize), Vec<usize>)> = Vec::new();
-    for (i, &(cfg, scenario, _)) in runs.iter().enumerate() {
-        let key = (lockstep_key(cfg), plant_steps(cfg, scenario));
-        match groups.iter_mut().find(|g| g.0 == key) {
-            Some(g) => g.1.push(i),
-            None => groups.push((key, vec![i])),
-        }
-    }
-    for (_, members) in &groups {
+    let keyed = runs
+        .iter()
+        .enumerate()
+        .map(|(i, &(cfg, scenario, _))| (i, (lockstep_key(cfg), plant_steps(cfg, scenario))));
+    for (_, members) in &lockstep_groups(keyed) {
         let group: Vec<(&BwsConfig, &Scenario, &str)> = members.iter().map(|&i| runs[i]).collect();
         for (&i, r) in members.iter().zip(run_group(&group, width)) {
             out[i] = Some(r);
@@ -485,16 +481,9 @@ pub fn simulate_scenarios_batch(
 /// Run a group that can share a lockstep in batches of `width`; a short one at the narrowest
 /// width that holds it.
 fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun> {
-    let mut out = Vec::with_capacity(runs.len());
-    for part in runs.chunks(width.max(1)) {
-        out.extend(dispatch(
-            width_for(part.len(), width),
-            Batch {
-                runs: part.to_vec(),
-            },
-        ));
-    }
-    out
+    dispatch_chunks(runs, width, |part| Batch {
+        runs: part.to_vec(),
+    })
 }
 
 /// A group of configurations that can share a lockstep, each with its scenario and scenario
@@ -606,13 +595,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
         until_tick: steps_per_tick,
         control: Control {
             safety: SafetyMonitor::gather(|i| setups[i].limits),
-            halt: {
-                let mut m = F::Mask::splat(false);
-                for (i, s) in setups.iter().enumerate() {
-                    m.set_lane(i, s.halt);
-                }
-                m
-            },
+            halt: F::Mask::from_fn(|i| setups[i].halt),
             metrics: Accumulator::gather(|i| setups[i].metrics),
             series: setups.iter_mut().map(|s| s.series.take()).collect(),
             runaway_at: F::splat(f64::NAN),
@@ -622,10 +605,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     drop(setups);
 
     // The first tick acts on the initial state; then the loop runs.
-    let mut lanes0 = F::Mask::splat(false);
-    for i in 0..real {
-        lanes0.set_lane(i, true);
-    }
+    let lanes0 = F::Mask::from_fn(|i| i < real);
     let p0 = sys.patient_sample(0.0);
     let out0 = sys.plant.outputs(&x0, p0.x, p0.z);
     let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);

@@ -28,6 +28,15 @@ pub trait Mask: Copy + Debug + Send + Sync + 'static {
     const LANES: usize;
     /// Every lane `b`.
     fn splat(b: bool) -> Self;
+    /// Lane `i` is `f(i)`.
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> bool) -> Self {
+        let mut m = Self::splat(false);
+        for i in 0..Self::LANES {
+            m.set_lane(i, f(i));
+        }
+        m
+    }
     /// Lane `i`.
     fn lane(self, i: usize) -> bool;
     /// Set lane `i`.
@@ -554,6 +563,35 @@ pub fn width_for(n: usize, width: usize) -> usize {
         .filter(|&w| w <= width.max(1))
         .find(|&w| w >= n)
         .unwrap_or(width.max(1))
+}
+
+/// The indices of `keyed` (index, key) grouped by equal key — the configurations that can share
+/// a lockstep —, groups in order of first appearance, indices in order.
+pub fn lockstep_groups<K: PartialEq>(
+    keyed: impl IntoIterator<Item = (usize, K)>,
+) -> Vec<(K, Vec<usize>)> {
+    let mut groups: Vec<(K, Vec<usize>)> = Vec::new();
+    for (i, key) in keyed {
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, g)) => g.push(i),
+            None => groups.push((key, vec![i])),
+        }
+    }
+    groups
+}
+
+/// Run `items` in batches of up to `width`, each through [`dispatch`] at the narrowest width that
+/// holds it ([`width_for`]), as the kernel `batch(part)`; the results in the items' order.
+pub fn dispatch_chunks<'a, T, R, K: LaneKernel<Output = Vec<R>>>(
+    items: &'a [T],
+    width: usize,
+    batch: impl Fn(&'a [T]) -> K,
+) -> Vec<R> {
+    let mut out = Vec::with_capacity(items.len());
+    for part in items.chunks(width.max(1)) {
+        out.extend(dispatch(width_for(part.len(), width), batch(part)));
+    }
+    out
 }
 
 /// A batch computation written once over the lane type.

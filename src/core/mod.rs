@@ -18,7 +18,8 @@ mod run;
 
 pub use interp::{hermite, hermite_lanes};
 pub use lanes::{
-    dispatch, lane_width, width_for, LaneKernel, LaneMask, Lanes, Mask, Real, LANE_WIDTHS,
+    dispatch, dispatch_chunks, lane_width, lockstep_groups, width_for, LaneKernel, LaneMask, Lanes,
+    Mask, Real, LANE_WIDTHS,
 };
 
 pub use rk4::{rk4_step, State};

@@ -263,10 +263,7 @@ mod tests {
                     omega2: F::from_fn(|i| get(i).0),
                     stop: F::from_fn(|i| get(i).1),
                 };
-                let mut active = F::Mask::splat(false);
-                for i in 0..chunk.len() {
-                    active.set_lane(i, true);
-                }
+                let active = F::Mask::from_fn(|i| i < chunk.len());
                 let r = run_lanes(
                     &mut sys,
                     [F::splat(1.0), F::splat(0.0)],

@@ -679,28 +679,18 @@ pub fn simulate_models_batch(
     width: usize,
 ) -> Vec<anyhow::Result<GaitRun>> {
     let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..models.len()).map(|_| None).collect();
-    let mut groups: Vec<((u64, usize), Vec<usize>)> = Vec::new();
-    for (i, model) in models.iter().enumerate() {
-        let key = lockstep_key(&model.cfg);
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(i),
-            None => groups.push((key, vec![i])),
-        }
-    }
-    for (_, idx) in &groups {
-        // Batches of `width`; a short one at the narrowest width that holds it.
-        for part in idx.chunks(width.max(1)) {
-            let group: Vec<&GaitModel> = part.iter().map(|&i| models[i]).collect();
-            let runs = core::dispatch(
-                core::width_for(group.len(), width),
-                Batch {
-                    models: &group,
-                    record,
-                },
-            );
-            for (&i, r) in part.iter().zip(runs) {
-                out[i] = Some(r);
-            }
+    let keyed = models
+        .iter()
+        .enumerate()
+        .map(|(i, model)| (i, lockstep_key(&model.cfg)));
+    for (_, idx) in core::lockstep_groups(keyed) {
+        let group: Vec<&GaitModel> = idx.iter().map(|&i| models[i]).collect();
+        let runs = core::dispatch_chunks(&group, width, |part| Batch {
+            models: part,
+            record,
+        });
+        for (&i, r) in idx.iter().zip(runs) {
+            out[i] = Some(r);
         }
     }
     out.into_iter()
@@ -763,13 +753,7 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
     let cfg0 = &lanes[0].model.cfg;
     let (dt, n_steps) = (cfg0.dt, lockstep_key(cfg0).1);
     let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
-    let lane_mask = |f: &dyn Fn(&GaitConfig) -> bool| {
-        let mut m = F::Mask::splat(false);
-        for (l, lane) in lanes.iter().enumerate() {
-            m.set_lane(l, f(&lane.model.cfg));
-        }
-        m
-    };
+    let lane_mask = |f: &dyn Fn(&GaitConfig) -> bool| F::Mask::from_fn(|l| f(&lanes[l].model.cfg));
     let feedforward = lane_mask(&|c| c.leg.inertia_feedforward);
     let source_hip = lane_mask(&|c| c.period.source == PhaseSource::Hip);
     let source_both = lane_mask(&|c| c.period.source == PhaseSource::Both);

@@ -18,7 +18,8 @@ use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
 use crate::core::{
-    dispatch_chunks, lockstep_groups, run_lanes, LaneKernel, LaneSystem, Mask, Outcome, Real,
+    dispatch, dispatch_chunks, lockstep_groups, run_lanes, LaneKernel, LaneSystem, Mask, Outcome,
+    Real,
 };
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
@@ -388,8 +389,12 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 /// plant, controllers and safety of `cfg`; `name` is the scenario's name in the metrics.
 /// `cfg.scenario` is not read.
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
-    let mut runs = simulate_lanes::<f64>(&[(cfg, scenario, name)], record);
-    runs.pop().expect("one run")
+    // The one-lane instance of the batch kernel (compiled with FMA where the CPU has it).
+    let batch = Batch {
+        runs: vec![(cfg, scenario, name)],
+        record,
+    };
+    dispatch(1, batch).pop().expect("one run")
 }
 
 /// The plant step's bits, the steps per control tick, position control on, the switching
@@ -483,6 +488,7 @@ pub fn simulate_scenarios_batch(
 fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun> {
     dispatch_chunks(runs, width, |part| Batch {
         runs: part.to_vec(),
+        record: false,
     })
 }
 
@@ -490,6 +496,8 @@ fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun
 /// name, as a [`LaneKernel`]: batches of the lane width.
 struct Batch<'a> {
     runs: Vec<(&'a BwsConfig, &'a Scenario, &'a str)>,
+    /// Record the time series (a one-configuration run).
+    record: bool,
 }
 
 impl LaneKernel for Batch<'_> {
@@ -498,7 +506,7 @@ impl LaneKernel for Batch<'_> {
     fn run<F: Real>(self) -> Vec<BwsRun> {
         let mut out = Vec::with_capacity(self.runs.len());
         for chunk in self.runs.chunks(F::LANES) {
-            out.extend(simulate_lanes::<F>(chunk, false));
+            out.extend(simulate_lanes::<F>(chunk, self.record));
         }
         out
     }

@@ -4,10 +4,11 @@
 //! [`Lanes<N>`] holds N independent configurations, one per lane, and every operation acts on
 //! each lane alone. An operation on `Lanes<N>` is *defined* as the `f64` operation on each lane
 //! (a loop over `[f64; N]` that the compiler turns into SIMD instructions), so a lane's bits
-//! equal the scalar run's by construction: IEEE add, sub, mul, div and sqrt are correctly
-//! rounded in SIMD as in scalar code, Rust never contracts a·b + c into a fused multiply-add,
-//! and the elementary functions (exp, sin, cos, atan2) are the same libm call made once per
-//! lane ([`Real::map`]).
+//! equal the scalar run's by construction: IEEE add, sub, mul, div, sqrt and the fused
+//! multiply-add are correctly rounded in SIMD as in scalar code, Rust never contracts a·b + c
+//! into a fused multiply-add unasked, exp is one code for both ([`super::exp`]: glibc's
+//! algorithm, evaluated in the lanes), and sin, cos and atan2 are the same libm call made once
+//! per lane ([`Real::map`]).
 //!
 //! Branches become selects: both sides are computed and [`Real::select`] keeps one per lane;
 //! a side that would call an elementary function for nothing is computed only in the lanes
@@ -16,8 +17,10 @@
 //!
 //! The lane width is chosen at run time by [`lane_width`] (4 where the CPU has AVX2, 2 with
 //! SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the AVX2 instance
-//! is a `#[target_feature(enable = "avx2")]` function into which the models' per-step code is
-//! inlined (`#[inline(always)]`), so the binary stays portable to any x86-64 and aarch64.
+//! is a `#[target_feature(enable = "avx2,fma")]` function into which the models' per-step code
+//! is inlined (`#[inline(always)]`), and the narrower ones enable FMA where the CPU has it (the
+//! fused multiply-adds of exp are then one instruction, not a libm call; the bits are the same
+//! either way), so the binary stays portable to any x86-64 and aarch64.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -257,10 +260,11 @@ pub trait Real:
     fn signum(self) -> Self;
     /// [`f64::floor`].
     fn floor(self) -> Self;
-    /// [`f64::exp`], one libm call per lane.
+    /// e^x: [`super::exp::exp`] per lane (glibc's bits on an FMA CPU, the same bits on every
+    /// CPU); `Lanes` evaluate it in SIMD ([`super::exp::exp_lanes`]).
     #[inline(always)]
     fn exp(self) -> Self {
-        self.map(f64::exp)
+        self.map(super::exp::exp)
     }
     /// [`f64::sin`], one libm call per lane.
     #[inline(always)]
@@ -522,6 +526,10 @@ impl<const N: usize> Real for Lanes<N> {
     lane_unary!(sqrt, abs, signum, floor);
     lane_binary!(max, min);
     #[inline(always)]
+    fn exp(self) -> Self {
+        Lanes(super::exp::exp_lanes(self.0))
+    }
+    #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
         // `f64::clamp`'s steps (below lo → lo, then above hi → hi; NaN stays) without its
         // lo ≤ hi assertion, whose branch per lane would keep the lanes out of one register.
@@ -603,27 +611,51 @@ pub trait LaneKernel {
 }
 
 /// Run `kernel` at `width` lanes (1, 2 or 4; anything else runs at 1): the 4-lane instance in
-/// AVX2 registers where the CPU has them, the others in the baseline instruction set.
+/// AVX2 registers where the CPU has them, the others in the baseline instruction set; each with
+/// FMA where the CPU has it (the same bits, [`super::exp`]).
 pub fn dispatch<K: LaneKernel>(width: usize, kernel: K) -> K::Output {
-    match width {
-        4 => {
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2, checked just above.
-                return unsafe { run_avx2(kernel) };
+    #[cfg(target_arch = "x86_64")]
+    {
+        let fma = std::is_x86_feature_detected!("fma");
+        let avx2 = std::is_x86_feature_detected!("avx2");
+        // SAFETY: each instance runs only where the CPU has its features, checked just above.
+        unsafe {
+            match width {
+                4 if avx2 && fma => return run_avx2_fma(kernel),
+                4 if avx2 => return run_avx2(kernel),
+                2 if fma => return run_fma::<K, Lanes<2>>(kernel),
+                1 if fma => return run_fma::<K, f64>(kernel),
+                _ => {}
             }
-            kernel.run::<Lanes<4>>()
         }
+    }
+    match width {
+        4 => kernel.run::<Lanes<4>>(),
         2 => kernel.run::<Lanes<2>>(),
         _ => kernel.run::<f64>(),
     }
 }
 
-/// The 4-lane instance compiled for AVX2: what the kernel inlines runs in 256-bit registers.
+/// The 4-lane instance compiled for AVX2 and FMA: what the kernel inlines runs in 256-bit
+/// registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2_fma<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.run::<Lanes<4>>()
+}
+
+/// The 4-lane instance compiled for AVX2 (a CPU without FMA).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn run_avx2<K: LaneKernel>(kernel: K) -> K::Output {
     kernel.run::<Lanes<4>>()
+}
+
+/// An instance compiled with FMA: the fused multiply-adds inline.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+unsafe fn run_fma<K: LaneKernel, F: Real>(kernel: K) -> K::Output {
+    kernel.run::<F>()
 }
 
 #[cfg(test)]
@@ -662,7 +694,7 @@ mod tests {
                     assert_eq!(bits(Real::max(la, lb).0[i]), bits(x.max(y)));
                     assert_eq!(bits(Real::min(la, lb).0[i]), bits(x.min(y)));
                     assert_eq!(bits(Real::sqrt(la).0[i]), bits(x.sqrt()));
-                    assert_eq!(bits(Real::exp(la).0[i]), bits(x.exp()));
+                    assert_eq!(bits(Real::exp(la).0[i]), bits(super::super::exp::exp(x)));
                     assert_eq!(bits(Real::atan2(la, lb).0[i]), bits(x.atan2(y)));
                     let (ls, lc) = Real::sin_cos(la);
                     assert_eq!(
@@ -717,6 +749,41 @@ mod tests {
         assert_eq!(width_for(9, 4), 4);
         assert_eq!(width_for(3, 2), 2);
         assert_eq!(width_for(5, 1), 1);
+    }
+
+    struct Exponentials(Vec<f64>);
+    impl LaneKernel for Exponentials {
+        type Output = Vec<f64>;
+        fn run<F: Real>(self) -> Vec<f64> {
+            let mut out = Vec::new();
+            for chunk in self.0.chunks(F::LANES) {
+                let x = F::from_fn(|i| chunk.get(i).copied().unwrap_or(0.0));
+                let y = x.exp();
+                out.extend((0..chunk.len()).map(|i| y.lane(i)));
+            }
+            out
+        }
+    }
+
+    /// exp gives the same bits in every instance [`dispatch`] runs (with FMA instructions or
+    /// without, in SIMD or scalar), equal to [`super::super::exp::exp`] outside any kernel.
+    #[test]
+    fn exp_has_the_same_bits_at_every_width() {
+        let xs: Vec<f64> = (0..20_001)
+            .map(|i| -60.0 + i as f64 * 0.003 + 1e-7 * ((i * 7919) % 1000) as f64)
+            .chain([0.0, -0.0, 1e-20, 600.0, -800.0, f64::NAN, f64::INFINITY])
+            .collect();
+        let one: Vec<u64> = xs
+            .iter()
+            .map(|&x| super::super::exp::exp(x).to_bits())
+            .collect();
+        for w in LANE_WIDTHS {
+            let got: Vec<u64> = dispatch(w, Exponentials(xs.clone()))
+                .into_iter()
+                .map(f64::to_bits)
+                .collect();
+            assert!(got == one, "width {w}");
+        }
     }
 
     /// Every width gives the one-lane results.

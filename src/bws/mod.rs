@@ -9,6 +9,7 @@ pub mod controllers;
 pub mod filter;
 pub mod friction;
 pub mod metrics;
+pub mod motion_table;
 pub mod plant;
 pub mod safety;
 pub mod scenario;

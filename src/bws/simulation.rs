@@ -6,6 +6,8 @@
 //! its own parameters (and in [`simulate_scenarios_batch`] its own scenario), and the control
 //! tick — controllers, safety, metrics — runs in lockstep too, masked per lane.
 
+use std::sync::Arc;
+
 use serde::Serialize;
 
 use super::config::{Bounds, BwsConfig, Switching};
@@ -14,6 +16,7 @@ use super::controllers::{
     RopeForceController, RopeForceMeasurement,
 };
 use super::metrics::{Accumulator, AccumulatorSetup, BwsMetrics, Status};
+use super::motion_table::MotionTable;
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
@@ -145,8 +148,11 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
     #[inline(always)]
     fn input(&self, t: f64) -> (F, F) {
         match &self.scenario {
-            LaneScenarios::Shared(sc) => {
-                let (x_p, z_p) = sc.position(t);
+            LaneScenarios::Shared(sc, table) => {
+                let (x_p, z_p) = match table {
+                    Some(m) => m.position(t),
+                    None => sc.position(t),
+                };
                 (F::splat(x_p), F::splat(z_p))
             }
             LaneScenarios::Sampled {
@@ -229,7 +235,10 @@ impl<F: Real> Loop<'_, F> {
     #[inline(always)]
     fn patient_sample(&self, t: f64) -> PatientLanes<F> {
         match &self.scenario {
-            LaneScenarios::Shared(sc) => PatientLanes::splat(&sc.sample(t)),
+            LaneScenarios::Shared(sc, table) => PatientLanes::splat(&match table {
+                Some(m) => m.sample(t),
+                None => sc.sample(t),
+            }),
             LaneScenarios::Sampled {
                 pretension,
                 motions,
@@ -514,8 +523,9 @@ impl LaneKernel for Batch<'_> {
 
 /// The scenarios of a batch's lanes.
 enum LaneScenarios<'a> {
-    /// One scenario for every lane: the patient's motion is computed once and splatted.
-    Shared(&'a Scenario),
+    /// One scenario for every lane: the patient's motion is computed once and splatted, or read
+    /// from the process's table of it (walking, [`MotionTable`]).
+    Shared(&'a Scenario, Option<Arc<MotionTable>>),
     /// Sampled motions (the coupled gaits) on one grid after one pretension, one per lane (a
     /// padding lane repeats the first): the segment located once, the Hermite in lanes.
     Sampled {
@@ -528,11 +538,12 @@ enum LaneScenarios<'a> {
 }
 
 impl<'a> LaneScenarios<'a> {
-    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first).
-    fn new(scenarios: &[&'a Scenario], lanes: usize) -> Self {
+    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first) for a run of
+    /// `n_steps` plant steps of `dt`.
+    fn new(scenarios: &[&'a Scenario], lanes: usize, dt: f64, n_steps: usize) -> Self {
         let s0 = scenarios[0];
         if scenarios.iter().all(|s| std::ptr::eq(*s, s0) || **s == *s0) {
-            return LaneScenarios::Shared(s0);
+            return LaneScenarios::Shared(s0, MotionTable::shared(s0, dt, n_steps));
         }
         let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or(s0));
         if let Motion::Sampled(m0) = &s0.motion {
@@ -584,7 +595,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
         setups.push(setups[0].clone());
     }
     let scenarios: Vec<&Scenario> = runs.iter().map(|r| r.1).collect();
-    let scenario = LaneScenarios::new(&scenarios, F::LANES);
+    let scenario = LaneScenarios::new(&scenarios, F::LANES, dt, n_steps);
     let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
     let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
     let mut sys = Loop {

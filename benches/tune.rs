@@ -81,7 +81,7 @@ fn main() {
     }
     if rates.len() >= 2 {
         println!(
-            "speed-up {} → {} threads: {:.2} (target >= 1.8); results identical",
+            "speed-up {} → {} threads: {:.2} (target >= 1.85); results identical",
             threads[0],
             threads[threads.len() - 1],
             rates[rates.len() - 1] / rates[0]

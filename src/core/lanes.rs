@@ -11,9 +11,9 @@
 //! per lane ([`Real::map`]).
 //!
 //! Branches become selects: both sides are computed and [`Real::select`] keeps one per lane;
-//! a side that would call an elementary function for nothing is computed only in the lanes
-//! that need it ([`Real::map_where`]). Discrete per-lane events (an e-stop, the end of a gait
-//! cycle, divergence) are found with a [`Real::Mask`] and handled lane by lane.
+//! a side that no lane needs is skipped by a [`Mask::any`] or [`Mask::all`] test. Discrete
+//! per-lane events (an e-stop, the end of a gait cycle, divergence) are found with a
+//! [`Real::Mask`] and handled lane by lane.
 //!
 //! The lane width is chosen at run time by [`lane_width`] (4 where the CPU has AVX2, 2 with
 //! SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the AVX2 instance
@@ -205,18 +205,6 @@ pub trait Real:
     fn map(self, mut f: impl FnMut(f64) -> f64) -> Self {
         Self::from_fn(|i| f(self.lane(i)))
     }
-    /// `f(lane)` where `m` is set, `other`'s lane elsewhere: an elementary function only in the
-    /// lanes whose branch needs it.
-    #[inline(always)]
-    fn map_where(self, m: Self::Mask, other: Self, mut f: impl FnMut(f64) -> f64) -> Self {
-        Self::from_fn(|i| {
-            if m.lane(i) {
-                f(self.lane(i))
-            } else {
-                other.lane(i)
-            }
-        })
-    }
     /// `f(self, o)` per lane (atan2, powf).
     #[inline(always)]
     fn map2(self, o: Self, mut f: impl FnMut(f64, f64) -> f64) -> Self {
@@ -318,14 +306,6 @@ impl Real for f64 {
     #[inline(always)]
     fn map(self, mut f: impl FnMut(f64) -> f64) -> Self {
         f(self)
-    }
-    #[inline(always)]
-    fn map_where(self, m: bool, other: Self, mut f: impl FnMut(f64) -> f64) -> Self {
-        if m {
-            f(self)
-        } else {
-            other
-        }
     }
     #[inline(always)]
     fn select(m: bool, a: Self, b: Self) -> Self {
@@ -713,28 +693,27 @@ mod tests {
         }
     }
 
-    /// `map_where` calls the function only in the selected lanes.
-    #[test]
-    fn map_where_calls_only_the_selected_lanes() {
-        let mut calls = 0;
-        let x = Lanes::<4>([1.0, 2.0, 3.0, 4.0]);
-        let m = x.gt(Lanes::splat(2.5));
-        let y = x.map_where(m, Lanes::splat(-1.0), |v| {
-            calls += 1;
-            v * 10.0
-        });
-        assert_eq!(y.0, [-1.0, -1.0, 30.0, 40.0]);
-        assert_eq!(calls, 2);
+    /// What [`Elementwise`] computes of each value.
+    #[derive(Clone, Copy)]
+    enum Op {
+        /// √(x² + x).
+        SumOfSquares,
+        /// e^x.
+        Exp,
     }
 
-    struct SumOfSquares(Vec<f64>);
-    impl LaneKernel for SumOfSquares {
+    /// `op` of every value, `F::LANES` at a time (a short last chunk padded with zeros).
+    struct Elementwise(Op, Vec<f64>);
+    impl LaneKernel for Elementwise {
         type Output = Vec<f64>;
         fn run<F: Real>(self) -> Vec<f64> {
             let mut out = Vec::new();
-            for chunk in self.0.chunks(F::LANES) {
+            for chunk in self.1.chunks(F::LANES) {
                 let x = F::from_fn(|i| chunk.get(i).copied().unwrap_or(0.0));
-                let y = (x * x + x).sqrt();
+                let y = match self.0 {
+                    Op::SumOfSquares => (x * x + x).sqrt(),
+                    Op::Exp => x.exp(),
+                };
                 out.extend((0..chunk.len()).map(|i| y.lane(i)));
             }
             out
@@ -751,20 +730,6 @@ mod tests {
         assert_eq!(width_for(5, 1), 1);
     }
 
-    struct Exponentials(Vec<f64>);
-    impl LaneKernel for Exponentials {
-        type Output = Vec<f64>;
-        fn run<F: Real>(self) -> Vec<f64> {
-            let mut out = Vec::new();
-            for chunk in self.0.chunks(F::LANES) {
-                let x = F::from_fn(|i| chunk.get(i).copied().unwrap_or(0.0));
-                let y = x.exp();
-                out.extend((0..chunk.len()).map(|i| y.lane(i)));
-            }
-            out
-        }
-    }
-
     /// exp gives the same bits in every instance [`dispatch`] runs (with FMA instructions or
     /// without, in SIMD or scalar), equal to [`super::super::exp::exp`] outside any kernel.
     #[test]
@@ -778,7 +743,7 @@ mod tests {
             .map(|&x| super::super::exp::exp(x).to_bits())
             .collect();
         for w in LANE_WIDTHS {
-            let got: Vec<u64> = dispatch(w, Exponentials(xs.clone()))
+            let got: Vec<u64> = dispatch(w, Elementwise(Op::Exp, xs.clone()))
                 .into_iter()
                 .map(f64::to_bits)
                 .collect();
@@ -790,9 +755,13 @@ mod tests {
     #[test]
     fn dispatch_at_every_width_gives_the_one_lane_bits() {
         let xs: Vec<f64> = (0..13).map(|i| i as f64 * 0.37).collect();
-        let one = dispatch(1, SumOfSquares(xs.clone()));
+        let one = dispatch(1, Elementwise(Op::SumOfSquares, xs.clone()));
         for w in LANE_WIDTHS {
-            assert_eq!(dispatch(w, SumOfSquares(xs.clone())), one, "width {w}");
+            assert_eq!(
+                dispatch(w, Elementwise(Op::SumOfSquares, xs.clone())),
+                one,
+                "width {w}"
+            );
         }
         assert!(LANE_WIDTHS.contains(&lane_width()));
     }

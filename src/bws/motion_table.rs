@@ -1,7 +1,7 @@
 //! The patient's walking motion tabulated once on the times a run reads it, and kept for the
 //! study's next runs.
 //!
-//! Walking's motion (`docs/model.md` §4: x_p = s·(v τ + A sin 2πfτ), z_p = z_p0 + s·B sin 2πfτ)
+//! Walking's motion (`docs/model.md` §3.4: x_p = s·(v τ + A sin 2πfτ), z_p = z_p0 + s·B sin 2πfτ)
 //! is the same for every evaluation of a study that shares its scenario, yet every run
 //! evaluates it afresh: a sine per RK4 stage time and a sine and cosine per control tick, about
 //! an eighth of a batch's time. A [`MotionTable`] holds the values at the times a run asks for —

@@ -69,12 +69,10 @@ pub struct MotionTable {
     n_steps: usize,
     /// 2/dt: the position index of a time.
     inv_half: f64,
-    /// 1/dt: the sample index of a time.
-    inv_dt: f64,
     /// (t, x_p, z_p) at t = j·dt (index 2j) and at the half step after it (index 2j + 1).
     positions: Vec<[f64; 3]>,
-    /// (t, sample) at t = j·dt (index j).
-    samples: Vec<(f64, PatientSample)>,
+    /// The sample at t = j·dt (index j; its time is that of position 2j).
+    samples: Vec<PatientSample>,
 }
 
 impl MotionTable {
@@ -97,39 +95,44 @@ impl MotionTable {
             let half = t + 0.5 * ((j + 1) as f64 * dt - t);
             let (x, z) = scenario.position(half);
             positions.push([half, x, z]);
-            samples.push((t, scenario.sample(t)));
+            samples.push(scenario.sample(t));
         }
         MotionTable {
             scenario: scenario.clone(),
             dt_bits: dt.to_bits(),
             n_steps,
             inv_half: 2.0 / dt,
-            inv_dt: 1.0 / dt,
             positions,
             samples,
         }
+    }
+
+    /// The position index of `t` when `t` is one of the table's times (its bits equal).
+    #[inline(always)]
+    fn index(&self, t: f64) -> Option<usize> {
+        // t ≥ 0: the nearest index by truncation of t·2/dt + 1/2.
+        let k = (t * self.inv_half + 0.5) as usize;
+        let p = self.positions.get(k)?;
+        (p[0].to_bits() == t.to_bits()).then_some(k)
     }
 
     /// [`Scenario::position`]`(t)`: the stored value when `t` is one of the table's times, else
     /// computed.
     #[inline(always)]
     pub fn position(&self, t: f64) -> (f64, f64) {
-        // t ≥ 0: the nearest index by truncation of t·2/dt + 1/2.
-        let k = (t * self.inv_half + 0.5) as usize;
-        match self.positions.get(k) {
-            Some(&[tk, x, z]) if tk.to_bits() == t.to_bits() => (x, z),
-            _ => self.scenario.position(t),
+        match self.index(t) {
+            Some(k) => (self.positions[k][1], self.positions[k][2]),
+            None => self.scenario.position(t),
         }
     }
 
-    /// [`Scenario::sample`]`(t)`: the stored value when `t` is one of the table's times, else
-    /// computed.
+    /// [`Scenario::sample`]`(t)`: the stored value when `t` is one of the table's step ends,
+    /// else computed.
     #[inline(always)]
     pub fn sample(&self, t: f64) -> PatientSample {
-        let k = (t * self.inv_dt + 0.5) as usize;
-        match self.samples.get(k) {
-            Some(&(tk, s)) if tk.to_bits() == t.to_bits() => s,
-            _ => self.scenario.sample(t),
+        match self.index(t).filter(|k| k % 2 == 0) {
+            Some(k) => self.samples[k / 2],
+            None => self.scenario.sample(t),
         }
     }
 }

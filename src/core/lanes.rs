@@ -238,9 +238,12 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// [`f64::abs`].
     fn abs(self) -> Self;
-    /// [`f64::max`] (NaN-ignoring, as `f64::max`).
+    /// [`f64::max`] (NaN-ignoring, as `f64::max`), `self` where the two compare equal: for +0
+    /// and −0 `f64::max` leaves the zero's sign open (x86-64 code returns `self`, LLVM's
+    /// constant folding may not), so it is fixed here ([`max_f64`]).
     fn max(self, o: Self) -> Self;
-    /// [`f64::min`] (NaN-ignoring, as `f64::min`).
+    /// [`f64::min`] (NaN-ignoring, as `f64::min`), `self` where the two compare equal
+    /// ([`min_f64`]).
     fn min(self, o: Self) -> Self;
     /// [`f64::clamp`] (NaN stays NaN).
     fn clamp(self, lo: Self, hi: Self) -> Self;
@@ -264,13 +267,14 @@ pub trait Real:
     fn cos(self) -> Self {
         self.map(f64::cos)
     }
-    /// [`f64::sin_cos`], one libm call per lane (the one call the scalar path makes for both,
-    /// `sincos` where the platform has it, so a lane's bits are the scalar run's).
+    /// (sin, cos): [`super::sincos::sin_cos`] per lane (glibc's `sincos` bits on an FMA CPU,
+    /// the same bits on every CPU); `Lanes` evaluate it in SIMD
+    /// ([`super::sincos::sin_cos_lanes`]).
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
         let mut c = self;
         let s = Self::from_fn(|i| {
-            let (s, ci) = self.lane(i).sin_cos();
+            let (s, ci) = super::sincos::sin_cos(self.lane(i));
             c.set_lane(i, ci);
             s
         });
@@ -345,11 +349,11 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        f64::max(self, o)
+        max_f64(self, o)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        f64::min(self, o)
+        min_f64(self, o)
     }
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
@@ -365,7 +369,7 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
+        super::sincos::sin_cos(self)
     }
 }
 
@@ -438,15 +442,38 @@ macro_rules! lane_unary {
 
 /// Lane-wise binary method of `f64`.
 macro_rules! lane_binary {
-    ($($f:ident),*) => {$(
+    ($($f:ident $g:ident),*) => {$(
         #[inline(always)]
         fn $f(mut self, o: Self) -> Self {
             for i in 0..N {
-                self.0[i] = f64::$f(self.0[i], o.0[i]);
+                self.0[i] = $g(self.0[i], o.0[i]);
             }
             self
         }
     )*};
+}
+
+/// The larger of `x` and `o`, the other if one is NaN, and `x` if they compare equal (so +0 and
+/// −0 give `x`, as x86-64's `f64::max` does at run time): [`f64::max`]'s value with its
+/// signed-zero tie fixed, a comparison and a select in scalar and SIMD code alike.
+#[inline(always)]
+pub fn max_f64(x: f64, o: f64) -> f64 {
+    if o > x || x.is_nan() {
+        o
+    } else {
+        x
+    }
+}
+
+/// The smaller of `x` and `o`, the other if one is NaN, and `x` if they compare equal:
+/// [`f64::min`]'s value with its signed-zero tie fixed.
+#[inline(always)]
+pub fn min_f64(x: f64, o: f64) -> f64 {
+    if o < x || x.is_nan() {
+        o
+    } else {
+        x
+    }
 }
 
 /// Lane-wise comparison.
@@ -504,10 +531,15 @@ impl<const N: usize> Real for Lanes<N> {
         LaneMask(std::array::from_fn(|i| lane_bits(self.0[i].is_nan())))
     }
     lane_unary!(sqrt, abs, signum, floor);
-    lane_binary!(max, min);
+    lane_binary!(max max_f64, min min_f64);
     #[inline(always)]
     fn exp(self) -> Self {
         Lanes(super::exp::exp_lanes(self.0))
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = super::sincos::sin_cos_lanes(self.0);
+        (Lanes(s), Lanes(c))
     }
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {
@@ -671,16 +703,22 @@ mod tests {
                     assert_eq!(bits((la - lb).0[i]), bits(x - y));
                     assert_eq!(bits((la * lb).0[i]), bits(x * y));
                     assert_eq!(bits((la / lb).0[i]), bits(x / y));
-                    assert_eq!(bits(Real::max(la, lb).0[i]), bits(x.max(y)));
-                    assert_eq!(bits(Real::min(la, lb).0[i]), bits(x.min(y)));
+                    assert_eq!(bits(Real::max(la, lb).0[i]), bits(Real::max(x, y)));
+                    assert_eq!(bits(Real::min(la, lb).0[i]), bits(Real::min(x, y)));
+                    if x != y || x.is_nan() || y.is_nan() {
+                        // f64::max's value (its only freedom is the zero's sign in a tie)
+                        assert_eq!(bits(Real::max(x, y)), bits(x.max(y)));
+                        assert_eq!(bits(Real::min(x, y)), bits(x.min(y)));
+                    } else {
+                        assert_eq!(bits(Real::max(x, y)), bits(x));
+                        assert_eq!(bits(Real::min(x, y)), bits(x));
+                    }
                     assert_eq!(bits(Real::sqrt(la).0[i]), bits(x.sqrt()));
                     assert_eq!(bits(Real::exp(la).0[i]), bits(super::super::exp::exp(x)));
                     assert_eq!(bits(Real::atan2(la, lb).0[i]), bits(x.atan2(y)));
                     let (ls, lc) = Real::sin_cos(la);
-                    assert_eq!(
-                        (bits(ls.0[i]), bits(lc.0[i])),
-                        (bits(x.sin()), bits(x.cos()))
-                    );
+                    let (s, c) = super::super::sincos::sin_cos(x);
+                    assert_eq!((bits(ls.0[i]), bits(lc.0[i])), (bits(s), bits(c)));
                     assert_eq!(bits(Real::signum(la).0[i]), bits(x.signum()));
                     assert_eq!(la.lt(lb).lane(i), x < y);
                     assert_eq!(la.ge(lb).lane(i), x >= y);

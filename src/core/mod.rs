@@ -16,6 +16,7 @@ pub mod lanes;
 pub mod memory;
 mod rk4;
 mod run;
+pub mod sincos;
 
 pub use interp::{hermite, hermite_lanes};
 pub use lanes::{

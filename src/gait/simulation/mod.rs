@@ -638,9 +638,17 @@ pub fn initial_weights(model: &GaitModel, omega: f64) -> anyhow::Result<[Vec<f64
 
 /// Simulate with a prebuilt model: the one-lane instance of the batch loop.
 pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun> {
-    run_lockstep::<f64>(&[model], record)
-        .pop()
-        .expect("one run per model")
+    // the one-lane instance of the batch kernel, compiled with FMA where the CPU has it (the
+    // fused multiply-adds of sin_cos inline, not libm calls; the same bits either way)
+    core::dispatch(
+        1,
+        Batch {
+            models: &[model],
+            record,
+        },
+    )
+    .pop()
+    .expect("one run per model")
 }
 
 /// What the lanes of a lockstep batch share: the time grid (`dt` and the step count

@@ -6,9 +6,10 @@
 //! (a loop over `[f64; N]` that the compiler turns into SIMD instructions), so a lane's bits
 //! equal the scalar run's by construction: IEEE add, sub, mul, div, sqrt and the fused
 //! multiply-add are correctly rounded in SIMD as in scalar code, Rust never contracts a·b + c
-//! into a fused multiply-add unasked, exp is one code for both ([`super::exp`]: glibc's
-//! algorithm, evaluated in the lanes), and sin, cos and atan2 are the same libm call made once
-//! per lane ([`Real::map`]).
+//! into a fused multiply-add unasked, exp and sin_cos are one code for both ([`super::exp`],
+//! [`super::sincos`]: glibc's algorithms, evaluated in the lanes), min and max fix the sign of
+//! a zero tie, and sin, cos and atan2 alone are the same libm call made once per lane
+//! ([`Real::map`]).
 //!
 //! Branches become selects: both sides are computed and [`Real::select`] keeps one per lane;
 //! a side that no lane needs is skipped by a [`Mask::any`] or [`Mask::all`] test. Discrete
@@ -19,8 +20,8 @@
 //! SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the AVX2 instance
 //! is a `#[target_feature(enable = "avx2,fma")]` function into which the models' per-step code
 //! is inlined (`#[inline(always)]`), and the narrower ones enable FMA where the CPU has it (the
-//! fused multiply-adds of exp are then one instruction, not a libm call; the bits are the same
-//! either way), so the binary stays portable to any x86-64 and aarch64.
+//! fused multiply-adds of exp and sin_cos are then one instruction, not a libm call; the bits
+//! are the same either way), so the binary stays portable to any x86-64 and aarch64.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};

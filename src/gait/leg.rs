@@ -62,7 +62,8 @@ pub struct Trig<F: Real = f64> {
 }
 
 impl<F: Real> Trig<F> {
-    /// Of the joint angles q: one `sin_cos` per angle and lane, the call the scalar path makes.
+    /// Of the joint angles q: one [`Real::sin_cos`] per angle (in SIMD for a batch, the same
+    /// code per value for the scalar run).
     #[inline(always)]
     pub fn new(q: [F; 2]) -> Self {
         let (s1, c1) = q[0].sin_cos();

@@ -172,15 +172,6 @@ pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
 mod tests {
     use super::*;
 
-    /// A small deterministic generator (SplitMix64).
-    fn next(s: &mut u64) -> u64 {
-        *s = s.wrapping_add(0x9e3779b97f4a7c15);
-        let mut z = *s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-        z ^ (z >> 31)
-    }
-
     /// Inputs spread over the main range (uniform in [−a, a] for a from 2^-54 up to 700), the
     /// friction's range [−60, 0] densely, and the edges of the special cases.
     fn inputs() -> Vec<f64> {
@@ -212,13 +203,13 @@ mod tests {
             -60.0,
         ];
         for _ in 0..400_000 {
-            let u = (next(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+            let u = crate::core::test_uniform(&mut s);
             v.push(-60.0 * u);
         }
         for e in -54..10 {
             let a = 2f64.powi(e);
             for _ in 0..4_000 {
-                let u = (next(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+                let u = crate::core::test_uniform(&mut s);
                 v.push(a * (2.0 * u - 1.0));
             }
         }

@@ -27,6 +27,17 @@ pub use lanes::{
 pub use rk4::{rk4_step, State};
 pub use run::{run_lanes, LaneRun, LaneState, LaneSystem, Outcome};
 
+/// A uniform value in [0, 1) from a small deterministic generator (SplitMix64): the inputs of
+/// the elementary functions' tests.
+#[cfg(test)]
+pub(crate) fn test_uniform(s: &mut u64) -> f64 {
+    *s = s.wrapping_add(0x9e3779b97f4a7c15);
+    let mut z = *s;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
 /// The time at which a linear interpolant between (t0, v0) and (t1, v1) reaches `level`.
 #[inline]
 pub fn crossing_time(t0: f64, t1: f64, v0: f64, v1: f64, level: f64) -> f64 {

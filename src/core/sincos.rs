@@ -429,15 +429,6 @@ pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 mod tests {
     use super::*;
 
-    /// A small deterministic generator (SplitMix64).
-    fn next(s: &mut u64) -> u64 {
-        *s = s.wrapping_add(0x9e3779b97f4a7c15);
-        let mut z = *s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-        z ^ (z >> 31)
-    }
-
     /// Inputs over every case: uniform in [−a, a] for a from 2^-30 to 2^27 (octave by octave),
     /// the joint-angle and phase ranges [−π, 2π] densely, the cases' edges and the table's
     /// rounding ties, multiples of π/2 and the special values.
@@ -482,13 +473,13 @@ mod tests {
             v.extend([tie, -tie, TAYLOR_BOUND, -TAYLOR_BOUND]);
         }
         for _ in 0..600_000 {
-            let u = (next(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+            let u = crate::core::test_uniform(&mut s);
             v.push(-std::f64::consts::PI + 3.0 * std::f64::consts::PI * u);
         }
         for e in -30..28 {
             let a = 2f64.powi(e);
             for _ in 0..4_000 {
-                let u = (next(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+                let u = crate::core::test_uniform(&mut s);
                 v.push(a * (2.0 * u - 1.0));
             }
         }

@@ -491,6 +491,25 @@ macro_rules! lane_cmp {
     )*};
 }
 
+impl<const N: usize> Lanes<N> {
+    /// self · b + c per lane, one rounding ([`f64::mul_add`]).
+    #[inline(always)]
+    pub fn mul_add(mut self, b: Self, c: Self) -> Self {
+        for i in 0..N {
+            self.0[i] = self.0[i].mul_add(b.0[i], c.0[i]);
+        }
+        self
+    }
+    /// |self| with the sign of `sign` per lane ([`f64::copysign`]).
+    #[inline(always)]
+    pub fn copysign(mut self, sign: Self) -> Self {
+        for i in 0..N {
+            self.0[i] = self.0[i].copysign(sign.0[i]);
+        }
+        self
+    }
+}
+
 impl<const N: usize> Real for Lanes<N> {
     const LANES: usize = N;
     type Mask = LaneMask<N>;

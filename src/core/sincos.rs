@@ -21,6 +21,8 @@
 //! bits are the same on every CPU. |x| < 2^-27 gives (x, 1) as glibc does; |x| ≥ 105414350, ±∞
 //! and NaN are handed to the platform's `sin_cos` (no model here reaches them).
 
+use super::lanes::{LaneMask, Lanes, Mask, Real};
+
 /// π/2, high part.
 const HP0: f64 = f64::from_bits(0x3ff921fb54442d18);
 /// π/2 − HP0.
@@ -172,221 +174,160 @@ static TABLE: [u64; 440] = [
     0x3fe812ede9ae4ba4, 0xbc87830adf402dda, 0x3fe514f57d7bf3da, 0x3c747a108073c259,
 ];
 
-/// `N` values, one per lane: every operation below is the `f64` one per lane, written as a
-/// loop over the lanes that LLVM compiles to one SIMD instruction (a scalar one for `N` = 1).
-#[derive(Clone, Copy)]
-struct V<const N: usize>([f64; N]);
-
-/// `N` lane masks, all ones (true) or all zeros, as a SIMD comparison gives them.
-#[derive(Clone, Copy)]
-struct M<const N: usize>([u64; N]);
-
-impl<const N: usize> V<N> {
-    #[inline(always)]
-    fn splat(v: f64) -> Self {
-        V([v; N])
-    }
-    #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> Self {
-        V(std::array::from_fn(|i| f(self.0[i])))
-    }
-    #[inline(always)]
-    fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-        V(std::array::from_fn(|i| f(self.0[i], o.0[i])))
-    }
-    #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        self.zip(o, |a, b| a + b)
-    }
-    #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        self.zip(o, |a, b| a - b)
-    }
-    #[inline(always)]
-    fn mul(self, o: Self) -> Self {
-        self.zip(o, |a, b| a * b)
-    }
-    /// self · b + c, one rounding.
-    #[inline(always)]
-    fn mul_add(self, b: Self, c: Self) -> Self {
-        V(std::array::from_fn(|i| self.0[i].mul_add(b.0[i], c.0[i])))
-    }
-    #[inline(always)]
-    fn neg(self) -> Self {
-        self.map(|a| -a)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        self.map(f64::abs)
-    }
-    #[inline(always)]
-    fn copysign(self, sign: Self) -> Self {
-        self.zip(sign, f64::copysign)
-    }
-    #[inline(always)]
-    fn test(self, f: impl Fn(f64) -> bool) -> M<N> {
-        M(std::array::from_fn(|i| mask(f(self.0[i]))))
-    }
-    /// The high word of each lane's |x|.
-    #[inline(always)]
-    fn high_word(self) -> [u64; N] {
-        std::array::from_fn(|i| high_word(self.0[i]))
-    }
-}
-
-impl<const N: usize> M<N> {
-    #[inline(always)]
-    fn from_fn(f: impl Fn(usize) -> bool) -> Self {
-        M(std::array::from_fn(|i| mask(f(i))))
-    }
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.0.iter().any(|&m| m != 0)
-    }
-    /// `a` where the mask is set, else `b`, bit by bit.
-    #[inline(always)]
-    fn select(self, a: V<N>, b: V<N>) -> V<N> {
-        V(std::array::from_fn(|i| {
-            f64::from_bits((a.0[i].to_bits() & self.0[i]) | (b.0[i].to_bits() & !self.0[i]))
-        }))
-    }
-}
-
-#[inline(always)]
-fn mask(b: bool) -> u64 {
-    (b as u64).wrapping_neg()
-}
-
 /// The high word of |x|.
 #[inline(always)]
 fn high_word(x: f64) -> u64 {
     (x.to_bits() >> 32) & 0x7fff_ffff
 }
 
+/// Every lane `v`.
+#[inline(always)]
+fn splat<const N: usize>(v: f64) -> Lanes<N> {
+    Lanes([v; N])
+}
+
 /// The table rows nearest |x| (|x| < 0.855469): sin c, its correction, cos c and its
 /// correction at c = i/128, and the remainder X = |x| − c.
 #[inline(always)]
-fn table_rows<const N: usize>(ax: V<N>) -> ([V<N>; 4], V<N>) {
-    let big = V::splat(BIG);
-    let u = big.add(ax);
-    let x = ax.sub(u.sub(big));
+fn table_rows<const N: usize>(ax: Lanes<N>) -> ([Lanes<N>; 4], Lanes<N>) {
+    let u = ax + BIG;
+    let x = ax - (u - BIG);
     // the clamp only guards lanes whose value is discarded (an input handed to the platform)
     let i: [usize; N] =
         std::array::from_fn(|l| ((u.0[l].to_bits() & 0xffff_ffff) << 2).min(436) as usize);
-    let rows = std::array::from_fn(|j| V(std::array::from_fn(|l| f64::from_bits(TABLE[i[l] + j]))));
+    let rows =
+        std::array::from_fn(|j| Lanes(std::array::from_fn(|l| f64::from_bits(TABLE[i[l] + j]))));
     (rows, x)
 }
 
 /// glibc's `TAYLOR_SIN`: sin(a + da) ≈ a + [(P(a²) a − da/2) a² + da].
 #[inline(always)]
-fn taylor_sin<const N: usize>(a: V<N>, da: V<N>) -> V<N> {
-    let xx = a.mul(a);
+fn taylor_sin<const N: usize>(a: Lanes<N>, da: Lanes<N>) -> Lanes<N> {
+    let xx = a * a;
     let p = xx
-        .mul_add(V::splat(S5), V::splat(S4))
-        .mul_add(xx, V::splat(S3))
-        .mul_add(xx, V::splat(S2))
-        .mul_add(xx, V::splat(S1));
-    let t = xx.mul_add(p.mul_add(a, V::splat(0.5).mul(da).neg()), da);
-    a.add(t)
+        .mul_add(splat(S5), splat(S4))
+        .mul_add(xx, splat(S3))
+        .mul_add(xx, splat(S2))
+        .mul_add(xx, splat(S1));
+    let t = xx.mul_add(p.mul_add(a, -(da * 0.5)), da);
+    a + t
 }
 
 /// sin X's polynomial factor SN3 + X² SN5 and 1 − cos X's X² (CS2 + X² (CS4 + X² CS6)).
 #[inline(always)]
-fn polynomials<const N: usize>(xx: V<N>) -> (V<N>, V<N>) {
-    let psn = xx.mul_add(V::splat(SN5), V::splat(SN3));
-    let pcs = xx
-        .mul_add(V::splat(CS6), V::splat(CS4))
-        .mul_add(xx, V::splat(CS2));
-    (psn, xx.mul(pcs))
+fn polynomials<const N: usize>(xx: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
+    let psn = xx.mul_add(splat(SN5), splat(SN3));
+    let pcs = xx.mul_add(splat(CS6), splat(CS4)).mul_add(xx, splat(CS2));
+    (psn, xx * pcs)
 }
 
-/// glibc's `do_sin`: sin(x + dx) for |x| < 0.855469, both of its branches evaluated and one
-/// chosen per lane.
+/// glibc's `do_sin`: sin(x + dx) for |x| < 0.855469, with x's table rows and remainder r;
+/// both of its branches evaluated and one chosen per lane.
 #[inline(always)]
-fn do_sin<const N: usize>(x: V<N>, dx: V<N>) -> V<N> {
-    let ax = x.abs();
-    let near_zero = ax.test(|v| v < TAYLOR_BOUND);
+fn do_sin<const N: usize>(
+    x: Lanes<N>,
+    dx: Lanes<N>,
+    [sn, ssn, cs, ccs]: [Lanes<N>; 4],
+    r: Lanes<N>,
+) -> Lanes<N> {
+    let near_zero = x.abs().lt(splat(TAYLOR_BOUND));
     // the Taylor branch only when a lane takes it (one predictable test per call)
     let taylor = if near_zero.any() {
         taylor_sin(x, dx)
     } else {
         x
     };
-    let dx = x.test(|v| v <= 0.0).select(dx.neg(), dx);
-    let ([sn, ssn, cs, ccs], r) = table_rows(ax);
-    let xx = r.mul(r);
+    let dx = Lanes::select(x.le(splat(0.0)), -dx, dx);
+    let xx = r * r;
     let (psn, c) = polynomials(xx);
-    let s = r.add(xx.mul(r).mul_add(psn, dx));
+    let s = r + (xx * r).mul_add(psn, dx);
     let c = dx.mul_add(r, c);
-    let cor = s.mul_add(cs, c.neg().mul_add(sn, s.mul_add(ccs, ssn)));
-    let table = sn.add(cor).copysign(x);
-    near_zero.select(taylor, table)
+    let cor = s.mul_add(cs, (-c).mul_add(sn, s.mul_add(ccs, ssn)));
+    let table = (sn + cor).copysign(x);
+    Lanes::select(near_zero, taylor, table)
 }
 
-/// glibc's `do_cos`: cos(x + dx) for |x| < 0.855469.
+/// glibc's `do_cos`: cos(x + dx) for |x| < 0.855469, with x's table rows and remainder r.
 #[inline(always)]
-fn do_cos<const N: usize>(x: V<N>, dx: V<N>) -> V<N> {
-    let dx = x.test(|v| v < 0.0).select(dx.neg(), dx);
-    let ([sn, ssn, cs, ccs], r) = table_rows(x.abs());
-    let r = r.add(dx);
-    let xx = r.mul(r);
+fn do_cos<const N: usize>(
+    x: Lanes<N>,
+    dx: Lanes<N>,
+    [sn, ssn, cs, ccs]: [Lanes<N>; 4],
+    r: Lanes<N>,
+) -> Lanes<N> {
+    let dx = Lanes::select(x.lt(splat(0.0)), -dx, dx);
+    let r = r + dx;
+    let xx = r * r;
     let (psn, c) = polynomials(xx);
-    let s = r.mul(xx).mul_add(psn, r);
-    let cor = s
-        .neg()
-        .mul_add(sn, c.neg().mul_add(cs, s.neg().mul_add(ssn, ccs)));
-    cs.add(cor)
+    let s = (r * xx).mul_add(psn, r);
+    let cor = (-s).mul_add(sn, (-c).mul_add(cs, (-s).mul_add(ssn, ccs)));
+    cs + cor
 }
 
 /// glibc's `reduce_sincos`: x = n π/2 + b + db for |x| < 105414350, with n mod 4.
 #[inline(always)]
-fn reduce<const N: usize>(x: V<N>) -> (V<N>, V<N>, [u64; N]) {
-    let t = x.mul_add(V::splat(HPINV), V::splat(TOINT));
-    let xn = t.sub(V::splat(TOINT));
+fn reduce<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>, [u64; N]) {
+    let t = x.mul_add(splat(HPINV), splat(TOINT));
+    let xn = t - TOINT;
     let n = std::array::from_fn(|i| t.0[i].to_bits() & 3);
     // x − xn (MP1 + MP2) exactly, then PP3 and PP4 with their rounding errors kept in db
-    let m = xn.neg();
-    let y = m.mul_add(V::splat(MP2), m.mul_add(V::splat(MP1), x));
-    let t2 = m.mul_add(V::splat(PP3), y);
-    let db = m.mul_add(V::splat(PP3), y.sub(t2));
-    let b = m.mul_add(V::splat(PP4), t2);
-    let db = db.add(m.mul_add(V::splat(PP4), t2.sub(b)));
+    let m = -xn;
+    let y = m.mul_add(splat(MP2), m.mul_add(splat(MP1), x));
+    let t2 = m.mul_add(splat(PP3), y);
+    let db = m.mul_add(splat(PP3), y - t2);
+    let b = m.mul_add(splat(PP4), t2);
+    let db = db + m.mul_add(splat(PP4), t2 - b);
     (b, db, n)
 }
 
 /// (sin x, cos x) for 2^-27 ≤ |x| < 105414350, branch-free: every case a lane takes is
 /// evaluated and each lane's chosen (any other input gives a finite but meaningless pair).
 #[inline(always)]
-fn sin_cos_core<const N: usize>(x: V<N>) -> (V<N>, V<N>) {
-    let k = x.high_word();
+fn sin_cos_core<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
+    let k: [u64; N] = std::array::from_fn(|i| high_word(x.0[i]));
     // 0.855469 ≤ |x| < 2.426265: π/2 − |x| as a double-double
-    let y = V::splat(HP0).sub(x.abs());
-    let a_mid = y.add(V::splat(HP1));
-    let da_mid = y.sub(a_mid).add(V::splat(HP1));
+    let y = splat::<N>(HP0) - x.abs();
+    let a_mid = y + HP1;
+    let da_mid = (y - a_mid) + HP1;
     // |x| ≥ 2.426265: x − n π/2, accurate to 136 bits (only when a lane needs it: joint
     // angles never do, phases do)
     let (b, db, n) = if k.iter().any(|&k| k >= K_MEDIUM) {
         reduce(x)
     } else {
-        (x, V::splat(0.0), [0; N])
+        (x, splat(0.0), [0; N])
     };
     // quadrants 1 and 2: sin and cos of −(a + da) (sin is odd, cos even), so that one pair of
     // evaluations serves every quadrant
-    let flip = M::from_fn(|i| n[i] == 1 || n[i] == 2);
-    let small = M::from_fn(|i| k[i] < K_SMALL);
-    let medium = M::from_fn(|i| k[i] < K_MEDIUM);
-    let a = small.select(x, medium.select(a_mid, flip.select(b.neg(), b)));
-    let da = small.select(
-        V::splat(0.0),
-        medium.select(da_mid, flip.select(db.neg(), db)),
+    let flip = LaneMask::from_fn(|i| n[i] == 1 || n[i] == 2);
+    let small = LaneMask::from_fn(|i| k[i] < K_SMALL);
+    let medium = LaneMask::from_fn(|i| k[i] < K_MEDIUM);
+    let a = Lanes::select(
+        small,
+        x,
+        Lanes::select(medium, a_mid, Lanes::select(flip, -b, b)),
     );
-    let s = do_sin(a, da);
-    let c = do_cos(a, da);
+    let da = Lanes::select(
+        small,
+        splat(0.0),
+        Lanes::select(medium, da_mid, Lanes::select(flip, -db, db)),
+    );
+    // sin and cos of a + da read the same table rows
+    let (rows, r) = table_rows(a.abs());
+    let s = do_sin(a, da, rows, r);
+    let c = do_cos(a, da, rows, r);
     // the quadrant's sign and swap
-    let c_big = M::from_fn(|i| n[i] & 2 != 0).select(c.neg(), c);
-    let odd = M::from_fn(|i| n[i] & 1 != 0);
-    let sin = small.select(s, medium.select(c.copysign(x), odd.select(c_big, s)));
-    let cos = small.select(c, medium.select(s, odd.select(s, c_big)));
+    let c_big = Lanes::select(LaneMask::from_fn(|i| n[i] & 2 != 0), -c, c);
+    let odd = LaneMask::from_fn(|i| n[i] & 1 != 0);
+    let sin = Lanes::select(
+        small,
+        s,
+        Lanes::select(medium, c.copysign(x), Lanes::select(odd, c_big, s)),
+    );
+    let cos = Lanes::select(
+        small,
+        c,
+        Lanes::select(medium, s, Lanes::select(odd, s, c_big)),
+    );
     (sin, cos)
 }
 
@@ -400,7 +341,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     } else if k >= K_LARGE {
         x.sin_cos()
     } else {
-        let (s, c) = sin_cos_core(V([x]));
+        let (s, c) = sin_cos_core(Lanes([x]));
         (s.0[0], c.0[0])
     }
 }
@@ -410,11 +351,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// [`sin_cos`]`(x[i])`.
 #[inline(always)]
 pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
-    let x = V(x);
-    let k = x.high_word();
+    let x = Lanes(x);
+    let k: [u64; N] = std::array::from_fn(|i| high_word(x.0[i]));
     let (s, c) = sin_cos_core(x);
-    let tiny = M::from_fn(|i| k[i] < K_TINY);
-    let (mut s, mut c) = (tiny.select(x, s).0, tiny.select(V::splat(1.0), c).0);
+    let tiny = LaneMask::from_fn(|i| k[i] < K_TINY);
+    let (mut s, mut c) = (
+        Lanes::select(tiny, x, s).0,
+        Lanes::select(tiny, splat(1.0), c).0,
+    );
     if k.iter().any(|&k| k >= K_LARGE) {
         for i in 0..N {
             if k[i] >= K_LARGE {

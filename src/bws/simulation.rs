@@ -21,7 +21,7 @@ use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
 use crate::core::{
-    dispatch, dispatch_chunks, lockstep_groups, run_lanes, LaneKernel, LaneSystem, Mask, Outcome,
+    dispatch, dispatch_chunks, lockstep_order, run_lanes, LaneKernel, LaneSystem, Mask, Outcome,
     Real,
 };
 
@@ -148,21 +148,18 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
     #[inline(always)]
     fn input(&self, t: f64) -> (F, F) {
         match &self.scenario {
-            LaneScenarios::Shared(sc, table) => {
-                let (x_p, z_p) = match table {
-                    Some(m) => m.position(t),
-                    None => sc.position(t),
-                };
+            LaneScenarios::Shared(m) => {
+                let (x_p, z_p) = m.position(t);
                 (F::splat(x_p), F::splat(z_p))
             }
             LaneScenarios::Sampled {
                 pretension,
                 motions,
             } => Sampled::position_lanes(motions, t - pretension),
-            LaneScenarios::PerLane(scs) => {
+            LaneScenarios::PerLane(ms) => {
                 let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
-                for (i, sc) in scs.iter().enumerate() {
-                    let (x, z) = sc.position(t);
+                for (i, m) in ms.iter().enumerate() {
+                    let (x, z) = m.position(t);
                     x_p.set_lane(i, x);
                     z_p.set_lane(i, z);
                 }
@@ -235,18 +232,15 @@ impl<F: Real> Loop<'_, F> {
     #[inline(always)]
     fn patient_sample(&self, t: f64) -> PatientLanes<F> {
         match &self.scenario {
-            LaneScenarios::Shared(sc, table) => PatientLanes::splat(&match table {
-                Some(m) => m.sample(t),
-                None => sc.sample(t),
-            }),
+            LaneScenarios::Shared(m) => PatientLanes::splat(&m.sample(t)),
             LaneScenarios::Sampled {
                 pretension,
                 motions,
             } => Sampled::sample_lanes(motions, t - pretension),
-            LaneScenarios::PerLane(scs) => {
+            LaneScenarios::PerLane(ms) => {
                 let mut p = PatientLanes::splat(&PatientSample::default());
-                for (i, sc) in scs.iter().enumerate() {
-                    p.set_lane(i, &sc.sample(t));
+                for (i, m) in ms.iter().enumerate() {
+                    p.set_lane(i, &m.sample(t));
                 }
                 p
             }
@@ -410,10 +404,9 @@ pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, recor
 /// function and the bounds.
 type LockstepKey = (u64, usize, bool, Switching, Bounds);
 
-/// What a batch must share to run in lockstep, besides the scenario (its motion, pretension,
-/// start height and duration, compared whole): the plant step, the plant steps per control
+/// What a batch must share to run in lockstep: the plant step, the plant steps per control
 /// tick, the winch brake (position control off), the switching function and the bounds of the
-/// sliding-mode laws.
+/// sliding-mode laws. The scenario (motion, pretension, start height, duration) is per lane.
 fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
     (
         cfg.control.plant_step.to_bits(),
@@ -426,23 +419,30 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 
 /// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
 /// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. Configurations are
-/// grouped by what the lockstep shares — the scenario (motion incl. a CSV's samples,
-/// pretension, start height, duration), `control.plant_step`, the control rate's steps per tick,
-/// `control.switching`, `control.bounds` and `position_control.enabled` — and each group runs in
-/// batches of `width`, a shorter last one at the narrowest width that holds it
-/// ([`width_for`]; padded with inactive lanes). No time series is recorded.
+/// grouped by what the lockstep shares ([`lockstep_key`]: `control.plant_step`, the control
+/// rate's steps per tick, `control.switching`, `control.bounds` and
+/// `position_control.enabled`); the scenarios, durations too, may differ lane by lane. Within
+/// a group the runs of one scenario are kept together (their lanes share the patient's motion),
+/// the longest scenarios first ([`lockstep_order`]), and the group runs in batches of `width`,
+/// a shorter last one at the narrowest width that holds it ([`width_for`]; padded with
+/// inactive lanes). No time series is recorded.
+///
+/// [`width_for`]: crate::core::width_for
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
     let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
     let scenarios: Vec<Result<Scenario, CsvError>> =
         cfgs.iter().map(|c| Scenario::new(c)).collect();
     let keyed = scenarios.iter().enumerate().filter_map(|(i, sc)| {
         let sc = sc.as_ref().ok()?;
-        Some((i, (lockstep_key(cfgs[i]), sc)))
+        Some((i, lockstep_key(cfgs[i]), sc, plant_steps(cfgs[i], sc)))
     });
-    for ((_, scenario), members) in lockstep_groups(keyed) {
+    for (_, members) in lockstep_order(keyed) {
         let runs: Vec<(&BwsConfig, &Scenario, &str)> = members
             .iter()
-            .map(|&i| (cfgs[i], scenario, cfgs[i].scenario.kind.name()))
+            .filter_map(|&i| {
+                let sc = scenarios[i].as_ref().ok()?;
+                Some((cfgs[i], sc, cfgs[i].scenario.kind.name()))
+            })
             .collect();
         for (&i, r) in members.iter().zip(run_group(&runs, width)) {
             out[i] = Some(Ok(r));
@@ -468,10 +468,13 @@ fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
 /// [`simulate_scenario`]: result `i` is bit for bit
 /// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a batch may run different
 /// scenarios (their pretension, start height, motion and duration are per lane: the safety
-/// monitor and the metrics hold them per lane); they share the [`lockstep_key`] and the
-/// number of plant steps round(duration / plant step). Each such group runs in batches of
-/// `width`, a shorter last one at the narrowest width that holds it ([`width_for`]). No time
-/// series is recorded.
+/// monitor and the metrics hold them per lane); they share the [`lockstep_key`]. Within such a
+/// group the runs of one length (plant steps round(duration / plant step)) are kept together,
+/// the longest first ([`lockstep_order`]; a gait that diverges shortens its coupled motion),
+/// and the group runs in batches of `width`, a shorter last one at the narrowest width that
+/// holds it ([`width_for`]). No time series is recorded.
+///
+/// [`width_for`]: crate::core::width_for
 pub fn simulate_scenarios_batch(
     runs: &[(&BwsConfig, &Scenario, &str)],
     width: usize,
@@ -480,8 +483,8 @@ pub fn simulate_scenarios_batch(
     let keyed = runs
         .iter()
         .enumerate()
-        .map(|(i, &(cfg, scenario, _))| (i, (lockstep_key(cfg), plant_steps(cfg, scenario))));
-    for (_, members) in &lockstep_groups(keyed) {
+        .map(|(i, &(cfg, scenario, _))| (i, lockstep_key(cfg), (), plant_steps(cfg, scenario)));
+    for (_, members) in &lockstep_order(keyed) {
         let group: Vec<(&BwsConfig, &Scenario, &str)> = members.iter().map(|&i| runs[i]).collect();
         for (&i, r) in members.iter().zip(run_group(&group, width)) {
             out[i] = Some(r);
@@ -521,11 +524,46 @@ impl LaneKernel for Batch<'_> {
     }
 }
 
+/// One lane's patient motion: its scenario, read from the process's table of it where there is
+/// one (walking, [`MotionTable`]), else computed.
+struct LaneMotion<'a> {
+    scenario: &'a Scenario,
+    table: Option<Arc<MotionTable>>,
+}
+
+impl<'a> LaneMotion<'a> {
+    /// The motion of `scenario` for a run of `n_steps` plant steps of `dt`.
+    fn new(scenario: &'a Scenario, dt: f64, n_steps: usize) -> Self {
+        LaneMotion {
+            scenario,
+            table: MotionTable::shared(scenario, dt, n_steps),
+        }
+    }
+
+    /// [`Scenario::position`].
+    #[inline(always)]
+    fn position(&self, t: f64) -> (f64, f64) {
+        match &self.table {
+            Some(m) => m.position(t),
+            None => self.scenario.position(t),
+        }
+    }
+
+    /// [`Scenario::sample`].
+    #[inline(always)]
+    fn sample(&self, t: f64) -> PatientSample {
+        match &self.table {
+            Some(m) => m.sample(t),
+            None => self.scenario.sample(t),
+        }
+    }
+}
+
 /// The scenarios of a batch's lanes.
 enum LaneScenarios<'a> {
-    /// One scenario for every lane: the patient's motion is computed once and splatted, or read
-    /// from the process's table of it (walking, [`MotionTable`]).
-    Shared(&'a Scenario, Option<Arc<MotionTable>>),
+    /// One scenario for every lane: the patient's motion is computed (or looked up) once and
+    /// splatted.
+    Shared(LaneMotion<'a>),
     /// Sampled motions (the coupled gaits) on one grid after one pretension, one per lane (a
     /// padding lane repeats the first): the segment located once, the Hermite in lanes.
     Sampled {
@@ -533,23 +571,27 @@ enum LaneScenarios<'a> {
         pretension: f64,
         motions: Vec<&'a Sampled>,
     },
-    /// One per lane (a padding lane repeats the first), computed lane by lane.
-    PerLane(Vec<&'a Scenario>),
+    /// One per lane (a padding lane repeats the first), computed (or looked up) lane by lane;
+    /// the scenarios may differ in everything, their durations too.
+    PerLane(Vec<LaneMotion<'a>>),
 }
 
 impl<'a> LaneScenarios<'a> {
-    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first) for a run of
-    /// `n_steps` plant steps of `dt`.
-    fn new(scenarios: &[&'a Scenario], lanes: usize, dt: f64, n_steps: usize) -> Self {
-        let s0 = scenarios[0];
-        if scenarios.iter().all(|s| std::ptr::eq(*s, s0) || **s == *s0) {
-            return LaneScenarios::Shared(s0, MotionTable::shared(s0, dt, n_steps));
+    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first), each for a run
+    /// of its own plant steps of `dt` ([`plant_steps`]).
+    fn new(scenarios: &[(&'a Scenario, usize)], lanes: usize, dt: f64) -> Self {
+        let (s0, n0) = scenarios[0];
+        if scenarios
+            .iter()
+            .all(|(s, _)| std::ptr::eq(*s, s0) || **s == *s0)
+        {
+            return LaneScenarios::Shared(LaneMotion::new(s0, dt, n0));
         }
-        let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or(s0));
+        let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or((s0, n0)));
         if let Motion::Sampled(m0) = &s0.motion {
             let on_grid: Option<Vec<&Sampled>> = padded
                 .clone()
-                .map(|s| match &s.motion {
+                .map(|(s, _)| match &s.motion {
                     Motion::Sampled(m)
                         if m.same_grid(m0) && s.pretension.to_bits() == s0.pretension.to_bits() =>
                     {
@@ -565,27 +607,27 @@ impl<'a> LaneScenarios<'a> {
                 };
             }
         }
-        LaneScenarios::PerLane(padded.collect())
+        LaneScenarios::PerLane(padded.map(|(s, n)| LaneMotion::new(s, dt, n)).collect())
     }
 }
 
-/// Run up to `F::LANES` configurations (each with its scenario and scenario name; one plant
-/// step count, [`lockstep_key`]) in lockstep; the missing lanes are padding (a copy of the
-/// first, never active).
+/// Run up to `F::LANES` configurations (each with its scenario and scenario name, one
+/// [`lockstep_key`]) in lockstep, each lane for its own scenario's duration ([`plant_steps`]):
+/// a lane that ends first is masked while the others go on. The missing lanes are padding (a
+/// copy of the first, never active).
 #[inline(always)]
 fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool) -> Vec<BwsRun> {
-    let (cfg0, scenario0, _) = runs[0];
+    let (cfg0, _, _) = runs[0];
     let dt = cfg0.control.plant_step;
     let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
-    let n_steps = plant_steps(cfg0, scenario0);
-    debug_assert!(runs
-        .iter()
-        .all(|r| plant_steps(r.0, r.1) == n_steps && lockstep_key(r.0) == lockstep_key(cfg0)));
+    let steps: Vec<usize> = runs.iter().map(|r| plant_steps(r.0, r.1)).collect();
+    debug_assert!(runs.iter().all(|r| lockstep_key(r.0) == lockstep_key(cfg0)));
 
     // Each lane's setup and initial state (just-taut rope at t = 0, the patient at p0).
     let mut setups: Vec<Setup> = runs
         .iter()
-        .map(|&(cfg, scenario, _)| {
+        .zip(&steps)
+        .map(|(&(cfg, scenario, _), &n_steps)| {
             let p0 = scenario.sample(0.0);
             Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record)
         })
@@ -594,8 +636,9 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     while setups.len() < F::LANES {
         setups.push(setups[0].clone());
     }
-    let scenarios: Vec<&Scenario> = runs.iter().map(|r| r.1).collect();
-    let scenario = LaneScenarios::new(&scenarios, F::LANES, dt, n_steps);
+    let scenarios: Vec<(&Scenario, usize)> =
+        runs.iter().zip(&steps).map(|(r, &n)| (r.1, n)).collect();
+    let scenario = LaneScenarios::new(&scenarios, F::LANES, dt);
     let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
     let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
     let mut sys = Loop {
@@ -629,7 +672,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     let out0 = sys.plant.outputs(&x0, p0.x, p0.z);
     let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);
     let active = lanes0.and(stopped0.not());
-    let run = run_lanes(&mut sys, x0, 0.0, dt, n_steps, active);
+    let run = run_lanes(&mut sys, x0, 0.0, dt, &steps, active);
 
     let tau = sys.tau;
     let mut c = sys.control;
@@ -756,6 +799,80 @@ impl Setup {
                     tau3: v(),
                 }
             }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bws::config::ScenarioKind;
+    use crate::bws::Status;
+
+    /// `cfg` with a pretension of 0.3 s and a short `kind` motion, `extra` s longer for a walk.
+    fn short(kind: ScenarioKind, extra: f64) -> BwsConfig {
+        let mut c = BwsConfig::default();
+        c.scenario.pretension = 0.3;
+        c.apply_scenario(kind);
+        let q = &mut c.scenario.squat;
+        (q.down, q.hold, q.up, q.hold_end, q.depth) = (0.2, 0.05, 0.2, 0.05, 0.2);
+        c.scenario.walk.onset = 0.05;
+        c.scenario.walk.duration = 0.4 + extra;
+        c
+    }
+
+    /// Everything a run reports, exactly.
+    fn fingerprint(r: &BwsRun) -> (String, Vec<u64>) {
+        let mut bits: Vec<u64> = r.final_state.iter().map(|v| v.to_bits()).collect();
+        let t = &r.final_torques;
+        bits.extend([t.cylinder, t.winch, t.gantry].map(f64::to_bits));
+        (serde_json::to_string(&r.metrics).unwrap(), bits)
+    }
+
+    /// One lockstep of four lanes with four scenarios of four durations — the step alone, a
+    /// squat, a walk halted by an e-stop, a longer walk — and two pairs of them: each
+    /// lane equals its one-lane run bit for bit, its metrics finished at its own end.
+    #[test]
+    fn one_lockstep_of_different_scenarios_and_durations_equals_the_one_lane_runs() {
+        let mut halted = short(ScenarioKind::Walk, 0.1);
+        halted.safety.halt = true;
+        halted.safety.force_band = 1.0;
+        let cfgs = [
+            short(ScenarioKind::Step, 0.0),
+            short(ScenarioKind::Squat, 0.0),
+            halted,
+            short(ScenarioKind::Walk, 0.3),
+        ];
+        let scenarios: Vec<Scenario> = cfgs.iter().map(|c| Scenario::new(c).unwrap()).collect();
+        let runs: Vec<(&BwsConfig, &Scenario, &str)> = cfgs
+            .iter()
+            .zip(&scenarios)
+            .map(|(c, s)| (c, s, c.scenario.kind.name()))
+            .collect();
+        let one: Vec<BwsRun> = cfgs.iter().map(|c| simulate(c, false).unwrap()).collect();
+        let ends: Vec<f64> = one.iter().map(|r| r.metrics.end_time).collect();
+        assert!(
+            ends.windows(2).all(|w| w[0] != w[1]),
+            "four different end times: {ends:?}"
+        );
+        assert_eq!(one[2].metrics.status, Status::Stopped, "the e-stop halts");
+        assert_eq!(one[3].metrics.status, Status::Ok);
+        for (width, lanes) in [(4, 0..4), (2, 2..4), (2, 0..2)] {
+            let got = dispatch(
+                width,
+                Batch {
+                    runs: runs[lanes.clone()].to_vec(),
+                    record: false,
+                },
+            );
+            assert_eq!(got.len(), lanes.len());
+            for (r, i) in got.iter().zip(lanes.clone()) {
+                assert_eq!(
+                    fingerprint(r),
+                    fingerprint(&one[i]),
+                    "run {i} at width {width}"
+                );
+            }
         }
     }
 }

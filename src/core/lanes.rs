@@ -605,19 +605,38 @@ pub fn width_for(n: usize, width: usize) -> usize {
         .unwrap_or(width.max(1))
 }
 
-/// The indices of `keyed` (index, key) grouped by equal key — the configurations that can share
-/// a lockstep —, groups in order of first appearance, indices in order.
-pub fn lockstep_groups<K: PartialEq>(
-    keyed: impl IntoIterator<Item = (usize, K)>,
+/// The indices of `keyed` (index, key, kind, steps) in lockstep order: grouped by equal `key`
+/// (what the lanes of a batch must share), groups in order of first appearance; within a group
+/// the indices of one kind (what lets lanes share work, e.g. one scenario) and step count
+/// together, these sets in order of decreasing steps (stable). A group's batches, cut in this
+/// order, mix kinds and run lengths only where one set ends and the next begins, and then lanes
+/// of the nearest lengths (a lane that ends first idles until the batch's longest ends).
+pub fn lockstep_order<K: PartialEq, S: PartialEq>(
+    keyed: impl IntoIterator<Item = (usize, K, S, usize)>,
 ) -> Vec<(K, Vec<usize>)> {
-    let mut groups: Vec<(K, Vec<usize>)> = Vec::new();
-    for (i, key) in keyed {
-        match groups.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, g)) => g.push(i),
-            None => groups.push((key, vec![i])),
+    type Sets<S> = Vec<(S, usize, Vec<usize>)>;
+    let mut groups: Vec<(K, Sets<S>)> = Vec::new();
+    for (i, key, kind, steps) in keyed {
+        let p = match groups.iter().position(|(k, _)| *k == key) {
+            Some(p) => p,
+            None => {
+                groups.push((key, Vec::new()));
+                groups.len() - 1
+            }
+        };
+        let sets = &mut groups[p].1;
+        match sets.iter_mut().find(|(s, n, _)| *s == kind && *n == steps) {
+            Some((_, _, v)) => v.push(i),
+            None => sets.push((kind, steps, vec![i])),
         }
     }
     groups
+        .into_iter()
+        .map(|(key, mut sets)| {
+            sets.sort_by_key(|s| std::cmp::Reverse(s.1));
+            (key, sets.into_iter().flat_map(|(_, _, v)| v).collect())
+        })
+        .collect()
 }
 
 /// Run `items` in batches of up to `width`, each through [`dispatch`] at the narrowest width that
@@ -822,5 +841,23 @@ mod tests {
             );
         }
         assert!(LANE_WIDTHS.contains(&lane_width()));
+    }
+
+    /// Grouped by key in order of first appearance; within a group the sets of one kind and
+    /// length kept together, longest first, ties in order of first appearance.
+    #[test]
+    fn lockstep_order_keeps_kinds_together_longest_first() {
+        let keyed = [
+            (0, 'a', "walk", 100),
+            (1, 'a', "squat", 60),
+            (2, 'b', "walk", 100),
+            (3, 'a', "walk", 100),
+            (4, 'a', "squat", 60),
+            (5, 'a', "step", 100),
+            (6, 'a', "walk", 80),
+            (7, 'b', "walk", 100),
+        ];
+        let got = lockstep_order(keyed);
+        assert_eq!(got, vec![('a', vec![0, 3, 5, 6, 1, 4]), ('b', vec![2, 7])]);
     }
 }

@@ -20,7 +20,7 @@ pub mod sincos;
 
 pub use interp::{hermite, hermite_lanes};
 pub use lanes::{
-    dispatch, dispatch_chunks, lane_width, lockstep_groups, width_for, LaneKernel, LaneMask, Lanes,
+    dispatch, dispatch_chunks, lane_width, lockstep_order, width_for, LaneKernel, LaneMask, Lanes,
     Mask, Real, LANE_WIDTHS,
 };
 

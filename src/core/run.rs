@@ -2,10 +2,10 @@
 //! per-lane discrete events.
 //!
 //! The lanes share the time grid t0 + i·dt (a batch is grouped so that they do) and each has
-//! its own state, parameters and discrete state. After every step the system's hook sees which
-//! lanes are still running; a lane that diverges (a non-finite state) or that the hook stops is
-//! masked: its state is frozen where it ended and the other lanes go on. The one-lane instance
-//! (`F = f64`) is the scalar run.
+//! its own state, parameters, discrete state and number of steps. After every step the
+//! system's hook sees which lanes are still running; a lane that diverges (a non-finite state),
+//! that the hook stops or that has made its steps is masked: its state is frozen where it ended
+//! and the other lanes go on. The one-lane instance (`F = f64`) is the scalar run.
 
 use super::lanes::{Mask, Real};
 
@@ -80,21 +80,40 @@ pub struct LaneRun<F: Real, const N: usize> {
     pub state: LaneState<F, N>,
 }
 
-/// Integrate the lanes in `active` from (t0, x0) with `n_steps` RK4 steps of `dt`, calling the
-/// event hook after each. Times are computed as t0 + i·dt, so they do not drift. Lanes not in
-/// `active` (padding of a short batch) report `Completed` at t0 and are never stepped by the
-/// hook.
+/// Integrate the lanes in `active` from (t0, x0) with RK4 steps of `dt`, lane `l` with
+/// `steps[l]` of them (a lane missing from `steps` has none), calling the event hook after
+/// each. Times are computed as t0 + i·dt, so they do not drift. A lane that has made its steps
+/// reports `Completed` there and is masked like a stopped one while the longer lanes go on,
+/// so each lane ends where its own one-lane run ends. Lanes not in `active` (padding of a
+/// short batch) report `Completed` at t0 and are never stepped by the hook.
 #[inline(always)]
 pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
     sys: &mut S,
     x0: LaneState<F, N>,
     t0: f64,
     dt: f64,
-    n_steps: usize,
+    steps: &[usize],
     active: F::Mask,
 ) -> LaneRun<F, N> {
     let mut outcomes = vec![Outcome::Completed { t: t0 }; F::LANES];
-    let mut active = active;
+    let steps_of = |l: usize| steps.get(l).copied().unwrap_or(0);
+    // Lanes without a step complete at t0.
+    let mut active = active.and(F::Mask::from_fn(|l| steps_of(l) > 0));
+    // The longest lane's steps, and the fewest of a lane that still runs (where the next lanes
+    // complete).
+    let n_steps = (0..F::LANES)
+        .filter(|&l| active.lane(l))
+        .map(steps_of)
+        .max()
+        .unwrap_or(0);
+    let next_end = |active: F::Mask| {
+        (0..F::LANES)
+            .filter(|&l| active.lane(l))
+            .map(steps_of)
+            .min()
+            .unwrap_or(usize::MAX)
+    };
+    let mut ends_at = next_end(active);
     // The step's start and end states, two buffers whose roles swap after each step (a state
     // of many lanes is copied through memory).
     let (mut xa, mut xb) = (x0, x0);
@@ -164,17 +183,25 @@ pub fn run_lanes<F: Real, const N: usize, S: LaneSystem<F, N>>(
                 }
                 active = active.and(stop.not());
             }
+            // The lanes that made their steps complete here (after the hook, so that a lane
+            // the hook stops at its last step reports the stop, as its one-lane run does).
+            if done + j + 1 == ends_at {
+                let ending = F::Mask::from_fn(|l| active.lane(l) && steps_of(l) == ends_at);
+                for (l, o) in outcomes.iter_mut().enumerate() {
+                    if ending.lane(l) {
+                        *o = Outcome::Completed { t };
+                    }
+                }
+                active = active.and(ending.not());
+                ends_at = next_end(active);
+            }
             if !active.any() {
                 break 'blocks;
             }
         }
         done += m;
     }
-    for (l, o) in outcomes.iter_mut().enumerate() {
-        if active.lane(l) {
-            *o = Outcome::Completed { t };
-        }
-    }
+    debug_assert!(!active.any(), "every lane ends by its last step");
     LaneRun {
         outcomes,
         state: *x,
@@ -252,7 +279,8 @@ mod tests {
         }
     }
 
-    struct Batch(Vec<(f64, f64)>);
+    /// (ω², stop, steps) per case.
+    struct Batch(Vec<(f64, f64, usize)>);
     impl LaneKernel for Batch {
         type Output = Vec<(Outcome, [f64; 2])>;
         fn run<F: Real>(self) -> Self::Output {
@@ -264,12 +292,13 @@ mod tests {
                     stop: F::from_fn(|i| get(i).1),
                 };
                 let active = F::Mask::from_fn(|i| i < chunk.len());
+                let steps: Vec<usize> = chunk.iter().map(|c| c.2).collect();
                 let r = run_lanes(
                     &mut sys,
                     [F::splat(1.0), F::splat(0.0)],
                     0.0,
                     0.01,
-                    2000,
+                    &steps,
                     active,
                 );
                 for i in 0..chunk.len() {
@@ -280,18 +309,20 @@ mod tests {
         }
     }
 
-    /// Completed, stopped and diverged lanes in one batch equal their one-lane runs bit for bit,
-    /// at every width; the one-lane run is `rk4_step` on the same right-hand side.
+    /// Completed, stopped and diverged lanes in one batch, of different lengths, equal their
+    /// one-lane runs bit for bit, at every width; the one-lane run is `rk4_step` on the same
+    /// right-hand side.
     #[test]
     fn lanes_end_on_their_own_and_equal_the_one_lane_run() {
-        let cases: Vec<(f64, f64)> = vec![
-            (1.0, 10.0),   // completes
-            (4.0, 0.9),    // never above 1: completes
-            (0.25, 1.5),   // the drive pushes it above 1.5: stops
-            (-1e200, 1e9), // diverges
-            (2.0, 1.05),
-            (9.0, 10.0),
-            (-50.0, 1e300), // grows fast but stays finite or diverges
+        let cases: Vec<(f64, f64, usize)> = vec![
+            (1.0, 10.0, 2000),   // completes
+            (4.0, 10.0, 700),    // completes early, the others go on
+            (0.25, 1.5, 2000),   // the drive pushes it above 1.5: stops
+            (-1e200, 1e9, 2000), // diverges
+            (2.0, 1.05, 1500),
+            (9.0, 10.0, 0),       // no step: completes at t0
+            (-50.0, 1e300, 2000), // grows fast but stays finite or diverges
+            (1.0, 10.0, 1),
         ];
         let one = dispatch(1, Batch(cases.clone()));
         let kinds: Vec<_> = one.iter().map(|(o, _)| std::mem::discriminant(o)).collect();
@@ -301,6 +332,17 @@ mod tests {
         assert!(kinds
             .iter()
             .any(|k| *k == std::mem::discriminant(&Outcome::Diverged { t: 0.0 })));
+        // Each completed lane ends at its own time.
+        for ((_, _, n), (o, _)) in cases.iter().zip(&one) {
+            if let Outcome::Completed { t } = o {
+                assert_eq!(*t, *n as f64 * 0.01);
+            }
+        }
+        assert!(
+            matches!(one[1].0, Outcome::Completed { .. }),
+            "{:?}",
+            one[1].0
+        );
         for w in LANE_WIDTHS {
             let got = dispatch(w, Batch(cases.clone()));
             for (a, b) in got.iter().zip(&one) {
@@ -331,7 +373,7 @@ mod tests {
                 omega2: 1.0,
                 stop: f64::INFINITY,
             };
-            let r = run_lanes(&mut sys, [1.0, 0.0], 0.0, dt, n, true);
+            let r = run_lanes(&mut sys, [1.0, 0.0], 0.0, dt, &[n], true);
             assert_eq!(r.outcomes, vec![Outcome::Completed { t: n as f64 * dt }]);
             (r.state[0] - exact(10.0)).abs()
         };

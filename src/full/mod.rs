@@ -202,10 +202,10 @@ pub fn simulate(cfg: &Config, record: bool) -> anyhow::Result<FullRun> {
 /// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4,
 /// [`crate::core::lanes`]) in lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`.
 /// The gaits run through [`gait::simulate_models_batch`] (recording, for the coupling; grouped
-/// by their time grid), each is coupled and its series dropped, and the BWS runs on the coupled
-/// motions through [`simulate_scenarios_batch`] (a lane per configuration with its own motion;
-/// grouped by the BWS lockstep key and the plant step count, which a gait that diverges
-/// shortens). A configuration whose gait cannot be built or fitted is an error in its own slot.
+/// by their time step, each lane for its own duration), each is coupled and its series dropped,
+/// and the BWS runs on the coupled motions through [`simulate_scenarios_batch`] (a lane per
+/// configuration with its own motion; grouped by the BWS lockstep key, each lane for its own
+/// duration, which a gait that diverges shortens). A configuration whose gait cannot be built or fitted is an error in its own slot.
 pub fn simulate_batch(cfgs: &[&Config], width: usize) -> Vec<anyhow::Result<FullRun>> {
     let models: Vec<anyhow::Result<gait::GaitModel>> =
         cfgs.iter().map(|c| gait::GaitModel::new(&c.gait)).collect();

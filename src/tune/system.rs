@@ -137,9 +137,9 @@ mod adapters {
             Ok(crate::full::simulate(config, false)?.metrics_json())
         }
 
-        /// [`crate::full::simulate_batch`]: the gaits on one time grid in lockstep, then the
-        /// BWS runs on their coupled motions (one lane each) sharing the BWS lockstep key and
-        /// plant step count, `lanes` at a time.
+        /// [`crate::full::simulate_batch`]: the gaits with one time step in lockstep, then the
+        /// BWS runs on their coupled motions (one lane each) sharing the BWS lockstep key,
+        /// `lanes` at a time, each lane for its own duration.
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
             crate::full::simulate_batch(configs, lanes)
                 .into_iter()
@@ -196,8 +196,9 @@ mod adapters {
             Ok(crate::bws::simulate(&config.bws, false)?.to_json())
         }
 
-        /// [`crate::bws::simulate_batch`]: the configurations sharing a scenario run `lanes`
-        /// at a time in lockstep.
+        /// [`crate::bws::simulate_batch`]: the configurations sharing the plant step, control
+        /// rate and laws' shape run `lanes` at a time in lockstep, each lane its own scenario
+        /// and duration (those of one scenario kept together).
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
             let bws: Vec<&crate::bws::BwsConfig> = configs.iter().map(|c| &c.bws).collect();
             crate::bws::simulate_batch(&bws, lanes)
@@ -243,8 +244,8 @@ mod adapters {
             Ok(crate::gait::simulate(&config.gait, false)?.metrics_json())
         }
 
-        /// [`crate::gait::simulate_batch`]: configurations on one time grid (`gait.dt`, the
-        /// step count) run `lanes` at a time in lockstep.
+        /// [`crate::gait::simulate_batch`]: configurations with one time step (`gait.dt`) run
+        /// `lanes` at a time in lockstep, each lane for its own duration.
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
             let gait: Vec<&crate::gait::GaitConfig> = configs.iter().map(|c| &c.gait).collect();
             crate::gait::simulate_batch(&gait, lanes)

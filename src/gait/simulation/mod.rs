@@ -6,7 +6,7 @@
 //!
 //! The loop is written once over the lane type ([`crate::core::lanes`]) and run by
 //! [`core::run_lanes`]: [`simulate`] is the one-lane instance; [`simulate_batch`] runs
-//! configurations with one time grid in lockstep: the continuous dynamics and every step's
+//! configurations with one time step in lockstep, each for its own duration: the continuous dynamics and every step's
 //! bookkeeping (the open RRMSE and period windows' sums, the test for a cycle's or window's
 //! end, a runaway) in lane arithmetic, each lane's discrete events (the cycle-end refit, the
 //! period update, the closing of a window) lane by lane, only at the steps where they occur.
@@ -200,7 +200,7 @@ impl<'m> Lane<'m> {
             cycles_done: 0,
             ref_cycle_start: vec![0.0],
             windows: WindowAccumulator::new(cfg.dt, cfg.desired_period),
-            series: record.then(|| TimeSeries::with_capacity(lockstep_key(cfg).1 + 1)),
+            series: record.then(|| TimeSeries::with_capacity(steps(cfg) + 1)),
             diverged: false,
             fit_failures: Vec::new(),
             desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
@@ -651,20 +651,25 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun
     .expect("one run per model")
 }
 
-/// What the lanes of a lockstep batch share: the time grid (`dt` and the step count
-/// round(duration / dt)). Everything else — gains, leg and patient, oscillator, fit method and
-/// limits, desired and initial trajectories, spasm, period source and window count — may differ
-/// lane by lane.
-fn lockstep_key(cfg: &GaitConfig) -> (u64, usize) {
-    (cfg.dt.to_bits(), (cfg.duration / cfg.dt).round() as usize)
+/// What the lanes of a lockstep batch share: the time step `dt` (its bits). Everything else —
+/// the duration, gains, leg and patient, oscillator, fit method and limits, desired and initial
+/// trajectories, spasm, period source and window count — may differ lane by lane.
+fn lockstep_key(cfg: &GaitConfig) -> u64 {
+    cfg.dt.to_bits()
+}
+
+/// The steps of a run: round(duration / dt).
+fn steps(cfg: &GaitConfig) -> usize {
+    (cfg.duration / cfg.dt).round() as usize
 }
 
 /// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
-/// [`crate::core::LANE_WIDTHS`]) in lockstep at a time. Configurations with the same time grid
-/// (`dt` and round(duration / dt): [`lockstep_key`]) are grouped, each group is run in batches
-/// of `width` lanes (the last one padded with inactive lanes), and result `i` is bit for bit
-/// `simulate(cfgs[i], false)`: a lane that diverges or whose refit fails is handled on its own
-/// while the others go on.
+/// [`crate::core::LANE_WIDTHS`]) in lockstep at a time. Configurations with the same time step
+/// ([`lockstep_key`]) are grouped, those of one duration together and the longest first
+/// ([`core::lockstep_order`]), each group is run in batches of `width` lanes (the last one
+/// padded with inactive lanes), and result `i` is bit for bit `simulate(cfgs[i], false)`: a
+/// lane that diverges, whose refit fails or whose run is shorter is handled on its own while
+/// the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
     let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();
     let built: Vec<&GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
@@ -679,8 +684,8 @@ pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<
 }
 
 /// [`simulate_batch`] of prebuilt models, recording each lane's time series with `record`:
-/// result `i` is bit for bit [`simulate_model`]`(models[i], record)`. Models on one time grid
-/// ([`lockstep_key`]) run in batches of `width`.
+/// result `i` is bit for bit [`simulate_model`]`(models[i], record)`. Models with one time step
+/// ([`lockstep_key`]) run in batches of `width`, each lane for its own duration.
 pub fn simulate_models_batch(
     models: &[&GaitModel],
     record: bool,
@@ -690,8 +695,8 @@ pub fn simulate_models_batch(
     let keyed = models
         .iter()
         .enumerate()
-        .map(|(i, model)| (i, lockstep_key(&model.cfg)));
-    for (_, idx) in core::lockstep_groups(keyed) {
+        .map(|(i, model)| (i, lockstep_key(&model.cfg), (), steps(&model.cfg)));
+    for (_, idx) in core::lockstep_order(keyed) {
         let group: Vec<&GaitModel> = idx.iter().map(|&i| models[i]).collect();
         let runs = core::dispatch_chunks(&group, width, |part| Batch {
             models: part,
@@ -706,7 +711,7 @@ pub fn simulate_models_batch(
         .collect()
 }
 
-/// A group of models with one time grid, run `F::LANES` at a time.
+/// A group of models with one time step, run `F::LANES` at a time.
 struct Batch<'a, 'm> {
     models: &'a [&'m GaitModel],
     record: bool,
@@ -724,7 +729,8 @@ impl core::LaneKernel for Batch<'_, '_> {
     }
 }
 
-/// Run up to `F::LANES` models with one time grid in lockstep; result `i` is model `i`'s run.
+/// Run up to `F::LANES` models with one time step in lockstep, each for its own duration;
+/// result `i` is model `i`'s run.
 /// A model whose initial fit fails is an error and an inactive lane, like the padding lanes
 /// (copies of a lane that runs, never stepped).
 #[inline(always)]
@@ -759,7 +765,17 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         })
         .collect();
     let cfg0 = &lanes[0].model.cfg;
-    let (dt, n_steps) = (cfg0.dt, lockstep_key(cfg0).1);
+    let dt = cfg0.dt;
+    // Each lane's steps; an inactive lane (padding, a failed initial fit) makes none.
+    let n_steps: Vec<usize> = (0..F::LANES)
+        .map(|l| {
+            if active.lane(l) {
+                steps(&lanes[l].model.cfg)
+            } else {
+                0
+            }
+        })
+        .collect();
     let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
     let lane_mask = |f: &dyn Fn(&GaitConfig) -> bool| F::Mask::from_fn(|l| f(&lanes[l].model.cfg));
     let feedforward = lane_mask(&|c| c.leg.inertia_feedforward);
@@ -804,7 +820,7 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         });
     sim.push_sample(&x0, &s, zdot, active);
     sim.record(0.0, &x0, &s, ds0, active);
-    let run = core::run_lanes(&mut sim, x0, 0.0, dt, n_steps, active);
+    let run = core::run_lanes(&mut sim, x0, 0.0, dt, &n_steps, active);
     let omega = sim.omega;
     let open_windows = sim.open_windows;
     sim.lanes
@@ -838,4 +854,62 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::config::Condition;
+
+    /// Everything a run reports and records, exactly: the metrics JSON, the weights after every
+    /// cycle, and the time series' t, φ, Ω and the hip's q.
+    fn fingerprint(r: &GaitRun) -> String {
+        let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let ts = r.timeseries.as_ref().expect("recorded");
+        format!(
+            "{}\n{:?}\n{:?}",
+            serde_json::to_string(&r.metrics).unwrap(),
+            r.weight_history
+                .iter()
+                .map(|[h, k]| (bits(h), bits(k)))
+                .collect::<Vec<_>>(),
+            [&ts.t, &ts.phi, &ts.omega, &ts.joints[0].q].map(|v| bits(v)),
+        )
+    }
+
+    /// One lockstep of four lanes of four durations (and gains), recording: each lane equals
+    /// its one-lane run bit for bit, its series, cycles and metrics ending at its own end while
+    /// the longer lanes go on.
+    #[test]
+    fn one_lockstep_of_different_durations_equals_the_one_lane_runs() {
+        let models: Vec<GaitModel> = [(3.0, 0.2), (6.0, 0.5), (4.5, 0.8), (5.2, 0.35)]
+            .iter()
+            .map(|&(duration, k_s)| {
+                let mut c = Condition::Three.config();
+                c.duration = duration;
+                c.waveform.gains.hip.k_s = k_s;
+                GaitModel::new(&c).unwrap()
+            })
+            .collect();
+        let refs: Vec<&GaitModel> = models.iter().collect();
+        let one: Vec<String> = refs
+            .iter()
+            .map(|m| fingerprint(&simulate_model(m, true).unwrap()))
+            .collect();
+        for (width, lanes) in [(4, 0..4), (2, 0..2), (2, 2..4)] {
+            let got = core::dispatch(
+                width,
+                Batch {
+                    models: &refs[lanes.clone()],
+                    record: true,
+                },
+            );
+            for (r, i) in got.iter().zip(lanes.clone()) {
+                let r = r.as_ref().unwrap();
+                let ts = r.timeseries.as_ref().unwrap();
+                assert_eq!(ts.t.len(), steps(&models[i].cfg) + 1, "run {i}");
+                assert_eq!(fingerprint(r), one[i], "run {i} at width {width}");
+            }
+        }
+    }
 }

@@ -34,23 +34,37 @@ impl TableCache {
         TableCache(Mutex::new(Vec::new()))
     }
 
+    /// The kept table of `scenario`, `dt`, `n_steps`, if there is one.
+    fn find(&self, scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
+        Self::found(
+            &self.0.lock().unwrap_or_else(|e| e.into_inner()),
+            scenario,
+            dt,
+            n_steps,
+        )
+    }
+
+    fn found(
+        tables: &[Arc<MotionTable>],
+        scenario: &Scenario,
+        dt: f64,
+        n_steps: usize,
+    ) -> Option<Arc<MotionTable>> {
+        tables
+            .iter()
+            .find(|m| m.dt_bits == dt.to_bits() && m.n_steps == n_steps && m.scenario == *scenario)
+            .cloned()
+    }
+
     /// The table of `scenario`, `dt`, `n_steps`: a kept one, or built and kept.
     fn get(&self, scenario: &Scenario, dt: f64, n_steps: usize) -> Arc<MotionTable> {
-        let found = |tables: &Vec<Arc<MotionTable>>| {
-            tables
-                .iter()
-                .find(|m| {
-                    m.dt_bits == dt.to_bits() && m.n_steps == n_steps && m.scenario == *scenario
-                })
-                .cloned()
-        };
-        if let Some(m) = found(&self.0.lock().unwrap_or_else(|e| e.into_inner())) {
+        if let Some(m) = self.find(scenario, dt, n_steps) {
             return m;
         }
         // Built outside the lock: two threads may both build it; either copy is the same.
         let table = Arc::new(MotionTable::new(scenario, dt, n_steps));
         let mut tables = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(m) = found(&tables) {
+        if let Some(m) = Self::found(&tables, scenario, dt, n_steps) {
             return m;
         }
         if tables.len() >= KEPT {
@@ -81,6 +95,17 @@ impl MotionTable {
     pub fn shared(scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
         let tabulated = matches!(scenario.motion, Motion::Walk(_)) && n_steps <= MAX_STEPS;
         tabulated.then(|| TABLES.get(scenario, dt, n_steps))
+    }
+
+    /// The process's table of `scenario` for `n_steps` of `dt` if it keeps one, never built
+    /// here: a lane among lanes of other scenarios reads a table a shared batch built (a study's
+    /// walking case), but a batch of many scenarios (a population's patients) would build a
+    /// table per lane and push the kept ones out, costing more than it saves.
+    pub fn kept(scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
+        let tabulated = matches!(scenario.motion, Motion::Walk(_)) && n_steps <= MAX_STEPS;
+        tabulated
+            .then(|| TABLES.find(scenario, dt, n_steps))
+            .flatten()
     }
 
     /// Tabulate `scenario` at the times [`crate::core::run_lanes`] reads from t0 = 0: the step
@@ -192,11 +217,16 @@ mod tests {
             !Arc::ptr_eq(&a, &cache.get(&sc, dt, 1000)),
             "a, the oldest, was let go"
         );
+        // A lookup that never builds: nothing before the table is built, the table after.
+        assert!(cache.find(&sc, dt, 1002).is_none());
+        let d = cache.get(&sc, dt, 1002);
+        assert!(Arc::ptr_eq(&d, &cache.find(&sc, dt, 1002).unwrap()));
         assert!(MotionTable::shared(&sc, dt, 1000).is_some());
         assert!(MotionTable::shared(&sc, dt, MAX_STEPS + 1).is_none());
         let mut squat = c.clone();
         squat.scenario.kind = ScenarioKind::Squat;
         let sq = Scenario::new(&squat).unwrap();
         assert!(MotionTable::shared(&sq, dt, 1000).is_none());
+        assert!(MotionTable::kept(&sq, dt, 1000).is_none());
     }
 }

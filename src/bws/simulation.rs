@@ -159,7 +159,11 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
             LaneScenarios::PerLane(ms) => {
                 let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
                 for (i, m) in ms.iter().enumerate() {
-                    let (x, z) = m.position(t);
+                    let (x, z) = if m.runs_at(t) {
+                        m.position(t)
+                    } else {
+                        m.end_position
+                    };
                     x_p.set_lane(i, x);
                     z_p.set_lane(i, z);
                 }
@@ -240,7 +244,12 @@ impl<F: Real> Loop<'_, F> {
             LaneScenarios::PerLane(ms) => {
                 let mut p = PatientLanes::splat(&PatientSample::default());
                 for (i, m) in ms.iter().enumerate() {
-                    p.set_lane(i, &m.sample(t));
+                    let sample = if m.runs_at(t) {
+                        m.sample(t)
+                    } else {
+                        m.end_sample
+                    };
+                    p.set_lane(i, &sample);
                 }
                 p
             }
@@ -529,15 +538,40 @@ impl LaneKernel for Batch<'_> {
 struct LaneMotion<'a> {
     scenario: &'a Scenario,
     table: Option<Arc<MotionTable>>,
+    /// Half a step past the run's last time n·dt: the lane reads no later time.
+    end: f64,
+    /// The position and the sample at n·dt, which an ended lane is given (a frozen lane's
+    /// right-hand side is still evaluated in the lockstep: at its own final input it stays
+    /// the tame value it was, where a made-up input could send it to a slow path).
+    end_position: (f64, f64),
+    end_sample: PatientSample,
 }
 
 impl<'a> LaneMotion<'a> {
-    /// The motion of `scenario` for a run of `n_steps` plant steps of `dt`.
-    fn new(scenario: &'a Scenario, dt: f64, n_steps: usize) -> Self {
+    /// The motion of `scenario` for a run of `n_steps` plant steps of `dt`, read from its table
+    /// (built if need be: [`MotionTable::shared`]) if `build`, else from the one the process
+    /// keeps, if any ([`MotionTable::kept`]).
+    fn new(scenario: &'a Scenario, dt: f64, n_steps: usize, build: bool) -> Self {
+        let table = if build {
+            MotionTable::shared(scenario, dt, n_steps)
+        } else {
+            MotionTable::kept(scenario, dt, n_steps)
+        };
         LaneMotion {
             scenario,
-            table: MotionTable::shared(scenario, dt, n_steps),
+            table,
+            end: (n_steps as f64 + 0.5) * dt,
+            end_position: scenario.position(n_steps as f64 * dt),
+            end_sample: scenario.sample(n_steps as f64 * dt),
         }
+    }
+
+    /// Does the lane's run read the motion at `t`? (Not once a shorter lane has ended: the
+    /// driver still evaluates the batch's input for it, which the frozen lane never uses; it
+    /// is given its final input instead, and the motion is not computed.)
+    #[inline(always)]
+    fn runs_at(&self, t: f64) -> bool {
+        t <= self.end
     }
 
     /// [`Scenario::position`].
@@ -585,7 +619,7 @@ impl<'a> LaneScenarios<'a> {
             .iter()
             .all(|(s, _)| std::ptr::eq(*s, s0) || **s == *s0)
         {
-            return LaneScenarios::Shared(LaneMotion::new(s0, dt, n0));
+            return LaneScenarios::Shared(LaneMotion::new(s0, dt, n0, true));
         }
         let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or((s0, n0)));
         if let Motion::Sampled(m0) = &s0.motion {
@@ -607,7 +641,11 @@ impl<'a> LaneScenarios<'a> {
                 };
             }
         }
-        LaneScenarios::PerLane(padded.map(|(s, n)| LaneMotion::new(s, dt, n)).collect())
+        LaneScenarios::PerLane(
+            padded
+                .map(|(s, n)| LaneMotion::new(s, dt, n, false))
+                .collect(),
+        )
     }
 }
 

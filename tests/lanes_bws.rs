@@ -160,3 +160,38 @@ fn an_unreadable_csv_is_an_error_of_its_configuration_only() {
         }
     }
 }
+
+/// Four configurations that share what a lockstep needs, with four scenarios of four durations
+/// — the step alone, a squat, a walk halted by an e-stop, a longer walk — run as one 4-lane
+/// batch (and as two 2-lane ones): each equals its one-by-one run bit for bit, its metrics
+/// finished at its own end.
+#[test]
+fn one_lockstep_of_different_scenarios_and_durations_equals_the_scalar_runs() {
+    let short = |which: u32| {
+        let mut c = BwsConfig::default();
+        scenario(&mut c, which);
+        c
+    };
+    let mut halted = short(2);
+    halted.safety.halt = true;
+    halted.safety.force_band = 1.0;
+    let mut longer = short(2);
+    longer.scenario.walk.duration = 0.8;
+    let cfgs = [short(0), short(1), halted, longer];
+    let one: Vec<BwsRun> = cfgs.iter().map(|c| simulate(c, false).unwrap()).collect();
+    let ends: Vec<f64> = one.iter().map(|r| r.metrics.end_time).collect();
+    assert!(
+        ends.windows(2).all(|w| w[0] != w[1]),
+        "four different end times: {ends:?}"
+    );
+    assert_eq!(one[2].metrics.status, Status::Stopped, "the e-stop halts");
+    assert_eq!(one[3].metrics.status, Status::Ok);
+    let refs: Vec<&BwsConfig> = cfgs.iter().collect();
+    for width in [4, 2] {
+        let got = simulate_batch(&refs, width);
+        for (i, (r, s)) in got.iter().zip(&one).enumerate() {
+            let r = r.as_ref().unwrap();
+            assert_eq!(fingerprint(r), fingerprint(s), "run {i} at width {width}");
+        }
+    }
+}

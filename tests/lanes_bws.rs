@@ -195,3 +195,68 @@ fn one_lockstep_of_different_scenarios_and_durations_equals_the_scalar_runs() {
         }
     }
 }
+
+/// Streaming lanes: 64 seeded configurations that share one lockstep (plant step, control rate,
+/// laws' shape) over steps, squats and walks of mixed durations, with emergency stops and
+/// divergences, run through lockstep of 2 and 4 lanes in which every lane is refilled many
+/// times (the next run starts in a lane on the control tick after its run ended, with its own
+/// time and scenario): each equals its one-lane run bit for bit, and the lanes did work for
+/// most of their steps.
+#[test]
+fn refilled_lanes_of_mixed_scenarios_and_early_ends_equal_the_scalar_runs() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_b005);
+    let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.random::<f64>();
+    let cfgs: Vec<BwsConfig> = (0..64)
+        .map(|i| {
+            let mut c = BwsConfig::default();
+            scenario(&mut c, i % 3);
+            c.scenario.pretension = u(0.1, 0.4);
+            c.scenario.walk.duration = u(0.2, 0.9);
+            c.scenario.squat.down = u(0.1, 0.3);
+            c.desired_force = u(300.0, 700.0);
+            c.patient.mass = u(60.0, 100.0);
+            c.rope_force.k_i = u(0.0, 80.0);
+            c.rope_angle.k_r = u(10.0, 80.0);
+            if i % 8 == 5 {
+                c.rope_force.filter_omega = u(4_500.0, 6_000.0);
+            }
+            if i % 6 == 1 {
+                c.safety.halt = true;
+                c.safety.force_band = u(0.5, 5.0);
+            }
+            c
+        })
+        .collect();
+    let scalar: Vec<BwsRun> = cfgs.iter().map(|c| simulate(c, false).unwrap()).collect();
+    let count = |s: Status| scalar.iter().filter(|r| r.metrics.status == s).count();
+    assert!(count(Status::Ok) > 0 && count(Status::Diverged) > 0 && count(Status::Stopped) > 0);
+    let ends: std::collections::BTreeSet<u64> = scalar
+        .iter()
+        .map(|r| r.metrics.end_time.to_bits())
+        .collect();
+    assert!(
+        ends.len() > 20,
+        "the runs end at {} distinct times",
+        ends.len()
+    );
+    let refs: Vec<&BwsConfig> = cfgs.iter().collect();
+    for w in [2, 4] {
+        let before = rehabtune::core::stream::utilisation();
+        let batch = simulate_batch(&refs, w);
+        let after = rehabtune::core::stream::utilisation();
+        for (i, (b, s)) in batch.iter().zip(&scalar).enumerate() {
+            let b = b.as_ref().unwrap();
+            assert_eq!(
+                fingerprint(b),
+                fingerprint(s),
+                "configuration {i} at width {w}"
+            );
+        }
+        let (run, busy) = (after.0 - before.0, after.1 - before.1);
+        assert!(run > 0, "the lanes ran");
+        assert!(
+            busy as f64 >= 0.85 * run as f64,
+            "lane utilisation {busy}/{run} at width {w}"
+        );
+    }
+}

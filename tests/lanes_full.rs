@@ -5,7 +5,8 @@
 //! run different motions, and some of them different pretensions for the same step count).
 //! The set holds lanes whose gait diverges (a runaway, a non-finite state), whose refit fails
 //! mid-run, whose BWS diverges or is halted by an emergency stop, and one that cannot be built,
-//! next to lanes that complete (asserted, so that the test could fail). Compared: the joint
+//! next to lanes that complete (asserted, so that the test could fail); they stream through
+//! the lanes, each lane refilled many times. Compared: the joint
 //! metrics JSON, the gait's final weights and weight history, the coupled motion, the BWS's
 //! final state and torques.
 
@@ -217,7 +218,18 @@ fn batches_at_every_width_equal_the_scalar_runs() {
     let want: Vec<String> = scalar.iter().map(fingerprint).collect();
     let refs: Vec<&Config> = cases.iter().map(|(_, c)| c).collect();
     for width in LANE_WIDTHS {
+        let before = rehabtune::core::stream::utilisation();
         let got = full::simulate_batch(&refs, width);
+        let after = rehabtune::core::stream::utilisation();
+        // Streaming lanes: every lane of the gait's and the BWS's lockstep is refilled many
+        // times (runs of mixed lengths, early ends), and the lanes did work for most of their
+        // steps.
+        let (run, busy) = (after.0 - before.0, after.1 - before.1);
+        assert!(run > 0, "the lanes ran");
+        assert!(
+            busy as f64 >= 0.85 * run as f64,
+            "lane utilisation {busy}/{run} at width {width}"
+        );
         assert_eq!(got.len(), refs.len());
         for (i, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_eq!(

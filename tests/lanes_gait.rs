@@ -302,3 +302,74 @@ fn lanes_sharing_the_desired_signal_and_a_spasm() {
         assert_eq!(got, want, "width {width}");
     }
 }
+
+/// Streaming lanes: 64 seeded configurations on one time grid (one lockstep queue) of mixed
+/// durations (2–12 s), spasms, fits and early ends (runaways, non-finite states, failed refits,
+/// a model that cannot be built) run through lockstep of 2 and 4 lanes in which every lane is
+/// refilled many times (each time a run ends, the next one of the queue starts in it with its
+/// own time): each result equals its one-lane run bit for bit, and the lanes did work for most
+/// of their steps (they would idle for much of them if a lane waited for the longest of its
+/// batch).
+#[test]
+fn refilled_lanes_of_mixed_durations_and_early_ends_equal_the_scalar_runs() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x5eed_2024);
+    let cases: Vec<(Kind, GaitConfig)> = (0..64)
+        .map(|i| {
+            let kind = match i % 11 {
+                2 | 7 => Kind::Runaway,
+                4 => Kind::NonFinite,
+                5 => Kind::FitFails,
+                9 => Kind::Constrained,
+                10 if i == 10 => Kind::BadInput,
+                _ => Kind::Plain,
+            };
+            let mut c = config(&mut rng, kind);
+            c.dt = 1e-3;
+            c.duration = rng.random_range(2.0..12.0_f64).round();
+            (kind, c)
+        })
+        .collect();
+    let scalar: Vec<_> = cases
+        .iter()
+        .map(|(_, c)| gait::simulate(c, false))
+        .collect();
+    let ends: std::collections::BTreeSet<u64> = scalar
+        .iter()
+        .filter_map(|r| {
+            Some(
+                r.as_ref()
+                    .ok()?
+                    .metrics
+                    .diverged_at
+                    .unwrap_or(0.0)
+                    .to_bits(),
+            )
+        })
+        .collect();
+    assert!(
+        ends.len() > 3,
+        "early ends at {} distinct times",
+        ends.len()
+    );
+    assert!(scalar.iter().any(|r| r.is_err()));
+    let want: Vec<String> = scalar.iter().map(fingerprint).collect();
+    let refs: Vec<&GaitConfig> = cases.iter().map(|(_, c)| c).collect();
+    for width in [2, 4] {
+        let before = rehabtune::core::stream::utilisation();
+        let got = gait::simulate_batch(&refs, width);
+        let after = rehabtune::core::stream::utilisation();
+        for (i, (g, w)) in got.iter().map(fingerprint).zip(&want).enumerate() {
+            assert_eq!(
+                &g, w,
+                "configuration {i} ({:?}) at width {width}",
+                cases[i].0
+            );
+        }
+        let (run, busy) = (after.0 - before.0, after.1 - before.1);
+        assert!(run > 0, "the lanes ran");
+        assert!(
+            busy as f64 >= 0.9 * run as f64,
+            "lane utilisation {busy}/{run} at width {width}"
+        );
+    }
+}

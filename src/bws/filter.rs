@@ -73,6 +73,8 @@ impl<F: Real> ReferenceFilter<F> {
     }
 }
 
+crate::lane_splice!(ReferenceFilter { omega, y, v, a });
+
 #[cfg(test)]
 mod tests {
     use super::*;

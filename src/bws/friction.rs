@@ -77,6 +77,13 @@ impl<F: Real> Friction<F> {
     }
 }
 
+crate::lane_splice!(Friction {
+    coulomb,
+    viscous,
+    inv_l2,
+    stiction
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -200,22 +200,13 @@ impl<F: Real> Accumulator<F> {
         }
     }
 
-    /// Observe the plant of the lanes in `on` after the step ending at `t` (step length `dt`);
+    /// Observe the plant of the lanes in `on` after the step ending at `t` (each lane's time; step
+    /// length `dt`);
     /// `tan` = tan θ_x.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub fn observe(
-        &mut self,
-        on: F::Mask,
-        t: f64,
-        dt: f64,
-        f_r: F,
-        cos: F,
-        tan: F,
-        x_r: F,
-        ds2: F,
-    ) {
-        let tt = F::splat(t);
+    pub fn observe(&mut self, on: F::Mask, t: F, dt: f64, f_r: F, cos: F, tan: F, x_r: F, ds2: F) {
+        let tt = t;
         let f_v = f_r * cos;
         let e = f_v - self.f_d; // e = F_r cos θ − F_d
         let ea = e.abs();
@@ -246,7 +237,7 @@ impl<F: Real> Accumulator<F> {
                 for (i, events) in self.slack_events.iter_mut().enumerate() {
                     if onset.lane(i) {
                         events.push(Event {
-                            time: t,
+                            time: t.lane(i),
                             kind: EventKind::RopeSlack,
                         });
                     }
@@ -341,3 +332,31 @@ impl<F: Real> Accumulator<F> {
         }
     }
 }
+
+crate::lane_splice!(Accumulator {
+    pretension,
+    force_start,
+    window_start,
+    f_d,
+    settle_band,
+    steady_start,
+    err_max,
+    err_sq,
+    err_n,
+    tan_max,
+    plate_ref,
+    plate_min,
+    plate_max,
+    t10,
+    t90,
+    settle,
+    steady_max,
+    steady_n,
+    slack,
+    slack_events,
+    slack_time,
+    f_r_min,
+    stretch_min,
+    sat,
+    ticks
+});

@@ -108,7 +108,7 @@ impl MotionTable {
             .flatten()
     }
 
-    /// Tabulate `scenario` at the times [`crate::core::run_lanes`] reads from t0 = 0: the step
+    /// Tabulate `scenario` at the times [`crate::core::stream_lanes`] reads from t0 = 0: the step
     /// ends t_j = j·dt and the half steps t_j + (t_{j+1} − t_j)/2.
     fn new(scenario: &Scenario, dt: f64, n_steps: usize) -> Self {
         let mut positions = Vec::with_capacity(2 * n_steps + 2);

@@ -373,3 +373,47 @@ impl<F: Real> Plant<F> {
         [xd, xdd, xld, xldd, xrd, xrdd, th2d, th2dd]
     }
 }
+
+crate::lane_splice!(Torques {
+    cylinder,
+    winch,
+    gantry
+});
+crate::lane_splice!(Plant {
+    height,
+    hang0,
+    s0,
+    x_r0,
+    k_s1,
+    k_s2,
+    mass_gantry,
+    radius,
+    c_m3,
+    epsilon,
+    beta,
+    alpha,
+    sigma,
+    c_m1,
+    m_r,
+    j_m2,
+    c_m2,
+    k_r,
+    winch_gain,
+    limits,
+    f_h,
+    f_l,
+    f_r,
+    f_v,
+    k
+});
+crate::lane_splice!(Derived {
+    inv_radius,
+    c_m3_over_r,
+    inv_epsilon,
+    c_m1_beta,
+    inv_alpha,
+    inv_sigma,
+    inv_m_r,
+    inv_winch_gain,
+    inv_j_m2
+});

@@ -104,11 +104,11 @@ impl<F: Real> SafetyMonitor<F> {
         }
     }
 
-    /// Check the limits of the lanes in `on` at time `t` (`tan_theta` = tan θ_x; |θ| > θ_max ⇔
+    /// Check the limits of the lanes in `on` at time `t` (each lane's; `tan_theta` = tan θ_x; |θ| > θ_max ⇔
     /// |tan θ| > tan θ_max for |θ| < 90°); returns the lanes where an event began.
     #[inline(always)]
-    pub fn check(&mut self, on: F::Mask, t: f64, tan_theta: F, force_error: F, x_r: F) -> F::Mask {
-        let on = on.and(F::splat(t).ge(self.start));
+    pub fn check(&mut self, on: F::Mask, t: F, tan_theta: F, force_error: F, x_r: F) -> F::Mask {
+        let on = on.and(t.ge(self.start));
         if !on.any() {
             return on;
         }
@@ -132,7 +132,10 @@ impl<F: Real> SafetyMonitor<F> {
             if onset.any() {
                 for (i, events) in self.events.iter_mut().enumerate() {
                     if onset.lane(i) {
-                        events.push(Event { time: t, kind });
+                        events.push(Event {
+                            time: t.lane(i),
+                            kind,
+                        });
                     }
                 }
                 any = any.or(onset);
@@ -155,3 +158,14 @@ pub fn clamp_desired_force(cfg: &super::config::BwsConfig) -> (f64, bool) {
     let out = c < cfg.safety.c_min || c > cfg.safety.c_max;
     (cfg.desired_force.min(cfg.safety.c_max * weight), out)
 }
+
+crate::lane_splice!(SafetyMonitor {
+    tan_max,
+    force_band,
+    plate_range,
+    plate_centre,
+    ratio_out_of_range,
+    start,
+    latches,
+    events
+});

@@ -1,11 +1,13 @@
 //! The closed-loop body-weight-support simulation of [B]: the plant of `docs/model.md` §2 integrated
-//! by RK4 at its own step through [`crate::core::run_lanes`], the three controllers of
+//! by RK4 at its own step through [`crate::core::stream_lanes`], the three controllers of
 //! §3 sampled at their own rate with zero-order hold, the safety monitor (B11–B14) and the
 //! metrics, for one scenario. One configuration ([`simulate`]) is the one-lane instance of the
 //! batch ([`simulate_batch`]): the plants of a batch are integrated in lockstep, each lane with
-//! its own parameters (and in [`simulate_scenarios_batch`] its own scenario), and the control
-//! tick — controllers, safety, metrics — runs in lockstep too, masked per lane.
+//! its own parameters, scenario and time, and the control tick — controllers, safety, metrics —
+//! runs in lockstep too, masked per lane; a lane whose run ends takes the next run of the
+//! batch on the next tick ([`crate::core::stream`]).
 
+use std::marker::PhantomData;
 use std::sync::Arc;
 
 use serde::Serialize;
@@ -21,8 +23,7 @@ use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
 use crate::core::{
-    dispatch, dispatch_chunks, lockstep_order, run_lanes, LaneKernel, LaneSystem, Mask, Outcome,
-    Real,
+    run_batch, BatchModel, LaneModel, LaneSplice, LaneSystem, Mask, Outcome, Real, Start,
 };
 
 /// The recorded time series, one row per control tick (the metrics are sampled there too).
@@ -116,11 +117,21 @@ struct Control<F: Real> {
     halted_at: F,
 }
 
+crate::lane_splice!(Control {
+    safety,
+    halt,
+    metrics,
+    series,
+    runaway_at,
+    halted_at
+});
+
 /// The closed loop of a batch of configurations in lockstep as a [`LaneSystem`]: the plant and
 /// the three controllers, the safety monitor and the metrics of each lane computed together. The
 /// lanes share the plant step, the control rate (and the number of plant steps), the switching
-/// function, the bounds and the winch brake; each lane has its scenario (the patient's motion
-/// computed once and splatted when they are all one, [`LaneScenarios`]).
+/// function, the bounds and the winch brake; each lane has its scenario and its own time (the
+/// patient's motion computed once and splatted where the lanes run one scenario at one time,
+/// [`LaneScenarios`]).
 struct Loop<'a, F: Real> {
     plant: Plant<F>,
     scenario: LaneScenarios<'a>,
@@ -139,50 +150,46 @@ struct Loop<'a, F: Real> {
     /// Plant steps left until the next control tick.
     until_tick: usize,
     control: Control<F>,
+    /// Each lane's configuration and scenario name (for its metrics).
+    jobs: Vec<BwsJob<'a>>,
+    /// Record the time series (a one-configuration run).
+    record: bool,
 }
+
+crate::lane_splice!(Loop<'_> {
+    plant,
+    tau,
+    rope_angle,
+    rope_force,
+    plate_position,
+    f_d,
+    runaway_force,
+    runaway_tan,
+    runaway_torque,
+    control,
+    jobs
+});
 
 impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
     /// The patient's position (x_p, z_p), the plant's only exogenous input, per lane.
     type Input = (F, F);
 
     #[inline(always)]
-    fn input(&self, t: f64) -> (F, F) {
-        match &self.scenario {
-            LaneScenarios::Shared(m) => {
-                let (x_p, z_p) = m.position(t);
-                (F::splat(x_p), F::splat(z_p))
-            }
-            LaneScenarios::Sampled {
-                pretension,
-                motions,
-            } => Sampled::position_lanes(motions, t - pretension),
-            LaneScenarios::PerLane(ms) => {
-                let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
-                for (i, m) in ms.iter().enumerate() {
-                    let (x, z) = if m.runs_at(t) {
-                        m.position(t)
-                    } else {
-                        m.end_position
-                    };
-                    x_p.set_lane(i, x);
-                    z_p.set_lane(i, z);
-                }
-                (x_p, z_p)
-            }
-        }
+    fn input(&self, t: F) -> (F, F) {
+        self.scenario.position(t)
     }
 
     #[inline(always)]
-    fn derivative(&self, _t: f64, x: &[F; N], &(x_p, z_p): &(F, F)) -> [F; N] {
+    fn derivative(&self, _t: F, x: &[F; N], &(x_p, z_p): &(F, F)) -> [F; N] {
         self.plant.derivative(x, &self.tau, x_p, z_p)
     }
 
     #[inline(always)]
     fn after_step(
         &mut self,
-        _t0: f64,
+        _t0: F,
         _x0: &[F; N],
-        t1: f64,
+        t1: F,
         x1: &mut [F; N],
         u1: &(F, F),
         active: F::Mask,
@@ -198,12 +205,147 @@ impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
     }
 }
 
+impl<'a, F: Real> LaneModel<F, N> for Loop<'a, F> {
+    type Job = BwsJob<'a>;
+    type Result = BwsRun;
+
+    fn start(&mut self, l: usize, job: BwsJob<'a>) -> Result<Start<N>, BwsRun> {
+        // The job's loop in every lane, its first tick on the initial state, spliced into
+        // lane `l`.
+        let mut fresh = Loop::<F>::fresh(&job, self.record);
+        let x0 = fresh.setup_x0;
+        let stopped0 = fresh.sys.first_tick(&x0.map(F::splat));
+        let mut fresh = fresh.sys;
+        self.splice(l, &fresh);
+        self.scenario.splice(l, &mut fresh.scenario);
+        if stopped0 {
+            return Err(self.finish(l, Outcome::Stopped { t: 0.0 }, &x0));
+        }
+        Ok(Start {
+            t0: 0.0,
+            x0,
+            steps: job.steps,
+        })
+    }
+
+    fn finish(&mut self, l: usize, outcome: Outcome, x: &[f64; N]) -> BwsRun {
+        let c = &mut self.control;
+        let some = |v: f64| (!v.is_nan()).then_some(v);
+        let (status, end, diverged_at, stopped_at) = match outcome {
+            Outcome::Completed { t } => (Status::Ok, t, None, None),
+            Outcome::Diverged { t } => (Status::Diverged, t, Some(t), None),
+            Outcome::Stopped { t } => {
+                if let Some(tr) = some(c.runaway_at.lane(l)) {
+                    (Status::Diverged, tr, Some(tr), None)
+                } else {
+                    let halted_at = some(c.halted_at.lane(l));
+                    (Status::Stopped, t, None, halted_at.or(Some(t)))
+                }
+            }
+        };
+        let estops = c.safety.take_events(l);
+        let job = &self.jobs[l];
+        let metrics = c.metrics.finish(
+            l,
+            status,
+            end,
+            diverged_at,
+            stopped_at,
+            job.name,
+            job.cfg.position_control.enabled,
+            estops,
+        );
+        BwsRun {
+            metrics,
+            series: c.series[l].take(),
+            final_state: PlantState::from_fn(|k, _| x[k]),
+            final_torques: Torques {
+                cylinder: self.tau.cylinder.lane(l),
+                winch: self.tau.winch.lane(l),
+                gantry: self.tau.gantry.lane(l),
+            },
+        }
+    }
+
+    /// A lane starts on a control-tick boundary: its ticks then fall on the steps of every
+    /// lane's, each lane's `steps_per_tick`-th step of its own run.
+    #[inline(always)]
+    fn steps_to_start(&self) -> usize {
+        if self.until_tick == self.steps_per_tick {
+            0
+        } else {
+            self.until_tick
+        }
+    }
+
+    fn idle(&mut self) {
+        self.until_tick = self.steps_per_tick;
+    }
+}
+
+/// A loop built for one job in every lane, and the job's initial state.
+struct Fresh<'a, F: Real> {
+    sys: Loop<'a, F>,
+    setup_x0: [f64; N],
+}
+
+impl<'a, F: Real> Loop<'a, F> {
+    /// `job` in every lane at t = 0, before its first tick (just-taut rope, the patient at p0).
+    fn fresh(job: &BwsJob<'a>, record: bool) -> Fresh<'a, F> {
+        let (cfg, scenario) = (job.cfg, job.scenario);
+        let dt = cfg.control.plant_step;
+        let steps_per_tick = cfg.control.steps_per_tick().unwrap_or(1);
+        let p0 = scenario.sample(0.0);
+        let s = Setup::new(cfg, scenario, &p0, job.steps, steps_per_tick, record);
+        let g = |v: f64| F::splat(v);
+        let sys = Loop {
+            plant: Plant::gather(|_| s.plant),
+            scenario: LaneScenarios::new(job, F::LANES, dt),
+            tau: Torques::zero(),
+            rope_angle: RopeAngleController::gather(|_| s.rope_angle),
+            rope_force: RopeForceController::gather(|_| s.rope_force),
+            plate_position: PlatePositionController::gather(|_| s.plate_position),
+            f_d: g(s.f_d),
+            runaway_force: g(s.runaway_force),
+            runaway_tan: g(s.runaway_tan),
+            runaway_torque: g(s.runaway_torque),
+            tc: dt * steps_per_tick as f64,
+            steps_per_tick,
+            until_tick: steps_per_tick,
+            control: Control {
+                safety: SafetyMonitor::gather(|_| s.limits),
+                halt: F::Mask::splat(s.halt),
+                metrics: Accumulator::gather(|_| s.metrics),
+                series: vec![s.series.clone(); F::LANES],
+                runaway_at: F::splat(f64::NAN),
+                halted_at: F::splat(f64::NAN),
+            },
+            jobs: vec![job.clone(); F::LANES],
+            record,
+        };
+        Fresh {
+            sys,
+            setup_x0: s.x0,
+        }
+    }
+
+    /// The first tick, on the initial state `x0` at t = 0 of every lane (they run one job):
+    /// does it stop the run?
+    fn first_tick(&mut self, x0: &[F; N]) -> bool {
+        let t = F::splat(0.0);
+        let p0 = self.patient_sample(t);
+        let out0 = self.plant.outputs(x0, p0.x, p0.z);
+        let all = F::Mask::splat(true);
+        self.tick(t, &p0, x0, &out0, all).lane(0)
+    }
+}
+
 impl<F: Real> Loop<'_, F> {
     /// The step that ends on a control tick at `t1` in state `x1`, the patient at `u1`: sensors,
     /// metrics (sampled at the control rate), then [`Loop::tick`]. Returns the lanes that stop
     /// (runaway or a halting safety event).
     #[inline(always)]
-    fn control_tick(&mut self, t1: f64, x1: &[F; N], u1: (F, F), active: F::Mask) -> F::Mask {
+    fn control_tick(&mut self, t1: F, x1: &[F; N], u1: (F, F), active: F::Mask) -> F::Mask {
         let out = self.plant.outputs(x1, u1.0, u1.1);
         // Runaway: forces or rope angle far beyond anything physical → diverged.
         let runaway = out
@@ -223,7 +365,7 @@ impl<F: Real> Loop<'_, F> {
             out.ds2,
         );
         let mut stop = active.and(runaway);
-        c.runaway_at = F::select(stop, F::splat(t1), c.runaway_at);
+        c.runaway_at = F::select(stop, t1, c.runaway_at);
         let live = active.and(stop.not());
         if live.any() {
             let p = self.patient_sample(t1);
@@ -232,28 +374,10 @@ impl<F: Real> Loop<'_, F> {
         stop
     }
 
-    /// Each lane's patient position, velocity and acceleration at time `t`.
+    /// Each lane's patient position, velocity and acceleration at its time `t`.
     #[inline(always)]
-    fn patient_sample(&self, t: f64) -> PatientLanes<F> {
-        match &self.scenario {
-            LaneScenarios::Shared(m) => PatientLanes::splat(&m.sample(t)),
-            LaneScenarios::Sampled {
-                pretension,
-                motions,
-            } => Sampled::sample_lanes(motions, t - pretension),
-            LaneScenarios::PerLane(ms) => {
-                let mut p = PatientLanes::splat(&PatientSample::default());
-                for (i, m) in ms.iter().enumerate() {
-                    let sample = if m.runs_at(t) {
-                        m.sample(t)
-                    } else {
-                        m.end_sample
-                    };
-                    p.set_lane(i, &sample);
-                }
-                p
-            }
-        }
+    fn patient_sample(&self, t: F) -> PatientLanes<F> {
+        self.scenario.sample(t)
     }
 
     /// One control tick at time `t` of the lanes in `live` on the measured state `s` with the
@@ -261,7 +385,7 @@ impl<F: Real> Loop<'_, F> {
     #[inline(always)]
     fn tick(
         &mut self,
-        t: f64,
+        t: F,
         p: &PatientLanes<F>,
         s: &[F; N],
         out: &Outputs<F>,
@@ -336,17 +460,17 @@ impl<F: Real> Loop<'_, F> {
         let braked = F::Mask::splat(self.plant.winch_braked);
         let c = &mut self.control;
         let runaway = live.and(runaway);
-        c.runaway_at = F::select(runaway, F::splat(t), c.runaway_at);
+        c.runaway_at = F::select(runaway, t, c.runaway_at);
         c.metrics.tick(ok, [s1, s2.and(braked.not()), s3]);
         if c.series.iter().any(Option::is_some) {
             for (i, r) in c.series.iter_mut().enumerate() {
                 if let Some(r) = r.as_mut().filter(|_| ok.lane(i)) {
-                    record(r, t, p, s, out, self.f_d, &self.tau, i);
+                    record(r, t.lane(i), p, s, out, self.f_d, &self.tau, i);
                 }
             }
         }
         let halted = ok.and(event).and(c.halt);
-        c.halted_at = F::select(halted, F::splat(t), c.halted_at);
+        c.halted_at = F::select(halted, t, c.halted_at);
         runaway.or(halted)
     }
 }
@@ -402,11 +526,9 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 /// `cfg.scenario` is not read.
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
     // The one-lane instance of the batch kernel (compiled with FMA where the CPU has it).
-    let batch = Batch {
-        runs: vec![(cfg, scenario, name)],
-        record,
-    };
-    dispatch(1, batch).pop().expect("one run")
+    run_jobs(&[(cfg, scenario, name)], 1, record)
+        .pop()
+        .expect("one run")
 }
 
 /// The plant step's bits, the steps per control tick, position control on, the switching
@@ -427,43 +549,25 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 }
 
 /// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
-/// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. Configurations are
-/// grouped by what the lockstep shares ([`lockstep_key`]: `control.plant_step`, the control
-/// rate's steps per tick, `control.switching`, `control.bounds` and
-/// `position_control.enabled`); the scenarios, durations too, may differ lane by lane. Within
-/// a group the runs of one scenario are kept together (their lanes share the patient's motion),
-/// the longest scenarios first ([`lockstep_order`]), and the group runs in batches of `width`,
-/// a shorter last one at the narrowest width that holds it ([`width_for`]; padded with
-/// inactive lanes). No time series is recorded.
-///
-/// [`width_for`]: crate::core::width_for
+/// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. The runs stream through
+/// the lanes ([`crate::core::stream`]): grouped by what the lockstep shares
+/// ([`lockstep_key`]), the runs of one scenario together and the longest first, a lane taking
+/// the next run the moment its run ends. No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
-    let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
     let scenarios: Vec<Result<Scenario, CsvError>> =
         cfgs.iter().map(|c| Scenario::new(c)).collect();
-    let keyed = scenarios.iter().enumerate().filter_map(|(i, sc)| {
-        let sc = sc.as_ref().ok()?;
-        Some((i, lockstep_key(cfgs[i]), sc, plant_steps(cfgs[i], sc)))
-    });
-    for (_, members) in lockstep_order(keyed) {
-        let runs: Vec<(&BwsConfig, &Scenario, &str)> = members
-            .iter()
-            .filter_map(|&i| {
-                let sc = scenarios[i].as_ref().ok()?;
-                Some((cfgs[i], sc, cfgs[i].scenario.kind.name()))
-            })
-            .collect();
-        for (&i, r) in members.iter().zip(run_group(&runs, width)) {
-            out[i] = Some(Ok(r));
-        }
-    }
-    for (i, sc) in scenarios.into_iter().enumerate() {
-        if let Err(e) = sc {
-            out[i] = Some(Err(e));
-        }
-    }
-    out.into_iter()
-        .map(|r| r.expect("every configuration run"))
+    let runs: Vec<(&BwsConfig, &Scenario, &str)> = cfgs
+        .iter()
+        .zip(&scenarios)
+        .filter_map(|(c, sc)| Some((*c, sc.as_ref().ok()?, c.scenario.kind.name())))
+        .collect();
+    let mut done = run_jobs(&runs, width, false).into_iter();
+    scenarios
+        .into_iter()
+        .map(|sc| match sc {
+            Ok(_) => Ok(done.next().expect("a run per scenario")),
+            Err(e) => Err(e),
+        })
         .collect()
 }
 
@@ -475,66 +579,96 @@ fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
 /// Simulate configurations each on its own scenario (the coupled gaits of [`crate::full`]),
 /// up to `width` (1, 2 or 4) in lockstep, each `(cfg, scenario, name)` as in
 /// [`simulate_scenario`]: result `i` is bit for bit
-/// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a batch may run different
-/// scenarios (their pretension, start height, motion and duration are per lane: the safety
-/// monitor and the metrics hold them per lane); they share the [`lockstep_key`]. Within such a
-/// group the runs of one length (plant steps round(duration / plant step)) are kept together,
-/// the longest first ([`lockstep_order`]; a gait that diverges shortens its coupled motion),
-/// and the group runs in batches of `width`, a shorter last one at the narrowest width that
-/// holds it ([`width_for`]). No time series is recorded.
-///
-/// [`width_for`]: crate::core::width_for
+/// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a lockstep may run
+/// different scenarios; they share the [`lockstep_key`]. No time series is recorded.
 pub fn simulate_scenarios_batch(
     runs: &[(&BwsConfig, &Scenario, &str)],
     width: usize,
 ) -> Vec<BwsRun> {
-    let mut out: Vec<Option<BwsRun>> = (0..runs.len()).map(|_| None).collect();
-    let keyed = runs
+    run_jobs(runs, width, false)
+}
+
+/// One run queued for a lane: its configuration, scenario (and the scenario's number in the
+/// batch: equal numbers, equal scenarios), scenario name, plant steps and motion table.
+#[derive(Clone)]
+struct BwsJob<'a> {
+    cfg: &'a BwsConfig,
+    scenario: &'a Scenario,
+    name: &'a str,
+    id: usize,
+    steps: usize,
+    table: Option<Arc<MotionTable>>,
+}
+
+/// The BWS as a [`BatchModel`].
+struct BwsBatch<'a> {
+    record: bool,
+    _jobs: PhantomData<&'a ()>,
+}
+
+impl<'a> BatchModel<N> for BwsBatch<'a> {
+    type Job = BwsJob<'a>;
+    type Result = BwsRun;
+    type Lanes<F: Real> = Loop<'a, F>;
+    fn lanes<F: Real>(&self, first: &BwsJob<'a>) -> Loop<'a, F> {
+        Loop::fresh(first, self.record).sys
+    }
+    fn dt(&self, first: &BwsJob<'a>) -> f64 {
+        first.cfg.control.plant_step
+    }
+}
+
+/// Stream `runs` through lanes of up to `width`; a walking scenario that two or more runs
+/// share reads its motion from a table ([`MotionTable::shared`]), another one the table the
+/// process keeps, if any ([`MotionTable::kept`]).
+fn run_jobs(runs: &[(&BwsConfig, &Scenario, &str)], width: usize, record: bool) -> Vec<BwsRun> {
+    // Each run's scenario number: the first run's index with an equal scenario.
+    let ids: Vec<usize> = (0..runs.len())
+        .map(|i| {
+            let s = runs[i].1;
+            (0..i)
+                .find(|&j| std::ptr::eq(runs[j].1, s) || *runs[j].1 == *s)
+                .unwrap_or(i)
+        })
+        .collect();
+    let mut tables: Vec<Option<Option<Arc<MotionTable>>>> = vec![None; runs.len()];
+    let jobs = runs
         .iter()
         .enumerate()
-        .map(|(i, &(cfg, scenario, _))| (i, lockstep_key(cfg), (), plant_steps(cfg, scenario)));
-    for (_, members) in &lockstep_order(keyed) {
-        let group: Vec<(&BwsConfig, &Scenario, &str)> = members.iter().map(|&i| runs[i]).collect();
-        for (&i, r) in members.iter().zip(run_group(&group, width)) {
-            out[i] = Some(r);
-        }
-    }
-    out.into_iter()
-        .map(|r| r.expect("every configuration run"))
-        .collect()
-}
-
-/// Run a group that can share a lockstep in batches of `width`; a short one at the narrowest
-/// width that holds it.
-fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun> {
-    dispatch_chunks(runs, width, |part| Batch {
-        runs: part.to_vec(),
-        record: false,
-    })
-}
-
-/// A group of configurations that can share a lockstep, each with its scenario and scenario
-/// name, as a [`LaneKernel`]: batches of the lane width.
-struct Batch<'a> {
-    runs: Vec<(&'a BwsConfig, &'a Scenario, &'a str)>,
-    /// Record the time series (a one-configuration run).
-    record: bool,
-}
-
-impl LaneKernel for Batch<'_> {
-    type Output = Vec<BwsRun>;
-    #[inline(always)]
-    fn run<F: Real>(self) -> Vec<BwsRun> {
-        let mut out = Vec::with_capacity(self.runs.len());
-        for chunk in self.runs.chunks(F::LANES) {
-            out.extend(simulate_lanes::<F>(chunk, self.record));
-        }
-        out
-    }
+        .map(|(i, &(cfg, scenario, name))| {
+            let steps = plant_steps(cfg, scenario);
+            let id = ids[i];
+            let dt = cfg.control.plant_step;
+            let table = tables[id]
+                .get_or_insert_with(|| {
+                    if ids.iter().filter(|&&j| j == id).count() >= 2 || runs.len() == 1 {
+                        MotionTable::shared(scenario, dt, steps)
+                    } else {
+                        MotionTable::kept(scenario, dt, steps)
+                    }
+                })
+                .clone();
+            let job = BwsJob {
+                cfg,
+                scenario,
+                name,
+                id,
+                steps,
+                table,
+            };
+            (lockstep_key(cfg), id, steps, job)
+        })
+        .collect();
+    let model = BwsBatch {
+        record,
+        _jobs: PhantomData,
+    };
+    run_batch(&model, jobs, width)
 }
 
 /// One lane's patient motion: its scenario, read from the process's table of it where there is
 /// one (walking, [`MotionTable`]), else computed.
+#[derive(Clone)]
 struct LaneMotion<'a> {
     scenario: &'a Scenario,
     table: Option<Arc<MotionTable>>,
@@ -548,27 +682,21 @@ struct LaneMotion<'a> {
 }
 
 impl<'a> LaneMotion<'a> {
-    /// The motion of `scenario` for a run of `n_steps` plant steps of `dt`, read from its table
-    /// (built if need be: [`MotionTable::shared`]) if `build`, else from the one the process
-    /// keeps, if any ([`MotionTable::kept`]).
-    fn new(scenario: &'a Scenario, dt: f64, n_steps: usize, build: bool) -> Self {
-        let table = if build {
-            MotionTable::shared(scenario, dt, n_steps)
-        } else {
-            MotionTable::kept(scenario, dt, n_steps)
-        };
+    /// The motion of `job` for its run of plant steps of `dt`.
+    fn new(job: &BwsJob<'a>, dt: f64) -> Self {
+        let (scenario, n_steps) = (job.scenario, job.steps);
         LaneMotion {
             scenario,
-            table,
+            table: job.table.clone(),
             end: (n_steps as f64 + 0.5) * dt,
             end_position: scenario.position(n_steps as f64 * dt),
             end_sample: scenario.sample(n_steps as f64 * dt),
         }
     }
 
-    /// Does the lane's run read the motion at `t`? (Not once a shorter lane has ended: the
-    /// driver still evaluates the batch's input for it, which the frozen lane never uses; it
-    /// is given its final input instead, and the motion is not computed.)
+    /// Does the lane's run read the motion at `t`? (Not once it has ended: the driver still
+    /// evaluates the input for it, which the frozen lane never uses; it is given its final
+    /// input instead, and the motion is not computed.)
     #[inline(always)]
     fn runs_at(&self, t: f64) -> bool {
         t <= self.end
@@ -593,171 +721,118 @@ impl<'a> LaneMotion<'a> {
     }
 }
 
-/// The scenarios of a batch's lanes.
-enum LaneScenarios<'a> {
-    /// One scenario for every lane: the patient's motion is computed (or looked up) once and
-    /// splatted.
-    Shared(LaneMotion<'a>),
-    /// Sampled motions (the coupled gaits) on one grid after one pretension, one per lane (a
-    /// padding lane repeats the first): the segment located once, the Hermite in lanes.
-    Sampled {
-        /// t_pre, s.
-        pretension: f64,
-        motions: Vec<&'a Sampled>,
-    },
-    /// One per lane (a padding lane repeats the first), computed (or looked up) lane by lane;
-    /// the scenarios may differ in everything, their durations too.
-    PerLane(Vec<LaneMotion<'a>>),
+/// The scenarios of a lockstep's lanes, one per lane, each lane at its own time.
+struct LaneScenarios<'a> {
+    motions: Vec<LaneMotion<'a>>,
+    /// Each lane's scenario number ([`BwsJob::id`]).
+    ids: Vec<usize>,
+    /// Every lane runs one scenario: at one time, the patient's motion is computed (or looked
+    /// up) once and splatted.
+    shared: bool,
+    /// Every lane's motion is sampled (the coupled gaits) on one grid after one pretension:
+    /// at one time, the segment is located once, the Hermite computed in lanes.
+    sampled: Option<(f64, Vec<&'a Sampled>)>,
 }
 
 impl<'a> LaneScenarios<'a> {
-    /// The lanes' scenarios `scenarios` (at most `lanes`; padded with the first), each for a run
-    /// of its own plant steps of `dt` ([`plant_steps`]).
-    fn new(scenarios: &[(&'a Scenario, usize)], lanes: usize, dt: f64) -> Self {
-        let (s0, n0) = scenarios[0];
-        if scenarios
-            .iter()
-            .all(|(s, _)| std::ptr::eq(*s, s0) || **s == *s0)
-        {
-            return LaneScenarios::Shared(LaneMotion::new(s0, dt, n0, true));
-        }
-        let padded = (0..lanes).map(|i| scenarios.get(i).copied().unwrap_or((s0, n0)));
-        if let Motion::Sampled(m0) = &s0.motion {
-            let on_grid: Option<Vec<&Sampled>> = padded
-                .clone()
-                .map(|(s, _)| match &s.motion {
+    /// `job`'s scenario in each of `lanes` lanes, for its run of plant steps of `dt`.
+    fn new(job: &BwsJob<'a>, lanes: usize, dt: f64) -> Self {
+        let mut s = LaneScenarios {
+            motions: vec![LaneMotion::new(job, dt); lanes],
+            ids: vec![job.id; lanes],
+            shared: true,
+            sampled: None,
+        };
+        s.share();
+        s
+    }
+
+    /// Lane `l` of `from` into `self`.
+    fn splice(&mut self, l: usize, from: &mut Self) {
+        std::mem::swap(&mut self.motions[l], &mut from.motions[l]);
+        self.ids[l] = from.ids[l];
+        self.share();
+    }
+
+    /// What the lanes' motions share.
+    fn share(&mut self) {
+        self.shared = self.ids.iter().all(|&i| i == self.ids[0]);
+        let s0 = self.motions[0].scenario;
+        self.sampled = match &s0.motion {
+            Motion::Sampled(m0) => self
+                .motions
+                .iter()
+                .map(|lm| match &lm.scenario.motion {
                     Motion::Sampled(m)
-                        if m.same_grid(m0) && s.pretension.to_bits() == s0.pretension.to_bits() =>
+                        if m.same_grid(m0)
+                            && lm.scenario.pretension.to_bits() == s0.pretension.to_bits() =>
                     {
                         Some(m)
                     }
                     _ => None,
                 })
-                .collect();
-            if let Some(motions) = on_grid {
-                return LaneScenarios::Sampled {
-                    pretension: s0.pretension,
-                    motions,
-                };
+                .collect::<Option<Vec<&Sampled>>>()
+                .map(|ms| (s0.pretension, ms)),
+            _ => None,
+        };
+    }
+
+    /// The lanes' common time, if they are at one.
+    #[inline(always)]
+    fn one_time<F: Real>(t: F) -> Option<f64> {
+        let t0 = t.lane(0);
+        (F::LANES == 1 || t.eq_lanes(F::splat(t0)).all()).then_some(t0)
+    }
+
+    /// Each lane's patient position at its time `t`.
+    #[inline(always)]
+    fn position<F: Real>(&self, t: F) -> (F, F) {
+        if let Some(t0) = Self::one_time(t) {
+            if self.shared {
+                let (x_p, z_p) = self.motions[0].position(t0);
+                return (F::splat(x_p), F::splat(z_p));
+            }
+            if let Some((pretension, motions)) = &self.sampled {
+                return Sampled::position_lanes(motions, t0 - pretension);
             }
         }
-        LaneScenarios::PerLane(
-            padded
-                .map(|(s, n)| LaneMotion::new(s, dt, n, false))
-                .collect(),
-        )
-    }
-}
-
-/// Run up to `F::LANES` configurations (each with its scenario and scenario name, one
-/// [`lockstep_key`]) in lockstep, each lane for its own scenario's duration ([`plant_steps`]):
-/// a lane that ends first is masked while the others go on. The missing lanes are padding (a
-/// copy of the first, never active).
-#[inline(always)]
-fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool) -> Vec<BwsRun> {
-    let (cfg0, _, _) = runs[0];
-    let dt = cfg0.control.plant_step;
-    let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
-    let steps: Vec<usize> = runs.iter().map(|r| plant_steps(r.0, r.1)).collect();
-    debug_assert!(runs.iter().all(|r| lockstep_key(r.0) == lockstep_key(cfg0)));
-
-    // Each lane's setup and initial state (just-taut rope at t = 0, the patient at p0).
-    let mut setups: Vec<Setup> = runs
-        .iter()
-        .zip(&steps)
-        .map(|(&(cfg, scenario, _), &n_steps)| {
-            let p0 = scenario.sample(0.0);
-            Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record)
-        })
-        .collect();
-    let real = setups.len();
-    while setups.len() < F::LANES {
-        setups.push(setups[0].clone());
-    }
-    let scenarios: Vec<(&Scenario, usize)> =
-        runs.iter().zip(&steps).map(|(r, &n)| (r.1, n)).collect();
-    let scenario = LaneScenarios::new(&scenarios, F::LANES, dt);
-    let g = |f: &dyn Fn(&Setup) -> f64| F::from_fn(|i| f(&setups[i]));
-    let x0: [F; N] = std::array::from_fn(|k| g(&|s| s.x0[k]));
-    let mut sys = Loop {
-        plant: Plant::gather(|i| setups[i].plant),
-        scenario,
-        tau: Torques::zero(),
-        rope_angle: RopeAngleController::gather(|i| setups[i].rope_angle),
-        rope_force: RopeForceController::gather(|i| setups[i].rope_force),
-        plate_position: PlatePositionController::gather(|i| setups[i].plate_position),
-        f_d: g(&|s| s.f_d),
-        runaway_force: g(&|s| s.runaway_force),
-        runaway_tan: g(&|s| s.runaway_tan),
-        runaway_torque: g(&|s| s.runaway_torque),
-        tc: dt * steps_per_tick as f64,
-        steps_per_tick,
-        until_tick: steps_per_tick,
-        control: Control {
-            safety: SafetyMonitor::gather(|i| setups[i].limits),
-            halt: F::Mask::from_fn(|i| setups[i].halt),
-            metrics: Accumulator::gather(|i| setups[i].metrics),
-            series: setups.iter_mut().map(|s| s.series.take()).collect(),
-            runaway_at: F::splat(f64::NAN),
-            halted_at: F::splat(f64::NAN),
-        },
-    };
-    drop(setups);
-
-    // The first tick acts on the initial state; then the loop runs.
-    let lanes0 = F::Mask::from_fn(|i| i < real);
-    let p0 = sys.patient_sample(0.0);
-    let out0 = sys.plant.outputs(&x0, p0.x, p0.z);
-    let stopped0 = sys.tick(0.0, &p0, &x0, &out0, lanes0);
-    let active = lanes0.and(stopped0.not());
-    let run = run_lanes(&mut sys, x0, 0.0, dt, &steps, active);
-
-    let tau = sys.tau;
-    let mut c = sys.control;
-    let some = |v: f64| (!v.is_nan()).then_some(v);
-    runs.iter()
-        .enumerate()
-        .map(|(i, &(cfg, _, name))| {
-            let outcome = if active.lane(i) {
-                run.outcomes[i]
+        let (mut x_p, mut z_p) = (F::splat(0.0), F::splat(0.0));
+        for (i, m) in self.motions.iter().enumerate() {
+            let ti = t.lane(i);
+            let (x, z) = if m.runs_at(ti) {
+                m.position(ti)
             } else {
-                Outcome::Stopped { t: 0.0 }
+                m.end_position
             };
-            let (status, end, diverged_at, stopped_at) = match outcome {
-                Outcome::Completed { t } => (Status::Ok, t, None, None),
-                Outcome::Diverged { t } => (Status::Diverged, t, Some(t), None),
-                Outcome::Stopped { t } => {
-                    if let Some(tr) = some(c.runaway_at.lane(i)) {
-                        (Status::Diverged, tr, Some(tr), None)
-                    } else {
-                        let halted_at = some(c.halted_at.lane(i));
-                        (Status::Stopped, t, None, halted_at.or(Some(t)))
-                    }
-                }
-            };
-            let estops = c.safety.take_events(i);
-            let metrics = c.metrics.finish(
-                i,
-                status,
-                end,
-                diverged_at,
-                stopped_at,
-                name,
-                cfg.position_control.enabled,
-                estops,
-            );
-            BwsRun {
-                metrics,
-                series: c.series[i].take(),
-                final_state: PlantState::from_fn(|k, _| run.state[k].lane(i)),
-                final_torques: Torques {
-                    cylinder: tau.cylinder.lane(i),
-                    winch: tau.winch.lane(i),
-                    gantry: tau.gantry.lane(i),
-                },
+            x_p.set_lane(i, x);
+            z_p.set_lane(i, z);
+        }
+        (x_p, z_p)
+    }
+
+    /// Each lane's patient position, velocity and acceleration at its time `t`.
+    #[inline(always)]
+    fn sample<F: Real>(&self, t: F) -> PatientLanes<F> {
+        if let Some(t0) = Self::one_time(t) {
+            if self.shared {
+                return PatientLanes::splat(&self.motions[0].sample(t0));
             }
-        })
-        .collect()
+            if let Some((pretension, motions)) = &self.sampled {
+                return Sampled::sample_lanes(motions, t0 - pretension);
+            }
+        }
+        let mut p = PatientLanes::splat(&PatientSample::default());
+        for (i, m) in self.motions.iter().enumerate() {
+            let ti = t.lane(i);
+            let sample = if m.runs_at(ti) {
+                m.sample(ti)
+            } else {
+                m.end_sample
+            };
+            p.set_lane(i, &sample);
+        }
+        p
+    }
 }
 
 /// One configuration's plant, controllers and discrete state at rest on a scenario, before the

@@ -235,5 +235,54 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
     let b = line(&format!("batch (--lanes {lanes})"), &mut batch);
     println!("  batch speed-up per evaluation {:.2}× (median)", s / b);
     println!("  status {:?}", run.metrics.status);
+    mixed_batch(&cfg, lanes);
     Ok(0)
+}
+
+/// The mixed batch of `bench bws`: 64 runs of walk, squat and step (their presets' durations,
+/// a spread of desired forces; some halted by an e-stop) streamed through `lanes` lanes, against
+/// the same runs one by one: time per evaluation and the lane utilisation (lane-steps doing
+/// work / lane-steps run).
+fn mixed_batch(cfg: &crate::bws::BwsConfig, lanes: usize) {
+    use crate::bws::ScenarioKind;
+    let cfgs: Vec<crate::bws::BwsConfig> = (0..64)
+        .map(|k| {
+            let mut c = cfg.clone();
+            c.apply_scenario([ScenarioKind::Walk, ScenarioKind::Squat, ScenarioKind::Step][k % 3]);
+            c.desired_force *= 0.8 + 0.4 * ((k as f64 * 0.618_033_988_75) % 1.0);
+            if k % 8 == 3 {
+                // a tight force band with the halt on: an e-stop ends the run early
+                c.safety.halt = true;
+                c.safety.force_band = 2.0;
+            }
+            c
+        })
+        .collect();
+    let refs: Vec<&crate::bws::BwsConfig> = cfgs.iter().collect();
+    let t0 = Instant::now();
+    let scalar_runs: Vec<_> = cfgs.iter().map(|c| simulate_bws(c, false)).collect();
+    let scalar = t0.elapsed().as_secs_f64() / 64.0;
+    let before = crate::core::stream::utilisation();
+    let t0 = Instant::now();
+    let runs = crate::bws::simulate_batch(&refs, lanes);
+    let batch = t0.elapsed().as_secs_f64() / 64.0;
+    let after = crate::core::stream::utilisation();
+    let same = runs
+        .iter()
+        .zip(&scalar_runs)
+        .all(|(b, s)| matches!((b, s), (Ok(b), Ok(s)) if b.metrics == s.metrics));
+    let (run, busy) = (after.0 - before.0, after.1 - before.1);
+    println!(
+        "bws mixed batch (64 runs of walk, squat and step) at {lanes} lanes: scalar {:.2} ms, \
+         batch {:.2} ms per evaluation; scalar / batch {:.2}; lane utilisation {:.3}{}",
+        scalar * 1e3,
+        batch * 1e3,
+        scalar / batch,
+        busy as f64 / run.max(1) as f64,
+        if same {
+            ""
+        } else {
+            " (A LANE DIFFERS FROM ITS SCALAR RUN)"
+        }
+    );
 }

@@ -193,6 +193,7 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         "  scalar / batch time per evaluation: {:.2}",
         plain_median / batch_median
     );
+    mixed_batch(&cfg, width, batch_median / cfg.duration)?;
     let mut ls = cfg.clone();
     ls.fit.method = crate::gait::config::FitMethod::LeastSquares;
     let mut times = time_run(&ls)?;
@@ -230,6 +231,56 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         "one constrained fit (N = 100, K = 200, 2000 samples, active limit): median {:.3} ms, min {:.3} ms",
         times[times.len() / 2] * 1e3,
         times[0] * 1e3
+    );
+    Ok(())
+}
+
+/// The mixed-length batch of `bench gait`: 64 runs of condition 3 of 2–40 s (and gains) streamed
+/// through `width` lanes, against the same runs one by one: time per evaluation, the lane
+/// utilisation (lane-steps doing work / lane-steps run) and the batch's time per simulated
+/// second against the homogeneous batch's `homogeneous` (s per simulated s).
+fn mixed_batch(
+    cfg: &crate::gait::GaitConfig,
+    width: usize,
+    homogeneous: f64,
+) -> anyhow::Result<()> {
+    let cfgs: Vec<crate::gait::GaitConfig> = (0..64)
+        .map(|k| {
+            let mut c = cfg.clone();
+            // 2–40 s in whole seconds, spread by the golden ratio
+            c.duration = 2.0 + (38.0 * ((k as f64 * 0.618_033_988_75) % 1.0)).round();
+            c.waveform.gains.hip.k_s = 0.2 + 0.6 * ((k as f64 * 0.414_213_562) % 1.0);
+            c
+        })
+        .collect();
+    let simulated: f64 = cfgs.iter().map(|c| c.duration).sum();
+    let refs: Vec<&crate::gait::GaitConfig> = cfgs.iter().collect();
+    let models: Vec<gait::GaitModel> = cfgs
+        .iter()
+        .map(gait::GaitModel::new)
+        .collect::<anyhow::Result<_>>()?;
+    let t0 = std::time::Instant::now();
+    for m in &models {
+        std::hint::black_box(gait::simulate_model(m, false)?);
+    }
+    let scalar = t0.elapsed().as_secs_f64() / 64.0;
+    let before = crate::core::stream::utilisation();
+    let t0 = std::time::Instant::now();
+    for r in gait::simulate_batch(&refs, width) {
+        std::hint::black_box(r?);
+    }
+    let batch = t0.elapsed().as_secs_f64() / 64.0;
+    let after = crate::core::stream::utilisation();
+    let (run, busy) = (after.0 - before.0, after.1 - before.1);
+    println!(
+        "gait mixed batch (64 runs of 2-40 s, {simulated:.0} s simulated) at {width} lanes: \
+         scalar {:.2} ms, batch {:.2} ms per evaluation; scalar / batch {:.2}; lane utilisation \
+         {:.3}; batch time per simulated s / the homogeneous batch's {:.2}",
+        scalar * 1e3,
+        batch * 1e3,
+        scalar / batch,
+        busy as f64 / run.max(1) as f64,
+        batch * 64.0 / simulated / homogeneous
     );
     Ok(())
 }

@@ -27,7 +27,7 @@ use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
 /// A per-lane boolean: `bool` for one lane, [`LaneMask<N>`] for a batch.
-pub trait Mask: Copy + Debug + Send + Sync + 'static {
+pub trait Mask: Copy + Debug + Send + Sync + 'static + super::splice::LaneSplice {
     /// Number of lanes.
     const LANES: usize;
     /// Every lane `b`.
@@ -168,6 +168,7 @@ impl<const N: usize> Mask for LaneMask<N> {
 /// method of the same name applied to each lane (same bits).
 pub trait Real:
     Copy
+    + super::splice::LaneSplice
     + Debug
     + PartialEq
     + Send

@@ -6,7 +6,7 @@
 //! configuration, the scalar run; [`Lanes<N>`]: N configurations in lockstep, [`lanes`]): a
 //! continuous right-hand side that reads piecewise-constant discrete state (weights, Ω, held
 //! controller torques), and an [`LaneSystem::after_step`] hook that updates that discrete state
-//! between steps, lane by lane where an event is per lane. The driver [`run_lanes`] detects a
+//! between steps, lane by lane where an event is per lane. The driver [`stream_lanes`] detects a
 //! non-finite state per lane and reports that lane's divergence instead of propagating NaN;
 //! the other lanes go on.
 
@@ -17,6 +17,8 @@ pub mod memory;
 mod rk4;
 mod run;
 pub mod sincos;
+mod splice;
+pub mod stream;
 
 pub use interp::{hermite, hermite_lanes};
 pub use lanes::{
@@ -25,7 +27,9 @@ pub use lanes::{
 };
 
 pub use rk4::{rk4_step, State};
-pub use run::{run_lanes, LaneRun, LaneState, LaneSystem, Outcome};
+pub use run::{LaneState, LaneSystem, Outcome};
+pub use splice::LaneSplice;
+pub use stream::{run_batch, stream_lanes, BatchModel, LaneModel, Start};
 
 /// A uniform value in [0, 1) from a small deterministic generator (SplitMix64): the inputs of
 /// the elementary functions' tests.

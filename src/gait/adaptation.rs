@@ -165,6 +165,8 @@ impl PeriodAdaptation {
     }
 }
 
+crate::lane_splice!(PeriodWindows { area, elapsed });
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -277,6 +277,15 @@ impl Leg {
     }
 }
 
+crate::lane_splice!(LegDynamics {
+    a,
+    b,
+    d,
+    g1,
+    g2,
+    friction
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -114,19 +114,19 @@ impl<F: Real> OpenWindows<F> {
         }
     }
 
-    /// Add the sample of step `step` (t = step·dt) of the lanes in `active`. A lane that enters
-    /// a new window first closes its open one through `close(lane, k, sums)`.
+    /// Add the sample of step `step` (each lane's, t = step·dt) of the lanes in `active`. A lane
+    /// that enters a new window first closes its open one through `close(lane, k, sums)`.
     #[inline(always)]
     pub fn add(
         &mut self,
-        step: usize,
+        step: F,
         dt: f64,
         y_r: [F; 2],
         y_d: [F; 2],
         active: F::Mask,
         mut close: impl FnMut(usize, usize, Window),
     ) {
-        let k = (F::splat(step as f64 * dt) / self.period + 1e-9).floor();
+        let k = (step * dt / self.period + 1e-9).floor();
         let enters = active.and(k.eq_lanes(self.k).not());
         if enters.any() {
             let empty = Window::default();
@@ -150,7 +150,7 @@ impl<F: Real> OpenWindows<F> {
             self.min[j] = F::select(active, self.min[j].min(y_d[j]), self.min[j]);
             self.max[j] = F::select(active, self.max[j].max(y_d[j]), self.max[j]);
         }
-        self.last_step = F::select(active, F::splat(step as f64), self.last_step);
+        self.last_step = F::select(active, step, self.last_step);
     }
 
     /// Close lane `l`'s open window into `acc` at the end of the run.
@@ -254,6 +254,16 @@ impl GaitMetrics {
         self.diverged_at.is_none()
     }
 }
+
+crate::lane_splice!(OpenWindows {
+    period,
+    k,
+    sum_sq,
+    n,
+    min,
+    max,
+    last_step
+});
 
 #[cfg(test)]
 mod tests {

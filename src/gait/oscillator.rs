@@ -348,6 +348,8 @@ pub fn free_run(
     out
 }
 
+crate::lane_splice!(OscillatorConstants { alpha, beta, goal });
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,7 +171,7 @@ impl<'s> Evaluator<'s> {
         layers.build().map_err(|e| e.to_string())
     }
 
-    /// Run a chunk of configurations (at most `lanes`) through [`System::run_batch`]. A failed
+    /// Run a chunk of configurations through [`System::run_batch`] at `lanes`. A failed
     /// run and a panicking model are `Err`; if the batch panics, its configurations are run
     /// again one by one so that only the panicking one fails.
     fn run_chunk(&self, configs: &[&Config]) -> Vec<Result<Value, String>> {
@@ -207,9 +207,9 @@ impl<'s> Evaluator<'s> {
         out.into_inner().unwrap().expect("one record")
     }
 
-    /// Run the items' (item, patient) configurations in chunks of up to `lanes` (fewer when
-    /// there are too few jobs to keep every thread busy), the chunks in parallel on the current
-    /// rayon pool, and call `done(index, record)` for each item as soon
+    /// Run the items' (item, patient) configurations in a slice per thread (or two) through the
+    /// lanes, the slices in parallel on the current rayon pool, and call `done(index, record)`
+    /// for each item as soon
     /// as all its patients have run (from the worker that finished it).
     fn evaluate_items(
         &self,
@@ -254,10 +254,17 @@ impl<'s> Evaluator<'s> {
             }
         }
         let slots = Mutex::new(slots);
-        // Chunks of the lane width, but no fewer chunks than threads while there are jobs for
-        // them (the results do not depend on the chunking).
+        // In lanes, one slice of the jobs per thread (two per thread with several, for the
+        // pool to even them out): a batch simulator streams its slice through its lanes, a
+        // lane taking the next run the moment its run ends, so the more runs a slice holds the
+        // less a lane idles. One lane: a job at a time. (The results do not depend on it.)
         let threads = rayon::current_num_threads().max(1);
-        let chunk = self.lanes.min(jobs.len().div_ceil(threads)).max(1);
+        let slices = if threads == 1 { 1 } else { 2 * threads };
+        let chunk = if self.lanes > 1 {
+            jobs.len().div_ceil(slices).max(1)
+        } else {
+            1
+        };
         jobs.par_chunks(chunk)
             .map(|chunk| {
                 let t = Instant::now();

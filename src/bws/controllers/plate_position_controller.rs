@@ -203,6 +203,29 @@ impl<F: Real> PlatePositionController<F> {
     }
 }
 
+crate::lane_splice!(PositionGains {
+    k_p,
+    k_i,
+    k_d,
+    deadband,
+    lambda,
+    k_r,
+    phi,
+    f_rmax,
+    f_vmax
+});
+crate::lane_splice!(PlatePositionController {
+    setpoint,
+    gains,
+    delta_f_rmax,
+    rope_ratio,
+    winch_gain,
+    j_m2,
+    c_m2,
+    filter,
+    integral
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

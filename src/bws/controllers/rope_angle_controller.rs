@@ -139,6 +139,21 @@ impl<F: Real> RopeAngleController<F> {
     }
 }
 
+crate::lane_splice!(RopeAngleGains {
+    lambda,
+    k_r,
+    f_hmax,
+    phi,
+    feedforward
+});
+crate::lane_splice!(RopeAngleController {
+    gains,
+    delta_f_rmax,
+    epsilon,
+    radius,
+    c_m3
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

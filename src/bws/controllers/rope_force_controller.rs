@@ -268,6 +268,35 @@ impl<F: Real> RopeForceController<F> {
     }
 }
 
+crate::lane_splice!(RopeForceGains {
+    k_p,
+    k_i,
+    k_d,
+    integral_limit,
+    derivative_cutoff,
+    lambda,
+    k_r,
+    phi,
+    f_smax,
+    f_rmax,
+    f_lmax,
+    spring_uncertainty
+});
+crate::lane_splice!(RopeForceController {
+    gains,
+    k_s1,
+    sigma,
+    alpha,
+    beta,
+    m_r,
+    c_m1,
+    filter,
+    integral,
+    derivative,
+    last_error,
+    started
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

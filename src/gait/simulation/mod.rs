@@ -5,7 +5,7 @@
 //! State x = [φ, y_hip, z_hip, y_knee, z_knee, q1, q2, q̇1, q̇2].
 //!
 //! The loop is written once over the lane type ([`crate::core::lanes`]) and run by
-//! [`core::run_lanes`]: [`simulate`] is the one-lane instance; [`simulate_batch`] runs
+//! [`core::stream_lanes`]: [`simulate`] is the one-lane instance; [`simulate_batch`] runs
 //! configurations with one time step in lockstep, each for its own duration: the continuous dynamics and every step's
 //! bookkeeping (the open RRMSE and period windows' sums, the test for a cycle's or window's
 //! end, a runaway) in lane arithmetic, each lane's discrete events (the cycle-end refit, the
@@ -21,7 +21,11 @@ mod spasm;
 
 use std::f64::consts::TAU;
 
-use crate::core::{self, LaneState, LaneSystem, Mask, Outcome, Real};
+use std::marker::PhantomData;
+
+use crate::core::{
+    self, BatchModel, LaneModel, LaneSplice, LaneState, LaneSystem, Mask, Outcome, Real, Start,
+};
 
 use super::adaptation::{
     phase_deviation_lanes, PeriodAdaptation, PeriodWindows, WaveformAdaptation,
@@ -177,9 +181,20 @@ struct Lane<'m> {
 impl<'m> Lane<'m> {
     /// The lane of `model` at t = 0, with the initial references fitted.
     fn new(model: &'m GaitModel, record: bool) -> anyhow::Result<Self> {
+        let weights = initial_weights(model, TAU / model.cfg.initial_period)?;
+        Ok(Self::with_weights(model, record, weights))
+    }
+
+    /// A lane of `model` with zero weights: a padding lane's, when no model of the batch fits.
+    fn blank(model: &'m GaitModel, record: bool) -> Self {
+        let zero = vec![0.0; model.kernels.n];
+        Self::with_weights(model, record, [zero.clone(), zero])
+    }
+
+    /// The lane of `model` at t = 0 with the initial references' `weights`.
+    fn with_weights(model: &'m GaitModel, record: bool, weights: [Vec<f64>; 2]) -> Self {
         let cfg = &model.cfg;
         let omega0 = TAU / cfg.initial_period;
-        let weights = initial_weights(model, omega0)?;
         let mut table = ForcingTable::new(model.kernels.clone());
         table.set_weights([&weights[0], &weights[1]]);
         let mut x0 = [0.0; N];
@@ -190,7 +205,7 @@ impl<'m> Lane<'m> {
             x0[5 + j] = y;
             x0[7 + j] = yp * omega0;
         }
-        Ok(Lane {
+        Lane {
             model,
             table,
             weights,
@@ -206,7 +221,7 @@ impl<'m> Lane<'m> {
             desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
             weight_history: Vec::new(),
             x0,
-        })
+        }
     }
 
     /// f(φ) of [hip, knee]: the table, or the exact kernel sum. [G] eq. (3).
@@ -344,7 +359,7 @@ impl<'m> Lane<'m> {
 }
 
 /// (t, x, ẋ) of one evaluation.
-type Evaluated<F> = (f64, LaneState<F, N>, LaneState<F, N>);
+type Evaluated<F> = (F, LaneState<F, N>, LaneState<F, N>);
 
 /// The running simulation of a batch of lanes (one lane: the scalar run): the per-lane
 /// parameters of the continuous dynamics as lanes, Ω per lane, and each lane's discrete state.
@@ -378,17 +393,36 @@ struct GaitSim<'m, F: Real> {
     record: bool,
     omega: F,
     omega_max: f64,
-    step: usize,
+    /// Each lane's steps done.
+    step: F,
     dt: f64,
     /// (t, x, ẋ) of the last evaluation in `after_step`.
     cache: Option<Evaluated<F>>,
 }
 
+crate::lane_splice!(GaitSim<'_> {
+    osc,
+    leg,
+    k_r,
+    b_r,
+    k_h,
+    b_h,
+    feedforward,
+    source_hip,
+    source_both,
+    period_on,
+    window_spacing,
+    period_windows,
+    open_windows,
+    omega,
+    step
+});
+
 impl<F: Real> GaitSim<'_, F> {
     /// Right-hand side and ż at (t, x), per lane, and the step's signals into `s` (every field
     /// written; filled in place, as a returned struct of many lanes is copied through memory).
     #[inline(always)]
-    fn eval(&self, t: f64, x: &LaneState<F, N>, s: &mut Signals<F>) -> (LaneState<F, N>, [F; 2]) {
+    fn eval(&self, t: F, x: &LaneState<F, N>, s: &mut Signals<F>) -> (LaneState<F, N>, [F; 2]) {
         let omega = self.omega;
         let zero = F::splat(0.0);
         let mut f = [zero; 2];
@@ -403,8 +437,9 @@ impl<F: Real> GaitSim<'_, F> {
                 f[1].set_lane(l, fl[1]);
             }
         }
-        if self.shared_desired {
-            let (y_d, yd_d, stiffer) = self.lanes[0].desired_at(t);
+        let t0 = t.lane(0);
+        if self.shared_desired && (F::LANES == 1 || t.eq_lanes(F::splat(t0)).all()) {
+            let (y_d, yd_d, stiffer) = self.lanes[0].desired_at(t0);
             s.y_d = y_d.map(F::splat);
             s.yd_d = yd_d.map(F::splat);
             if let Some(scale) = stiffer {
@@ -412,7 +447,7 @@ impl<F: Real> GaitSim<'_, F> {
             }
         } else {
             for (l, lane) in self.lanes.iter().enumerate() {
-                let (y_d, yd_d, stiffer) = lane.desired_at(t);
+                let (y_d, yd_d, stiffer) = lane.desired_at(t.lane(l));
                 for j in 0..2 {
                     s.y_d[j].set_lane(l, y_d[j]);
                     s.yd_d[j].set_lane(l, yd_d[j]);
@@ -524,13 +559,13 @@ impl<F: Real> GaitSim<'_, F> {
 
     /// Record the step's row of the lanes in `active` that record.
     #[inline(always)]
-    fn record(&mut self, t: f64, x: &LaneState<F, N>, s: &Signals<F>, delta_s: F, active: F::Mask) {
+    fn record(&mut self, t: F, x: &LaneState<F, N>, s: &Signals<F>, delta_s: F, active: F::Mask) {
         if !self.record {
             return;
         }
         for l in (0..F::LANES).filter(|&l| active.lane(l)) {
             let omega = self.omega.lane(l);
-            self.lanes[l].record(l, t, x, omega, s, delta_s.lane(l));
+            self.lanes[l].record(l, t.lane(l), x, omega, s, delta_s.lane(l));
         }
     }
 }
@@ -540,13 +575,13 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
     type Input = ();
 
     #[inline(always)]
-    fn input(&self, _t: f64) {}
+    fn input(&self, _t: F) {}
 
     #[inline(always)]
-    fn derivative(&self, t: f64, x: &LaneState<F, N>, _u: &()) -> LaneState<F, N> {
+    fn derivative(&self, t: F, x: &LaneState<F, N>, _u: &()) -> LaneState<F, N> {
         // The first RK4 stage of a step is evaluated at the point `after_step` just evaluated.
         if let Some((tc, xc, dx)) = &self.cache {
-            if *tc == t && xc.iter().zip(x).all(|(a, b)| a.eq_lanes(*b).all()) {
+            if tc.eq_lanes(t).all() && xc.iter().zip(x).all(|(a, b)| a.eq_lanes(*b).all()) {
                 return *dx;
             }
         }
@@ -556,14 +591,14 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
     #[inline(always)]
     fn after_step(
         &mut self,
-        _t0: f64,
+        _t0: F,
         x0: &LaneState<F, N>,
-        t1: f64,
+        t1: F,
         x1: &mut LaneState<F, N>,
         _u1: &(),
         active: F::Mask,
     ) -> F::Mask {
-        self.step += 1;
+        self.step = F::select(active, self.step + 1.0, self.step);
         let mut s = Signals::default();
         let (mut dx, mut zdot) = self.eval(t1, x1, &mut s);
         let delta_s = self.delta_s(x1, &s);
@@ -580,7 +615,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 let o = self.lanes[l].events(
                     l,
                     self.dt,
-                    t1,
+                    t1.lane(l),
                     (phi0.lane(l), phi1.lane(l)),
                     self.omega.lane(l),
                     &mut self.period_windows,
@@ -640,18 +675,12 @@ pub fn initial_weights(model: &GaitModel, omega: f64) -> anyhow::Result<[Vec<f64
 pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun> {
     // the one-lane instance of the batch kernel, compiled with FMA where the CPU has it (the
     // fused multiply-adds of sin_cos inline, not libm calls; the same bits either way)
-    core::dispatch(
-        1,
-        Batch {
-            models: &[model],
-            record,
-        },
-    )
-    .pop()
-    .expect("one run per model")
+    simulate_models_batch(&[model], record, 1)
+        .pop()
+        .expect("one run per model")
 }
 
-/// What the lanes of a lockstep batch share: the time step `dt` (its bits). Everything else —
+/// What the lanes of a lockstep share: the time step `dt` (its bits). Everything else —
 /// the duration, gains, leg and patient, oscillator, fit method and limits, desired and initial
 /// trajectories, spasm, period source and window count — may differ lane by lane.
 fn lockstep_key(cfg: &GaitConfig) -> u64 {
@@ -664,12 +693,10 @@ fn steps(cfg: &GaitConfig) -> usize {
 }
 
 /// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
-/// [`crate::core::LANE_WIDTHS`]) in lockstep at a time. Configurations with the same time step
-/// ([`lockstep_key`]) are grouped, those of one duration together and the longest first
-/// ([`core::lockstep_order`]), each group is run in batches of `width` lanes (the last one
-/// padded with inactive lanes), and result `i` is bit for bit `simulate(cfgs[i], false)`: a
-/// lane that diverges, whose refit fails or whose run is shorter is handled on its own while
-/// the others go on.
+/// [`crate::core::LANE_WIDTHS`]) in lockstep at a time; result `i` is bit for bit
+/// `simulate(cfgs[i], false)`. The runs stream through the lanes ([`crate::core::stream`]):
+/// those of one time step ([`lockstep_key`]) share a lockstep, the longest first, and a lane
+/// whose run ends (its duration, a runaway) takes the next run at once while the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
     let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();
     let built: Vec<&GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
@@ -684,176 +711,148 @@ pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<
 }
 
 /// [`simulate_batch`] of prebuilt models, recording each lane's time series with `record`:
-/// result `i` is bit for bit [`simulate_model`]`(models[i], record)`. Models with one time step
-/// ([`lockstep_key`]) run in batches of `width`, each lane for its own duration.
+/// result `i` is bit for bit [`simulate_model`]`(models[i], record)`.
 pub fn simulate_models_batch(
     models: &[&GaitModel],
     record: bool,
     width: usize,
 ) -> Vec<anyhow::Result<GaitRun>> {
-    let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..models.len()).map(|_| None).collect();
-    let keyed = models
+    let jobs = models
         .iter()
-        .enumerate()
-        .map(|(i, model)| (i, lockstep_key(&model.cfg), (), steps(&model.cfg)));
-    for (_, idx) in core::lockstep_order(keyed) {
-        let group: Vec<&GaitModel> = idx.iter().map(|&i| models[i]).collect();
-        let runs = core::dispatch_chunks(&group, width, |part| Batch {
-            models: part,
-            record,
-        });
-        for (&i, r) in idx.iter().zip(runs) {
-            out[i] = Some(r);
-        }
-    }
-    out.into_iter()
-        .map(|r| r.expect("every model ran"))
-        .collect()
-}
-
-/// A group of models with one time step, run `F::LANES` at a time.
-struct Batch<'a, 'm> {
-    models: &'a [&'m GaitModel],
-    record: bool,
-}
-
-impl core::LaneKernel for Batch<'_, '_> {
-    type Output = Vec<anyhow::Result<GaitRun>>;
-    #[inline(always)]
-    fn run<F: Real>(self) -> Self::Output {
-        let mut out = Vec::with_capacity(self.models.len());
-        for chunk in self.models.chunks(F::LANES) {
-            out.extend(run_lockstep::<F>(chunk, self.record));
-        }
-        out
-    }
-}
-
-/// Run up to `F::LANES` models with one time step in lockstep, each for its own duration;
-/// result `i` is model `i`'s run.
-/// A model whose initial fit fails is an error and an inactive lane, like the padding lanes
-/// (copies of a lane that runs, never stepped).
-#[inline(always)]
-fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Result<GaitRun>> {
-    assert!(!models.is_empty() && models.len() <= F::LANES);
-    let mut setup: Vec<Option<anyhow::Result<Lane>>> =
-        models.iter().map(|m| Some(Lane::new(m, record))).collect();
-    let Some(first) = setup.iter().position(|r| matches!(r, Some(Ok(_)))) else {
-        return setup
-            .into_iter()
-            .flatten()
-            .map(|r| r.map(|_| unreachable!()))
-            .collect();
-    };
-    let Some(Ok(template)) = &setup[first] else {
-        unreachable!()
-    };
-    let template = template.clone();
-    let mut active = F::Mask::splat(false);
-    let mut errors: Vec<Option<anyhow::Error>> = (0..models.len()).map(|_| None).collect();
-    let lanes: Vec<Lane> = (0..F::LANES)
-        .map(|l| match setup.get_mut(l).and_then(Option::take) {
-            Some(Ok(lane)) => {
-                active.set_lane(l, true);
-                lane
-            }
-            Some(Err(e)) => {
-                errors[l] = Some(e);
-                template.clone()
-            }
-            None => template.clone(),
-        })
+        .map(|&m| (lockstep_key(&m.cfg), (), steps(&m.cfg), m))
         .collect();
-    let cfg0 = &lanes[0].model.cfg;
-    let dt = cfg0.dt;
-    // Each lane's steps; an inactive lane (padding, a failed initial fit) makes none.
-    let n_steps: Vec<usize> = (0..F::LANES)
-        .map(|l| {
-            if active.lane(l) {
-                steps(&lanes[l].model.cfg)
-            } else {
-                0
-            }
-        })
-        .collect();
-    let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
-    let lane_mask = |f: &dyn Fn(&GaitConfig) -> bool| F::Mask::from_fn(|l| f(&lanes[l].model.cfg));
-    let feedforward = lane_mask(&|c| c.leg.inertia_feedforward);
-    let source_hip = lane_mask(&|c| c.period.source == PhaseSource::Hip);
-    let source_both = lane_mask(&|c| c.period.source == PhaseSource::Both);
-    let period_on = lane_mask(&|c| c.period.enabled);
-    let x0: LaneState<F, N> = std::array::from_fn(|i| lane_f(&|lane| lane.x0[i]));
-    let mut sim = GaitSim {
-        osc: OscillatorConstants::from_lanes(|l| &lanes[l].model.cfg.oscillator),
-        leg: LegDynamics::from_lanes(|l| lanes[l].model.leg),
-        k_r: [0, 1].map(|j| lane_f(&|lane| lane.model.k_r[j])),
-        b_r: [0, 1].map(|j| lane_f(&|lane| lane.model.b_r[j])),
-        k_h: [0, 1].map(|j| lane_f(&|lane| lane.model.k_h[j])),
-        b_h: [0, 1].map(|j| lane_f(&|lane| lane.model.b_h[j])),
-        shared_desired: lanes.iter().all(|lane| lane.same_desired(&lanes[0])),
-        shared_grid: lanes.iter().all(|lane| {
-            !lane.model.cfg.oscillator.exact_forcing && lane.table.same_grid(&lanes[0].table)
-        }),
-        feedforward,
-        source_hip,
-        source_both,
-        period_on,
-        window_spacing: lane_f(&|lane| TAU / lane.model.cfg.period.n_win as f64),
-        period_windows: PeriodWindows::new(),
-        open_windows: OpenWindows::new(lane_f(&|lane| lane.model.cfg.desired_period)),
+    let batch = GaitBatch {
         record,
-        omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
-        omega_max: TAU / (10.0 * dt),
-        step: 0,
-        dt,
-        cache: None,
-        lanes,
+        _models: PhantomData,
     };
-    let mut s = Signals::default();
-    let (_, zdot) = sim.eval(0.0, &x0, &mut s);
-    let ds0 = sim.delta_s(&x0, &s);
-    // Step 0's samples (the period window starts after it).
-    let lanes = &mut sim.lanes;
-    sim.open_windows
-        .add(0, dt, [x0[1], x0[3]], s.y_d, active, |l, k, w| {
-            lanes[l].windows.close(k, w)
+    core::run_batch(&batch, jobs, width)
+}
+
+/// The gait as a [`BatchModel`]: a job is a model.
+struct GaitBatch<'m> {
+    record: bool,
+    _models: PhantomData<&'m ()>,
+}
+
+impl<'m> BatchModel<N> for GaitBatch<'m> {
+    type Job = &'m GaitModel;
+    type Result = anyhow::Result<GaitRun>;
+    type Lanes<F: Real> = GaitSim<'m, F>;
+    fn lanes<F: Real>(&self, first: &&'m GaitModel) -> GaitSim<'m, F> {
+        match Lane::new(first, self.record) {
+            Ok(lane) => GaitSim::new(lane, self.record),
+            // The first job fails at its start too; any lane of a model that fits will do
+            // until then (a lane is never stepped before its job starts).
+            Err(_) => GaitSim::new(Lane::blank(first, self.record), self.record),
+        }
+    }
+    fn dt(&self, first: &&'m GaitModel) -> f64 {
+        first.cfg.dt
+    }
+}
+
+impl<'m, F: Real> GaitSim<'m, F> {
+    /// `lane` in every lane at t = 0, with step 0's bookkeeping done.
+    fn new(lane: Lane<'m>, record: bool) -> Self {
+        let lanes = vec![lane; F::LANES];
+        let cfg = &lanes[0].model.cfg;
+        let dt = cfg.dt;
+        let lane_f = |f: &dyn Fn(&Lane) -> f64| F::from_fn(|l| f(&lanes[l]));
+        let lane_mask =
+            |f: &dyn Fn(&GaitConfig) -> bool| F::Mask::from_fn(|l| f(&lanes[l].model.cfg));
+        let x0: LaneState<F, N> = std::array::from_fn(|i| lane_f(&|lane| lane.x0[i]));
+        let mut sim = GaitSim {
+            osc: OscillatorConstants::from_lanes(|l| &lanes[l].model.cfg.oscillator),
+            leg: LegDynamics::from_lanes(|l| lanes[l].model.leg),
+            k_r: [0, 1].map(|j| lane_f(&|lane| lane.model.k_r[j])),
+            b_r: [0, 1].map(|j| lane_f(&|lane| lane.model.b_r[j])),
+            k_h: [0, 1].map(|j| lane_f(&|lane| lane.model.k_h[j])),
+            b_h: [0, 1].map(|j| lane_f(&|lane| lane.model.b_h[j])),
+            shared_desired: true,
+            shared_grid: !cfg.oscillator.exact_forcing,
+            feedforward: lane_mask(&|c| c.leg.inertia_feedforward),
+            source_hip: lane_mask(&|c| c.period.source == PhaseSource::Hip),
+            source_both: lane_mask(&|c| c.period.source == PhaseSource::Both),
+            period_on: lane_mask(&|c| c.period.enabled),
+            window_spacing: lane_f(&|lane| TAU / lane.model.cfg.period.n_win as f64),
+            period_windows: PeriodWindows::new(),
+            open_windows: OpenWindows::new(lane_f(&|lane| lane.model.cfg.desired_period)),
+            record,
+            omega: lane_f(&|lane| TAU / lane.model.cfg.initial_period),
+            omega_max: TAU / (10.0 * dt),
+            step: F::splat(0.0),
+            dt,
+            cache: None,
+            lanes,
+        };
+        let mut s = Signals::default();
+        let t0 = F::splat(0.0);
+        let (_, zdot) = sim.eval(t0, &x0, &mut s);
+        let ds0 = sim.delta_s(&x0, &s);
+        // Step 0's samples (the period window starts after it).
+        let all = F::Mask::splat(true);
+        let lanes = &mut sim.lanes;
+        sim.open_windows
+            .add(t0, dt, [x0[1], x0[3]], s.y_d, all, |l, k, w| {
+                lanes[l].windows.close(k, w)
+            });
+        sim.push_sample(&x0, &s, zdot, all);
+        sim.record(t0, &x0, &s, ds0, all);
+        sim
+    }
+
+    /// What the lanes share: one desired signal and spasm, one forcing grid.
+    fn share(&mut self) {
+        let l0 = &self.lanes[0];
+        self.shared_desired = self.lanes.iter().all(|lane| lane.same_desired(l0));
+        self.shared_grid = self.lanes.iter().all(|lane| {
+            !lane.model.cfg.oscillator.exact_forcing && lane.table.same_grid(&l0.table)
         });
-    sim.push_sample(&x0, &s, zdot, active);
-    sim.record(0.0, &x0, &s, ds0, active);
-    let run = core::run_lanes(&mut sim, x0, 0.0, dt, &n_steps, active);
-    let omega = sim.omega;
-    let open_windows = sim.open_windows;
-    sim.lanes
-        .into_iter()
-        .zip(errors)
-        .enumerate()
-        .take(models.len())
-        .map(|(l, (mut lane, error))| {
-            if let Some(e) = error {
-                return Err(e);
-            }
-            let diverged_at = match run.outcomes[l] {
-                Outcome::Diverged { t } => Some(t),
-                Outcome::Stopped { t } if lane.diverged => Some(t),
-                _ => None,
-            };
-            open_windows.finish(l, &mut lane.windows);
-            let metrics = GaitMetrics::new(
-                &lane.model.cfg,
-                &lane.windows,
-                &lane.ref_cycle_start,
-                diverged_at,
-                lane.fit_failures,
-                omega.lane(l),
-            );
-            Ok(GaitRun {
-                metrics,
-                timeseries: lane.series,
-                weights: lane.weights,
-                weight_history: lane.weight_history,
-            })
+    }
+}
+
+impl<'m, F: Real> LaneModel<F, N> for GaitSim<'m, F> {
+    type Job = &'m GaitModel;
+    type Result = anyhow::Result<GaitRun>;
+
+    fn start(&mut self, l: usize, model: &'m GaitModel) -> Result<Start<N>, Self::Result> {
+        let lane = Lane::new(model, self.record).map_err(Err)?;
+        let x0 = lane.x0;
+        let mut fresh = GaitSim::<F>::new(lane, self.record);
+        self.splice(l, &fresh);
+        std::mem::swap(&mut self.lanes[l], &mut fresh.lanes[l]);
+        self.cache = None;
+        self.share();
+        Ok(Start {
+            t0: 0.0,
+            x0,
+            steps: steps(&model.cfg),
         })
-        .collect()
+    }
+
+    fn finish(&mut self, l: usize, outcome: Outcome, _x: &[f64; N]) -> Self::Result {
+        let lane = &mut self.lanes[l];
+        let diverged_at = match outcome {
+            Outcome::Diverged { t } => Some(t),
+            Outcome::Stopped { t } if lane.diverged => Some(t),
+            _ => None,
+        };
+        self.open_windows.finish(l, &mut lane.windows);
+        let metrics = GaitMetrics::new(
+            &lane.model.cfg,
+            &lane.windows,
+            &lane.ref_cycle_start,
+            diverged_at,
+            std::mem::take(&mut lane.fit_failures),
+            self.omega.lane(l),
+        );
+        Ok(GaitRun {
+            metrics,
+            timeseries: lane.series.take(),
+            weights: std::mem::take(&mut lane.weights),
+            weight_history: std::mem::take(&mut lane.weight_history),
+        })
+    }
 }
 
 #[cfg(test)]
@@ -897,13 +896,7 @@ mod tests {
             .map(|m| fingerprint(&simulate_model(m, true).unwrap()))
             .collect();
         for (width, lanes) in [(4, 0..4), (2, 0..2), (2, 2..4)] {
-            let got = core::dispatch(
-                width,
-                Batch {
-                    models: &refs[lanes.clone()],
-                    record: true,
-                },
-            );
+            let got = simulate_models_batch(&refs[lanes.clone()], true, width);
             for (r, i) in got.iter().zip(lanes.clone()) {
                 let r = r.as_ref().unwrap();
                 let ts = r.timeseries.as_ref().unwrap();

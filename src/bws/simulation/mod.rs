@@ -1,0 +1,262 @@
+//! The closed-loop body-weight-support simulation of [B]: the plant of `docs/model.md` §2 integrated
+//! by RK4 at its own step through [`crate::core::stream_lanes`], the three controllers of
+//! §3 sampled at their own rate with zero-order hold, the safety monitor (B11–B14) and the
+//! metrics, for one scenario. One configuration ([`simulate`]) is the one-lane instance of the
+//! batch ([`simulate_batch`]): the plants of a batch are integrated in lockstep, each lane with
+//! its own parameters, scenario and time, and the control tick — controllers, safety, metrics —
+//! runs in lockstep too, masked per lane; a lane whose run ends takes the next run of the
+//! batch on the next tick ([`crate::core::stream`]).
+
+//!
+//! The batch entry is here; the step loop (the plant, the control tick) is in `step`, a lane's
+//! setup, start and result in `lane`, the patient's motion per lane in `inputs`.
+
+use std::marker::PhantomData;
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use super::config::{Bounds, BwsConfig, Switching};
+use super::metrics::BwsMetrics;
+use super::motion_table::MotionTable;
+use super::plant::{PlantState, Torques, N};
+use super::scenario::{CsvError, Scenario};
+use crate::core::{run_batch, BatchModel, Real};
+use step::Loop;
+
+mod inputs;
+mod lane;
+mod step;
+
+/// The recorded time series, one row per control tick (the metrics are sampled there too).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct BwsSeries {
+    /// t, s.
+    pub t: Vec<f64>,
+    /// x_p, m.
+    pub x_p: Vec<f64>,
+    /// z_p, m.
+    pub z_p: Vec<f64>,
+    /// Gantry x, m.
+    pub x: Vec<f64>,
+    /// Rope angle θ_x, rad.
+    pub theta: Vec<f64>,
+    /// Rope force F_r, N.
+    pub f_r: Vec<f64>,
+    /// Desired vertical force F_d, N.
+    pub f_d: Vec<f64>,
+    /// Spring force F_s (each spring), N.
+    pub f_s: Vec<f64>,
+    /// Plate 1 x_l, m.
+    pub x_l: Vec<f64>,
+    /// Plate 2 x_r, m.
+    pub x_r: Vec<f64>,
+    /// Winch θ2, rad.
+    pub theta2: Vec<f64>,
+    /// Cylinder torque τ_m1 (applied), N·m.
+    pub tau1: Vec<f64>,
+    /// Winch torque τ_m2 (applied), N·m.
+    pub tau2: Vec<f64>,
+    /// Gantry torque τ_m3 (applied), N·m.
+    pub tau3: Vec<f64>,
+}
+
+impl BwsSeries {
+    /// (column name, values) in output order.
+    pub fn columns(&self) -> Vec<(&'static str, &Vec<f64>)> {
+        vec![
+            ("t", &self.t),
+            ("x_p", &self.x_p),
+            ("z_p", &self.z_p),
+            ("x", &self.x),
+            ("theta", &self.theta),
+            ("F_r", &self.f_r),
+            ("F_d", &self.f_d),
+            ("F_s", &self.f_s),
+            ("x_l", &self.x_l),
+            ("x_r", &self.x_r),
+            ("theta2", &self.theta2),
+            ("tau1", &self.tau1),
+            ("tau2", &self.tau2),
+            ("tau3", &self.tau3),
+        ]
+    }
+}
+
+/// The result of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BwsRun {
+    /// The metrics (the `metrics.json` object).
+    pub metrics: BwsMetrics,
+    /// The time series, when recorded.
+    pub series: Option<BwsSeries>,
+    /// The final plant state.
+    pub final_state: PlantState,
+    /// The final applied torques.
+    pub final_torques: Torques,
+}
+
+impl BwsRun {
+    /// The `metrics.json` object.
+    pub fn to_json(&self) -> serde_json::Value {
+        self.metrics.to_json()
+    }
+}
+
+/// Simulate the configured scenario; with `record` the time series is kept (one row per control
+/// tick). Divergence is reported in the metrics, never as a panic or NaN figures; the only error
+/// is an unreadable CSV patient motion.
+pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
+    let scenario = Scenario::new(cfg)?;
+    Ok(simulate_scenario(
+        cfg,
+        &scenario,
+        cfg.scenario.kind.name(),
+        record,
+    ))
+}
+
+/// Simulate a scenario built elsewhere (e.g. the coupled gait of [`crate::full`]) with the
+/// plant, controllers and safety of `cfg`; `name` is the scenario's name in the metrics.
+/// `cfg.scenario` is not read.
+pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
+    // The one-lane instance of the batch kernel (compiled with FMA where the CPU has it).
+    run_jobs(&[(cfg, scenario, name)], 1, record)
+        .pop()
+        .expect("one run")
+}
+
+/// The plant step's bits, the steps per control tick, position control on, the switching
+/// function and the bounds.
+type LockstepKey = (u64, usize, bool, Switching, Bounds);
+
+/// What a batch must share to run in lockstep: the plant step, the plant steps per control
+/// tick, the winch brake (position control off), the switching function and the bounds of the
+/// sliding-mode laws. The scenario (motion, pretension, start height, duration) is per lane.
+fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
+    (
+        cfg.control.plant_step.to_bits(),
+        cfg.control.steps_per_tick().unwrap_or(1),
+        cfg.position_control.enabled,
+        cfg.control.switching,
+        cfg.control.bounds,
+    )
+}
+
+/// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
+/// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. The runs stream through
+/// the lanes ([`crate::core::stream`]): grouped by what the lockstep shares
+/// ([`lockstep_key`]), the runs of one scenario together and the longest first, a lane taking
+/// the next run the moment its run ends. No time series is recorded.
+pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
+    let scenarios: Vec<Result<Scenario, CsvError>> =
+        cfgs.iter().map(|c| Scenario::new(c)).collect();
+    let runs: Vec<(&BwsConfig, &Scenario, &str)> = cfgs
+        .iter()
+        .zip(&scenarios)
+        .filter_map(|(c, sc)| Some((*c, sc.as_ref().ok()?, c.scenario.kind.name())))
+        .collect();
+    let mut done = run_jobs(&runs, width, false).into_iter();
+    scenarios
+        .into_iter()
+        .map(|sc| match sc {
+            Ok(_) => Ok(done.next().expect("a run per scenario")),
+            Err(e) => Err(e),
+        })
+        .collect()
+}
+
+/// The plant steps of a run of `cfg` on `scenario`: round(duration / plant step).
+fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
+    (scenario.duration / cfg.control.plant_step).round() as usize
+}
+
+/// Simulate configurations each on its own scenario (the coupled gaits of [`crate::full`]),
+/// up to `width` (1, 2 or 4) in lockstep, each `(cfg, scenario, name)` as in
+/// [`simulate_scenario`]: result `i` is bit for bit
+/// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a lockstep may run
+/// different scenarios; they share the [`lockstep_key`]. No time series is recorded.
+pub fn simulate_scenarios_batch(
+    runs: &[(&BwsConfig, &Scenario, &str)],
+    width: usize,
+) -> Vec<BwsRun> {
+    run_jobs(runs, width, false)
+}
+
+/// One run queued for a lane: its configuration, scenario (and the scenario's number in the
+/// batch: equal numbers, equal scenarios), scenario name, plant steps and motion table.
+#[derive(Clone)]
+pub(super) struct BwsJob<'a> {
+    pub(super) cfg: &'a BwsConfig,
+    pub(super) scenario: &'a Scenario,
+    pub(super) name: &'a str,
+    pub(super) id: usize,
+    pub(super) steps: usize,
+    pub(super) table: Option<Arc<MotionTable>>,
+}
+
+/// The BWS as a [`BatchModel`].
+struct BwsBatch<'a> {
+    record: bool,
+    _jobs: PhantomData<&'a ()>,
+}
+
+impl<'a> BatchModel<N> for BwsBatch<'a> {
+    type Job = BwsJob<'a>;
+    type Result = BwsRun;
+    type Lanes<F: Real> = Loop<'a, F>;
+    fn lanes<F: Real>(&self, first: &BwsJob<'a>) -> Loop<'a, F> {
+        Loop::fresh(first, self.record).sys
+    }
+    fn dt(&self, first: &BwsJob<'a>) -> f64 {
+        first.cfg.control.plant_step
+    }
+}
+
+/// Stream `runs` through lanes of up to `width`; a walking scenario that two or more runs
+/// share reads its motion from a table ([`MotionTable::shared`]), another one the table the
+/// process keeps, if any ([`MotionTable::kept`]).
+fn run_jobs(runs: &[(&BwsConfig, &Scenario, &str)], width: usize, record: bool) -> Vec<BwsRun> {
+    // Each run's scenario number: the first run's index with an equal scenario.
+    let ids: Vec<usize> = (0..runs.len())
+        .map(|i| {
+            let s = runs[i].1;
+            (0..i)
+                .find(|&j| std::ptr::eq(runs[j].1, s) || *runs[j].1 == *s)
+                .unwrap_or(i)
+        })
+        .collect();
+    let mut tables: Vec<Option<Option<Arc<MotionTable>>>> = vec![None; runs.len()];
+    let jobs = runs
+        .iter()
+        .enumerate()
+        .map(|(i, &(cfg, scenario, name))| {
+            let steps = plant_steps(cfg, scenario);
+            let id = ids[i];
+            let dt = cfg.control.plant_step;
+            let table = tables[id]
+                .get_or_insert_with(|| {
+                    if ids.iter().filter(|&&j| j == id).count() >= 2 || runs.len() == 1 {
+                        MotionTable::shared(scenario, dt, steps)
+                    } else {
+                        MotionTable::kept(scenario, dt, steps)
+                    }
+                })
+                .clone();
+            let job = BwsJob {
+                cfg,
+                scenario,
+                name,
+                id,
+                steps,
+                table,
+            };
+            (lockstep_key(cfg), id, steps, job)
+        })
+        .collect();
+    let model = BwsBatch {
+        record,
+        _jobs: PhantomData,
+    };
+    run_batch(&model, jobs, width)
+}

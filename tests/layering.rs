@@ -127,7 +127,24 @@ fn named_paths(code: &str, module: &[String], is_mod_rs: bool) -> Vec<Vec<String
         if stmt.starts_with("pub use") || stmt.starts_with("pub(crate) use") {
             continue;
         }
-        for start in ["crate::", "super::", "self::"] {
+        // a child module named bare (`use lane::Lane;` in the parent): as `self::lane::…`
+        let children: Vec<String> = code
+            .lines()
+            .filter_map(|l| {
+                let l = l.trim();
+                let l = l.strip_prefix("pub ").unwrap_or(l);
+                l.strip_prefix("mod ")?
+                    .strip_suffix(';')
+                    .map(str::to_string)
+            })
+            .collect();
+        let bare: Vec<String> = children.iter().map(|c| format!("{c}::")).collect();
+        let starts = ["crate::", "super::", "self::"]
+            .into_iter()
+            .map(str::to_string)
+            .chain(bare);
+        for start in starts {
+            let start = start.as_str();
             for (i, _) in stmt.match_indices(start) {
                 // not the tail of a longer identifier or path (`super::super::` counts once)
                 if i > 0 {
@@ -344,9 +361,28 @@ const KNOWN_CYCLES: &[&[&str]] = &[
     // the `Real`/`Mask` traits; `Real` and `Mask` require `LaneSplice`, whose macro names
     // `crate::core::Real`.
     &["core::lanes", "core::sincos", "core::splice"],
-    // the gait lockstep's step reads its lanes' discrete state, and a lane's start builds a
-    // fresh lockstep
-    &["gait::simulation::lane", "gait::simulation::step"],
+    // the model files share their run types (`mod.rs`) and the step reads the lanes' state
+    &[
+        "gait::simulation",
+        "gait::simulation::lane",
+        "gait::simulation::step",
+    ],
+    &[
+        "bws::simulation",
+        "bws::simulation::inputs",
+        "bws::simulation::step",
+    ],
+    // the evaluator, the solvers and the study (issue #28 makes `tune` acyclic)
+    &[
+        "tune::eval",
+        "tune::solver",
+        "tune::solver::cmaes",
+        "tune::solver::local",
+        "tune::solver::sampling",
+        "tune::study",
+        "tune::study::file",
+        "tune::study::phase",
+    ],
 ];
 
 #[test]

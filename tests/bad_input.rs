@@ -780,7 +780,7 @@ fn configurations_and_set() {
             case(
                 "negative_mass",
                 "--set gait.leg.body_mass=-70",
-                &["gait.leg.body_mass", "-70", "> 0"],
+                &["gait.leg.body_mass", "-70", "[20, 250]"],
             ),
         ),
         (
@@ -788,7 +788,7 @@ fn configurations_and_set() {
             case(
                 "zero_period",
                 "--set gait.desired_period=0",
-                &["gait.desired_period", "> 0"],
+                &["gait.desired_period", "[0.5, 10]"],
             ),
         ),
         (

@@ -10,7 +10,8 @@
 # results/studies/<study name>; it must not hold a merged result yet). Task logs:
 # OUT/slurm/. Environment: CPUS (cpus per task, default 8), TIME (time limit per task, default
 # 04:00:00), SBATCH_ARGS (more sbatch options, e.g. "--partition=long"), REHABTUNE (the binary,
-# default: rehabtune on PATH; exported to the jobs).
+# default: rehabtune on PATH; exported to the jobs). Before anything is created or submitted,
+# each task's run is checked with `rehabtune study --dry-run` (exit 2 if one would fail).
 set -euo pipefail
 usage="usage: $0 STUDY N [OUT]"
 study=${1:?$usage}
@@ -29,6 +30,20 @@ if [ -e "$out/merged" ]; then
   echo "$out/merged exists: choose another OUT" >&2
   exit 2
 fi
+# Every task's run is checked by the binary before anything is created or submitted: the study
+# file, --shard K/N, the shard's folder (what it holds; its log, for a task that resumes).
+for k in $(seq 1 "$n"); do
+  dir="$out/shard-$k-of-$n"
+  resume=()
+  if [ -f "$dir/evaluations.jsonl" ]; then
+    resume=(--resume)
+  fi
+  if ! "${REHABTUNE:-rehabtune}" study "$study" --shard "$k/$n" --out "$dir" --dry-run \
+    "${resume[@]}" >/dev/null; then
+    echo "$study: shard $k/$n would fail (above); nothing submitted" >&2
+    exit 2
+  fi
+done
 mkdir -p "$out/slurm"
 # shellcheck disable=SC2086 # SBATCH_ARGS is a list of options
 array=$(sbatch --parsable --array="1-$n" --cpus-per-task="${CPUS:-8}" --time="${TIME:-04:00:00}" \

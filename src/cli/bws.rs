@@ -94,6 +94,7 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
         PathBuf::from(format!("results/runs/bws-{}{pc}", cfg.scenario.kind.name()))
     });
     super::study::check_out(&dir)?;
+    super::out_kind::check_kind(&dir, super::out_kind::OutKind::Run)?;
     // Reads a CSV motion (refusing one too long for the plant step) and bounds the recording.
     let scenario = crate::bws::scenario::Scenario::new(&cfg)?;
     crate::core::memory::fits(
@@ -114,8 +115,8 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
             eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
         }
     }
-    print!("{}", summary(&run));
-    println!("wrote {}", dir.display());
+    crate::out!("{}", summary(&run));
+    crate::outln!("wrote {}", dir.display());
     Ok(match run.metrics.status {
         Status::Diverged => 1,
         _ => 0,
@@ -123,11 +124,13 @@ pub fn simulate(args: &BwsArgs) -> anyhow::Result<i32> {
 }
 
 fn opt(v: Option<f64>, unit: &str) -> String {
-    v.map_or("—".into(), |v| format!("{v:.4} {unit}"))
+    v.filter(|v| v.is_finite())
+        .map_or("—".into(), |v| format!("{v:.4} {unit}"))
 }
 
 /// A short human-readable summary of a run.
 pub fn summary(run: &BwsRun) -> String {
+    use crate::output::console::fig;
     let m = &run.metrics;
     let mut s = String::new();
     let status = match m.status {
@@ -156,12 +159,16 @@ pub fn summary(run: &BwsRun) -> String {
         opt(m.steady_state_error, "N")
     );
     s += &format!(
-        "  rope angle max {:.4}°, plate-2 excursion [{:.4}, {:.4}] m\n",
-        m.rope_angle_max_deg, m.plate2_min, m.plate2_max
+        "  rope angle max {}°, plate-2 excursion [{}, {}] m\n",
+        fig(m.rope_angle_max_deg, 4),
+        fig(m.plate2_min, 4),
+        fig(m.plate2_max, 4)
     );
     s += &format!(
-        "  saturation: cylinder {:.3}, winch {:.3}, gantry {:.3}\n",
-        m.saturation.cylinder, m.saturation.winch, m.saturation.gantry
+        "  saturation: cylinder {}, winch {}, gantry {}\n",
+        fig(m.saturation.cylinder, 3),
+        fig(m.saturation.winch, 3),
+        fig(m.saturation.gantry, 3)
     );
     s += &format!(
         "  e-stops: {}; slack events: {}\n",
@@ -214,14 +221,17 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
     }
     let run = last.expect("at least one repetition");
     let sim = run.metrics.end_time;
-    println!(
+    crate::outln!(
         "bws {} ({} s simulated, plant step {} s, control {} Hz), {repeat} runs:",
-        run.metrics.scenario, sim, cfg.control.plant_step, cfg.control.rate
+        run.metrics.scenario,
+        sim,
+        cfg.control.plant_step,
+        cfg.control.rate
     );
-    let line = |name: &str, times: &mut Vec<f64>| {
+    let line = |name: &str, times: &mut Vec<f64>| -> anyhow::Result<f64> {
         times.sort_by(f64::total_cmp);
         let (min, median) = (times[0], times[times.len() / 2]);
-        println!(
+        crate::outln!(
             "  {name}: min {:.2} ms, median {:.2} ms per evaluation; simulated/wall time {:.0}× \
              (min), {:.0}× (median)",
             min * 1e3,
@@ -229,11 +239,11 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
             sim / min,
             sim / median
         );
-        median
+        Ok(median)
     };
-    let s = line("scalar (--lanes 1)", &mut scalar);
-    let b = line(&format!("batch (--lanes {lanes})"), &mut batch);
-    println!("  batch speed-up per evaluation {:.2}× (median)", s / b);
-    println!("  status {:?}", run.metrics.status);
+    let s = line("scalar (--lanes 1)", &mut scalar)?;
+    let b = line(&format!("batch (--lanes {lanes})"), &mut batch)?;
+    crate::outln!("  batch speed-up per evaluation {:.2}× (median)", s / b);
+    crate::outln!("  status {:?}", run.metrics.status);
     Ok(0)
 }

@@ -171,7 +171,7 @@ fn load(path: &Path) -> Result<Stored> {
 }
 
 /// Re-evaluate one stored file; true if within tolerance.
-fn check_one(s: &Stored) -> bool {
+fn check_one(s: &Stored) -> Result<bool> {
     let (path, study, tolerance) = (&s.path, &s.study, s.tolerance);
     let ev = Evaluator::new(
         study,
@@ -183,7 +183,7 @@ fn check_one(s: &Stored) -> bool {
     let r = ev.evaluate(0, &s.values);
     let mut ok = r.status == EvalStatus::Ok;
     if !ok {
-        println!(
+        crate::outln!(
             "{}: FAIL: status {} ({})",
             path.display(),
             r.status,
@@ -199,14 +199,14 @@ fn check_one(s: &Stored) -> bool {
         let diff = (now - stored).abs();
         let pass = diff <= tolerance;
         ok &= pass;
-        println!(
+        crate::outln!(
             "{}: {} {} = {now} (stored {stored}, |diff| {diff:.3e}, tolerance {tolerance:e})",
             path.display(),
             if pass { "ok" } else { "FAIL" },
             o.name
         );
     }
-    ok
+    Ok(ok)
 }
 
 /// Run `rehabtune check`: every file is validated before the first is re-evaluated.
@@ -218,7 +218,7 @@ pub fn run(a: CheckArgs) -> Result<i32> {
         .collect::<Result<Vec<_>>>()?;
     let mut all = true;
     for s in &stored {
-        all &= check_one(s);
+        all &= check_one(s)?;
     }
     Ok(if all { 0 } else { 1 })
 }

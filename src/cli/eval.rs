@@ -33,7 +33,10 @@ use crate::tune::{system_by_name, Study};
     after_help = "With --study, --set on a study parameter must lie within its bounds \
 (exit 2 otherwise); an integer parameter is rounded as the study's solvers round it (to the \
 nearest integer, halves away from zero): the JSON's `parameters` hold the values that ran and \
-`given` the study parameters' values as given. Every scored result exits 0, the failed, \
+`given` the study parameters' values as given. --set of a configuration key that is not a study \
+parameter (any key the system reads; with or without --study) is run and echoed: `given` holds \
+it as given and `configuration` as it ran (e.g. `gait.dt = 1e-3` as 0.001); so every value \
+that differs from the study or preset is in the JSON. Every scored result exits 0, the failed, \
 diverged and infeasible ones with `status`, `message` and the penalty as `objective`. \
 --space prints {parameters: [{key, lower, upper, scale, kind, start?, values?}], objectives: \
 [{name, direction}], penalty}. --objective is checked against the system's metrics before the \
@@ -153,14 +156,14 @@ pub fn run(a: EvalArgs) -> Result<i32> {
             .as_deref()
             .ok_or_else(|| UsageError("--space needs --study FILE".into()))?;
         let study = Study::load(path)?;
-        println!("{}", serde_json::to_string_pretty(&space_json(&study))?);
+        crate::outln!("{}", serde_json::to_string_pretty(&space_json(&study))?);
         return Ok(0);
     }
     let out = pool.install(|| match &a.study {
         Some(path) => eval_study(&a, path),
         None => eval_system(&a),
     })?;
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&out)?);
     Ok(0)
 }
 
@@ -171,6 +174,8 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
     let mut study = Study::load(path)?;
     let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
     let mut given = serde_json::Map::new();
+    // The `--set` keys that are not study parameters, echoed as they ran under `configuration`.
+    let mut configured = Vec::new();
     let mut base = study.base.clone();
     if let Some(f) = &a.config.config {
         base.file(f)?;
@@ -210,12 +215,16 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
                     .into());
                 }
                 base.set(s)?;
+                given.insert(k.to_string(), given_json(v));
+                configured.push(k.to_string());
             }
         }
     }
     let built = base.build()?;
     study.system.preflight(&built).map_err(UsageError)?;
     study.base = base;
+    // A population's patients run on the `--threads` workers at once.
+    super::study::check_concurrent_memory(&study, rayon::current_num_threads(), 1)?;
     let budget = BudgetSpec::default().start(1);
     let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
     let r = ev.evaluate(0, &values);
@@ -226,11 +235,34 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
         "objectives": study.objectives.iter().zip(&r.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "parameters": study.space.params.iter().zip(&r.params).map(|(p, v)| (p.key.clone(), value_json(p, *v))).collect::<serde_json::Map<_, _>>(),
         "given": given,
+        "configuration": ran(&built, &configured),
         "metrics": r.metrics,
         "threads": rayon::current_num_threads(),
         "wall_time": r.wall_time,
     });
     Ok(out)
+}
+
+/// A `--set` value as given: the TOML value it parses as, as JSON (a string if it is none).
+fn given_json(raw: &str) -> serde_json::Value {
+    let v = crate::config::parse_value(raw.trim());
+    serde_json::to_value(&v).unwrap_or_else(|_| json!(raw.trim()))
+}
+
+/// The values `keys` (dotted) had in the configuration that ran, by key (`null` for a key that
+/// names no value).
+fn ran(config: &crate::Config, keys: &[String]) -> serde_json::Map<String, serde_json::Value> {
+    let tree = serde_json::to_value(config).unwrap_or_default();
+    keys.iter()
+        .map(|k| {
+            let v = k
+                .split('.')
+                .try_fold(&tree, |t, part| t.get(part.trim()))
+                .cloned()
+                .unwrap_or_default();
+            (k.clone(), v)
+        })
+        .collect()
 }
 
 /// One run of a system as JSON: its metrics and, with `--objective`, the summed objective.
@@ -276,6 +308,14 @@ fn eval_system(a: &EvalArgs) -> Result<serde_json::Value> {
     let origin = Origin::Preset(a.preset.clone().unwrap_or_else(|| "defaults".into()));
     let config = a.config.build(&base, origin)?;
     system.preflight(&config).map_err(UsageError)?;
+    let mut given = serde_json::Map::new();
+    let mut configured = Vec::new();
+    for s in &a.config.set {
+        if let Some((k, v)) = s.split_once('=') {
+            given.insert(k.trim().to_string(), given_json(v));
+            configured.push(k.trim().to_string());
+        }
+    }
     for (s, t) in a.objective.iter().zip(&terms) {
         if let (Some(from), Some((bound, why))) = (t.from, system.series_bound(&config, &t.metric))
         {
@@ -292,7 +332,8 @@ fn eval_system(a: &EvalArgs) -> Result<serde_json::Value> {
     let t0 = std::time::Instant::now();
     let metrics = system.run(&config)?;
     let status = metrics["status"].as_str().unwrap_or("ok").to_string();
-    let mut out = json!({"system": system.name(), "status": status, "metrics": metrics,
+    let mut out = json!({"system": system.name(), "status": status, "given": given,
+                         "configuration": ran(&config, &configured), "metrics": metrics,
                          "threads": rayon::current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()});
     if !terms.is_empty() && status != "ok" {
         // A diverged or stopped run has no objective outside a study (no penalty): null.

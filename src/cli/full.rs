@@ -107,26 +107,27 @@ pub fn write_outputs(dir: &Path, run: &FullRun) -> anyhow::Result<()> {
 pub fn summary(run: &FullRun) -> String {
     let g = &run.gait.metrics;
     let c = &run.coupling_metrics;
-    let last = |v: &Vec<f64>| v.last().map_or("-".into(), |x| format!("{x:.4}"));
+    use crate::output::console::fig;
+    let last = |v: &Vec<f64>| v.last().map_or("-".into(), |x| fig(*x, 4));
     let mut s = format!("full system: {}\n", run.status());
     s += &format!(
-        "  gait: status {}, final RRMSE hip {} knee {}, final period {:.3} s\n",
+        "  gait: status {}, final RRMSE hip {} knee {}, final period {} s\n",
         g.status,
         last(&g.rrmse_hip),
         last(&g.rrmse_knee),
-        g.final_period
+        fig(g.final_period, 3)
     );
     s += &format!(
-        "  coupling: stride {:.3} m, mean speed {:.3} m/s (range {:.3}–{:.3}), pelvis mean {:.4} m, \
-         peak-to-peak {:.4} m (last cycle {}, {} bumps)\n",
-        c.stride_length,
-        c.speed_mean,
-        c.speed_min,
-        c.speed_max,
-        c.pelvis_mean,
-        c.pelvis_peak_to_peak,
+        "  coupling: stride {} m, mean speed {} m/s (range {}–{}), pelvis mean {} m, \
+         peak-to-peak {} m (last cycle {}, {} bumps)\n",
+        fig(c.stride_length, 3),
+        fig(c.speed_mean, 3),
+        fig(c.speed_min, 3),
+        fig(c.speed_max, 3),
+        fig(c.pelvis_mean, 4),
+        fig(c.pelvis_peak_to_peak, 4),
         c.pelvis_peak_to_peak_last_cycle
-            .map_or("-".into(), |v| format!("{v:.4} m")),
+            .map_or("-".into(), |v| format!("{} m", fig(v, 4))),
         c.pelvis_bumps_last_cycle
             .map_or("-".into(), |v| v.to_string()),
     );
@@ -149,6 +150,7 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
         ))
     });
     super::study::check_out(&dir)?;
+    super::out_kind::check_kind(&dir, super::out_kind::OutKind::Run)?;
     let gait_bytes = crate::gait::recorded_bytes(&cfg.gait);
     let bws_bytes =
         crate::bws::recorded_bytes(&cfg.bws, cfg.bws.scenario.pretension + cfg.gait.duration);
@@ -171,8 +173,8 @@ pub fn simulate(args: &FullArgs) -> anyhow::Result<i32> {
             eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
         }
     }
-    print!("{}", summary(&run));
-    println!("wrote {}", dir.display());
+    crate::out!("{}", summary(&run));
+    crate::outln!("wrote {}", dir.display());
     Ok(if run.status() == "diverged" { 1 } else { 0 })
 }
 
@@ -224,28 +226,28 @@ pub fn bench(args: &BenchArgs) -> anyhow::Result<i32> {
     let (mg, mb, mf) = (median(&mut tg), median(&mut tb), median(&mut tf));
     let mbatch = median(&mut tbatch);
     let sim = run.bws.metrics.end_time;
-    println!(
+    crate::outln!(
         "full condition 3 ({} s gait + {} s pretension = {sim} s simulated), median of {repeat} runs:",
         cfg.gait.duration, cfg.bws.scenario.pretension
     );
-    println!("  gait only (recording off)      {:8.2} ms", mg * 1e3);
-    println!("  BWS only, same motion          {:8.2} ms", mb * 1e3);
-    println!(
+    crate::outln!("  gait only (recording off)      {:8.2} ms", mg * 1e3);
+    crate::outln!("  BWS only, same motion          {:8.2} ms", mb * 1e3);
+    crate::outln!(
         "  sum                            {:8.2} ms",
         (mg + mb) * 1e3
     );
-    println!(
+    crate::outln!(
         "  coupled                        {:8.2} ms  = {:.3} × sum (target ≤ 1.20); {:.0}× real time",
         mf * 1e3,
         mf / (mg + mb),
         sim / mf
     );
-    println!(
+    crate::outln!(
         "  {:<31}{:8.2} ms  per evaluation; coupled / batch {:.2}",
         format!("coupled, batch (--lanes {lanes})"),
         mbatch * 1e3,
         mf / mbatch
     );
-    println!("  status {}", run.status());
+    crate::outln!("  status {}", run.status());
     Ok(0)
 }

@@ -58,6 +58,7 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
         ))
     });
     super::study::check_out(&out)?;
+    super::out_kind::check_kind(&out, super::out_kind::OutKind::Run)?;
     crate::core::memory::fits(
         &format!(
             "recording gait.duration = {} s at gait.dt = {} s",
@@ -77,8 +78,8 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
             eprintln!("warning: figures not drawn: {e:#} (retry with `rehabtune plot`)");
         }
     }
-    print_summary(&run);
-    println!("wrote {}", out.display());
+    print_summary(&run)?;
+    crate::outln!("wrote {}", out.display());
     Ok(if run.metrics.ok() { 0 } else { 1 })
 }
 
@@ -125,13 +126,24 @@ pub fn cycles_table(run: &GaitRun) -> Table {
         .with("period", Column::OptF64(opt(&m.period)))
 }
 
-fn print_summary(run: &GaitRun) {
+/// Print the cycle table and the status line. A figure that is not finite (after a divergence)
+/// is printed as `-`, and the table stops at the first cycle without a finite figure: a
+/// diverged run is reported by its status line, never as rows of NaN.
+fn print_summary(run: &GaitRun) -> anyhow::Result<()> {
     let m = &run.metrics;
-    let fmt = |v: Option<f64>, p: usize| v.map_or("-".into(), |x| format!("{x:.p$}"));
-    println!("cycle  window_start  rrmse_hip  rrmse_knee  period");
+    let fmt = |v: Option<f64>, p: usize| {
+        v.filter(|x| x.is_finite())
+            .map_or("-".into(), |x| format!("{x:.p$}"))
+    };
+    crate::outln!("cycle  window_start  rrmse_hip  rrmse_knee  period");
     let rows = m.rrmse_hip.len().max(m.period.len());
+    let finite = |v: &Vec<f64>, k: usize| v.get(k).is_some_and(|x| x.is_finite());
     for k in 0..rows {
-        println!(
+        if !(finite(&m.rrmse_hip, k) || finite(&m.rrmse_knee, k) || finite(&m.period, k)) {
+            crate::outln!("  ... cycles {}-{rows}: no finite figure", k + 1);
+            break;
+        }
+        crate::outln!(
             "{:>5}  {:>12.1}  {:>9}  {:>10}  {:>6}",
             k + 1,
             k as f64 * m.desired_period,
@@ -141,15 +153,16 @@ fn print_summary(run: &GaitRun) {
         );
     }
     let s = |v: Option<usize>| v.map_or("never".into(), |c| format!("cycle {c}"));
-    println!(
-        "status {}{}; settled: hip {}, knee {}; final period {:.3} s",
+    crate::outln!(
+        "status {}{}; settled: hip {}, knee {}; final period {} s",
         m.status,
         m.diverged_at
             .map_or(String::new(), |t| format!(" at {t:.3} s")),
         s(m.settle_cycle_hip),
         s(m.settle_cycle_knee),
-        m.final_period
+        fmt(Some(m.final_period), 3)
     );
+    Ok(())
 }
 
 /// `bench gait`: condition 3, 40 s at dt = 1 ms, without recording: one run (`--lanes 1`) and a
@@ -172,7 +185,7 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
     let cfg = Condition::Three.config();
     let mut plain = time_run(&cfg)?;
     let plain_median =
-        super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut plain);
+        super::report_bench("gait condition 3 (40 s, dt 1 ms)", cfg.duration, &mut plain)?;
     // the same configuration in every lane of one batch
     let batch = vec![&cfg; width];
     let mut times = Vec::with_capacity(repeats);
@@ -188,8 +201,8 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         &format!("gait condition 3, batch of {width} lanes, per evaluation"),
         cfg.duration,
         &mut times,
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  scalar / batch time per evaluation: {:.2}",
         plain_median / batch_median
     );
@@ -200,7 +213,7 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         "gait condition 3, least-squares fit",
         cfg.duration,
         &mut times,
-    );
+    )?;
     let mut cons = cfg.clone();
     cons.fit.method = crate::gait::config::FitMethod::Constrained;
     cons.constraints.limits.knee.y_max = 0.9;
@@ -209,8 +222,8 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         "gait condition 3, constrained fit (knee y_max 0.9 rad)",
         cfg.duration,
         &mut times,
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  constrained / least-squares run time: {:.2}; constrained / eq8: {:.2}",
         cons_median / ls_median,
         cons_median / plain_median
@@ -226,7 +239,7 @@ pub fn bench(repeats: usize, lanes: Option<usize>) -> anyhow::Result<()> {
         std::hint::black_box(w);
     }
     times.sort_by(f64::total_cmp);
-    println!(
+    crate::outln!(
         "one constrained fit (N = 100, K = 200, 2000 samples, active limit): median {:.3} ms, min {:.3} ms",
         times[times.len() / 2] * 1e3,
         times[0] * 1e3

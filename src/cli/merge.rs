@@ -243,6 +243,7 @@ fn merge_restarts(study: &Study, inputs: Vec<Input>) -> Result<(Vec<Record>, u32
 /// Run `rehabtune merge`.
 pub fn run(a: MergeArgs) -> Result<i32> {
     check_out(&a.out)?;
+    super::out_kind::check_outside(&a.out, &a.dirs)?;
     let occupied =
         a.out.exists() && std::fs::read_dir(&a.out).map_or(true, |mut d| d.next().is_some());
     if occupied {
@@ -371,7 +372,7 @@ pub fn run(a: MergeArgs) -> Result<i32> {
     report::write(&study, &records, stop, &a.out, run)?;
     if !a.no_sensitivity {
         if let Some(b) = write_sensitivity(&study, &records, &a.out, &pool, None)? {
-            println!(
+            crate::outln!(
                 "{}",
                 crate::tune::sensitivity::better_note(&study, &b, false)
             );
@@ -380,12 +381,12 @@ pub fn run(a: MergeArgs) -> Result<i32> {
     if !a.no_plots {
         draw_figures(&a.out);
     }
-    crate::report::write_after_run(&a.out);
+    crate::report::write_after_run(&a.out)?;
     let how = match header.restarts {
         Some(n) => format!("{stop:?}, {n} restarts"),
         None => format!("{stop:?}"),
     };
-    print_best(&study, &records, &how);
-    println!("merged into {}", a.out.display());
+    print_best(&study, &records, &how)?;
+    crate::outln!("merged into {}", a.out.display());
     Ok(0)
 }

@@ -1,4 +1,5 @@
-//! The `rehabtune` command line. Exit status: 0 success, 1 a run failed, 2 bad input.
+//! The `rehabtune` command line. Exit status: 0 success, 1 a run failed, 2 bad input, 141 stdout
+//! closed by its reader ([`crate::output::console`]).
 
 use std::path::PathBuf;
 
@@ -15,6 +16,7 @@ pub mod eval;
 pub mod full;
 pub mod gait;
 pub mod merge;
+pub mod out_kind;
 pub mod plot;
 pub mod race;
 pub mod report;
@@ -152,6 +154,12 @@ pub fn main() -> i32 {
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
+        Err(e)
+            if e.downcast_ref::<crate::output::console::ClosedStdout>()
+                .is_some() =>
+        {
+            crate::output::console::CLOSED_STDOUT_STATUS
+        }
         Err(e) => {
             let code = if e.downcast_ref::<ConfigError>().is_some()
                 || e.downcast_ref::<crate::tune::StudyError>().is_some()
@@ -172,7 +180,7 @@ pub fn main() -> i32 {
 fn run(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         Command::Config { system } => {
-            print!("{}", config_toml(system));
+            crate::out!("{}", config_toml(system));
             Ok(0)
         }
         Command::Study(a) => study::run(a),
@@ -244,16 +252,16 @@ fn config_toml(system: ConfigSystem) -> String {
 }
 
 /// Print min and median wall time and the simulated-time-per-wall-time ratio.
-pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) -> f64 {
+pub fn report_bench(name: &str, simulated: f64, times: &mut [f64]) -> anyhow::Result<f64> {
     times.sort_by(f64::total_cmp);
     let min = times[0];
     let median = times[times.len() / 2];
-    println!(
+    crate::outln!(
         "{name}: min {:.2} ms, median {:.2} ms over {} runs; {:.0}x real time (median)",
         min * 1e3,
         median * 1e3,
         times.len(),
         simulated / median
     );
-    median
+    Ok(median)
 }

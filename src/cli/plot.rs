@@ -23,7 +23,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<i32> {
     }
     let files = crate::plot::plot_tree(&args.dir)?;
     for f in &files {
-        println!("wrote {}", f.display());
+        crate::outln!("wrote {}", f.display());
     }
     Ok(0)
 }

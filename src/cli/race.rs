@@ -37,9 +37,12 @@ pub struct RaceArgs {
     /// Worker threads (default: all cores). The tables do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// No progress bars.
+    /// No progress bars (nor progress lines off a terminal).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Off a terminal, a progress line per run at most every SECONDS (as `study`'s).
+    #[arg(long, value_name = "SECONDS", default_value_t = crate::tune::progress::DEFAULT_LINES_EVERY)]
+    pub progress_every: f64,
     /// Do not draw `DIR/figures/race.png` and `.svg`.
     #[arg(long)]
     pub no_plots: bool,
@@ -59,7 +62,9 @@ pub fn run(a: RaceArgs) -> Result<i32> {
         Path::new("results/race").join(stem)
     });
     check_out(&out)?;
+    super::out_kind::check_kind(&out, super::out_kind::OutKind::Race)?;
     study::pool(a.threads)?;
+    study::check_progress_every(a.progress_every)?;
     // Every run is validated, and every run folder that exists is checked, before any output.
     let runs = race::plan(&study, &solvers, &seeds, a.budget, &out).map_err(UsageError)?;
     let states = runs
@@ -69,7 +74,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
         .map_err(UsageError)?;
     create_out(&out)?;
     for (r, state) in runs.iter().zip(states) {
-        println!(
+        crate::outln!(
             "race: {} seed {} ({})",
             r.solver,
             r.seed,
@@ -92,6 +97,8 @@ pub fn run(a: RaceArgs) -> Result<i32> {
             resume: state == RunState::Partial,
             shard: None,
             quiet: a.quiet,
+            progress_every: a.progress_every,
+            dry_run: false,
             no_plots: true,
             no_sensitivity: true,
             polish: None,
@@ -108,7 +115,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
             eprintln!("warning: race figure not drawn: {e:#} (retry with `rehabtune plot`)");
         }
     }
-    print!("{}", race::markdown(&study, &result));
-    println!("race results in {}", out.display());
+    crate::out!("{}", race::markdown(&study, &result));
+    crate::outln!("race results in {}", out.display());
     Ok(0)
 }

@@ -22,7 +22,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<i32> {
         .into());
     }
     for f in crate::report::report_tree(&args.dir)? {
-        println!("wrote {}", f.display());
+        crate::outln!("wrote {}", f.display());
     }
     Ok(0)
 }

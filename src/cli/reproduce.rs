@@ -24,6 +24,8 @@ pub struct ReproduceArgs {
 /// Run `reproduce`; exit 0 only if every claim passes.
 pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     let t0 = Instant::now();
+    super::study::check_out(&args.out)?;
+    super::out_kind::check_kind(&args.out, super::out_kind::OutKind::Reproduce)?;
     super::study::create_out(&args.out)?;
     let experiments = reproduce::experiments();
     let (outcomes, seconds): (Vec<Outcome>, Vec<f64>) =
@@ -37,7 +39,7 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     write_summary(&args.out, &experiments, &outcomes, &claims)?;
     if !args.no_plots {
         let drawn = crate::plot::plot_tree(&args.out)?;
-        println!("drew {} figures", drawn.len());
+        crate::outln!("drew {} figures", drawn.len());
     }
     let times = crate::report::reproduce::RunTimes {
         total: t0.elapsed().as_secs_f64(),
@@ -50,12 +52,12 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<i32> {
     match crate::report::reproduce::page(&args.out, Some(&times))
         .and_then(|html| crate::report::save(&args.out, &html))
     {
-        Ok(p) => println!("report {}", p.display()),
+        Ok(p) => crate::outln!("report {}", p.display()),
         Err(e) => eprintln!("warning: report not written: {e:#}"),
     }
-    print!("{}", summary_markdown(&claims));
+    crate::out!("{}", summary_markdown(&claims));
     let passed = claims.iter().filter(|c| c.pass).count();
-    println!(
+    crate::outln!(
         "{passed}/{} claims pass; {} experiments in {:.2} s; wrote {}",
         claims.len(),
         experiments.len(),

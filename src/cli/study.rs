@@ -48,9 +48,18 @@ pub struct StudyArgs {
     /// restart (IPOP: lambda * 2^(K-1), at most max_evaluations/10); merge keeps the best.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// No progress bar (it is drawn on stderr only when stderr is a terminal).
+    /// No progress on stderr (a bar on a terminal; off one, a plain line at most every
+    /// `--progress-every` seconds).
     #[arg(long, short)]
     pub quiet: bool,
+    /// Off a terminal (a Slurm log, `nohup`, a pipe), print a progress line (evaluations done of
+    /// planned, rate, ETA, best so far) on stderr at most every SECONDS, and one at the end.
+    #[arg(long, value_name = "SECONDS", default_value_t = crate::tune::progress::DEFAULT_LINES_EVERY)]
+    pub progress_every: f64,
+    /// Check everything a run would check (the study, --shard, --polish, --out and what it
+    /// holds, a log to --resume) and print the plan; run and create nothing.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Do not draw the figures (`DIR/figures/*.png`, `*.svg`).
     #[arg(long)]
     pub no_plots: bool,
@@ -140,6 +149,41 @@ pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
     }
 }
 
+/// The full system records every run's gait series (the coupling reads it), and a study keeps
+/// `threads` × `lanes` runs alive at once (each worker a lockstep batch of `lanes`): the study's
+/// preflight bounds one run's recording, this bounds all of them together.
+pub fn check_concurrent_memory(
+    study: &Study,
+    threads: usize,
+    lanes: usize,
+) -> Result<(), UsageError> {
+    if study.system.name() != "full" {
+        return Ok(());
+    }
+    let g = &study.base_config.gait;
+    let runs = (threads * lanes) as u64;
+    crate::core::memory::fits(
+        &format!(
+            "{runs} full-system runs at once (--threads {threads} x --lanes {lanes}), each \
+             recording its gait series (gait.duration = {} s at gait.dt = {} s),",
+            g.duration, g.dt
+        ),
+        crate::gait::recorded_bytes(g).saturating_mul(runs),
+    )
+    .map_err(|m| UsageError(format!("{m}, or use fewer --threads or --lanes")))
+}
+
+/// `--progress-every SECONDS`: finite and ≥ 0.
+pub fn check_progress_every(s: f64) -> Result<(), UsageError> {
+    if s.is_finite() && s >= 0.0 {
+        Ok(())
+    } else {
+        Err(UsageError(format!(
+            "--progress-every {s}: allowed: a number of seconds >= 0"
+        )))
+    }
+}
+
 /// Refuse `--polish N` where it cannot run: with `--shard`, for two objectives, or a budget
 /// outside [parameters + 1, the study limit].
 fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
@@ -187,9 +231,12 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         Path::new("results/studies").join(name)
     });
     check_out(&out)?;
+    super::out_kind::check_kind(&out, super::out_kind::OutKind::Study)?;
+    check_progress_every(a.progress_every)?;
     // Everything that can be refused is refused before the log is created.
     let pool = pool(a.threads)?;
     let lanes = parse_lanes(a.lanes)?;
+    check_concurrent_memory(&study, pool.current_num_threads(), lanes)?;
     let log_path = out.join(LOG_FILE);
     let header = Header {
         format: log::FORMAT.into(),
@@ -239,6 +286,30 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         }
         Ok(())
     };
+    if a.dry_run {
+        let logged = if resume {
+            let resumed = |e: anyhow::Error| UsageError(format!("--resume: {e:#}"));
+            let (old, records, _) = log::read(&log_path).map_err(resumed)?;
+            accept(&old).map_err(resumed)?;
+            records.len()
+        } else if log_path.exists() {
+            return Err(UsageError(format!(
+                "{} exists (a study already ran here: use --resume or another --out)",
+                log_path.display()
+            ))
+            .into());
+        } else {
+            0
+        };
+        let planned = solver::planned(&study, shard) + a.polish.unwrap_or(0);
+        crate::outln!(
+            "dry run: {} is valid; {planned} evaluations planned{}, {logged} logged in {};              nothing run or created",
+            a.file.display(),
+            shard.map_or(String::new(), |(k, n)| format!(" for shard {k}/{n}")),
+            out.display()
+        );
+        return Ok(0);
+    }
     let (writer, cache, polish) = if resume {
         let resumed = |e: anyhow::Error| UsageError(format!("--resume: {e:#}"));
         let (old, records, _) = log::read(&log_path).map_err(resumed)?;
@@ -262,7 +333,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     let mut budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
     budget.max_evaluations = budget.max_evaluations.saturating_add(polish.unwrap_or(0));
     let planned = solver::planned(&study, shard) + polish.unwrap_or(0);
-    let progress = Progress::new(!a.quiet, planned);
+    let progress = Progress::new(!a.quiet, planned).lines_every(a.progress_every);
     let ev = Evaluator::new(&study, Some(writer), cache, budget, progress).with_lanes(lanes);
     let mut stop = pool.install(|| solver::run(&ev, shard))?;
     let mut run_info = json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
@@ -309,12 +380,12 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     if !a.no_plots {
         draw_figures(&out);
     }
-    crate::report::write_after_run(&out);
-    print_best(&study, &records, &format!("{stop:?}"));
+    crate::report::write_after_run(&out)?;
+    print_best(&study, &records, &format!("{stop:?}"))?;
     if let Some(b) = &better {
-        println!("{}", sensitivity::better_note(&study, b, polish.is_none()));
+        crate::outln!("{}", sensitivity::better_note(&study, b, polish.is_none()));
     }
-    println!("results in {}", out.display());
+    crate::outln!("results in {}", out.display());
     Ok(0)
 }
 
@@ -366,7 +437,7 @@ pub fn draw_figures(out: &Path) {
 /// Print the closing lines: per phase (of a chain or a polished study) its solver, evaluations
 /// and best; then the number of evaluations, how the study ended and its best; then one line per
 /// parameter of the best at a bound of its range.
-pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
+pub fn print_best(study: &Study, records: &[log::Record], how: &str) -> Result<()> {
     if !study.chain.is_empty() || records.iter().any(|r| r.phase != 0) {
         for p in report::phase_summary(study, records)
             .as_array()
@@ -379,7 +450,7 @@ pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
                     let v = &b[&study.objectives[0].name];
                     format!("best #{}: {} = {v}", b["id"], study.objectives[0].name)
                 });
-            println!(
+            crate::outln!(
                 "phase {} ({}): {} evaluations; {best}",
                 p["phase"],
                 p["solver"].as_str().unwrap_or(""),
@@ -400,7 +471,7 @@ pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
             if b.phase != 0 {
                 restart.push_str(&format!("phase {} ", b.phase));
             }
-            println!(
+            crate::outln!(
                 "{} evaluations ({how}); best {restart}#{}: {} = {} at {}",
                 records.len(),
                 b.id,
@@ -409,12 +480,13 @@ pub fn print_best(study: &Study, records: &[log::Record], how: &str) {
                 params.join(" ")
             );
             for note in report::bound_notes(study, &b.params) {
-                println!("  {note}");
+                crate::outln!("  {note}");
             }
         }
-        None => println!(
+        None => crate::outln!(
             "{} evaluations ({how}); no feasible evaluation",
             records.len()
         ),
     }
+    Ok(())
 }

@@ -13,4 +13,4 @@ mod check;
 mod layers;
 
 pub use check::{Checker, Range, Validate, ValidateIn, Violation};
-pub use layers::{ConfigError, Layers, Origin};
+pub use layers::{parse_value, ConfigError, Layers, Origin};

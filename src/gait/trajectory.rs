@@ -158,6 +158,8 @@ impl Normative {
                     .map_err(|_| anyhow::anyhow!("line {}: `{f}` is not a number", lineno + 1))?;
                 c.push(v);
             }
+            check_row(&cols, &names, &idx)
+                .map_err(|m| anyhow::anyhow!("line {}: {m}", lineno + 1))?;
         }
         anyhow::ensure!(cols[0].len() >= 8, "fewer than 8 data rows");
         let [pct, hm, hs, km, ks] = cols;
@@ -174,6 +176,41 @@ impl Normative {
             },
         })
     }
+}
+
+/// The allowed range of each column of a normative CSV row: a finite gait-cycle percentage in
+/// [0, 100], increasing row by row; mean flexion angles in [-180, 180] degrees; standard
+/// deviations in [0, 90] degrees.
+const ROW_RANGES: [(f64, f64); 5] = [
+    (0.0, 100.0),
+    (-180.0, 180.0),
+    (0.0, 90.0),
+    (-180.0, 180.0),
+    (0.0, 90.0),
+];
+
+/// Check the last row read into `cols` (columns in [`ROW_RANGES`] order; `names` the header's
+/// fields, `idx` where each column is): every value finite and in its range, the percentage
+/// above the previous row's.
+fn check_row(cols: &[Vec<f64>; 5], names: &[&str], idx: &[usize; 5]) -> Result<(), String> {
+    for ((c, &i), (lo, hi)) in cols.iter().zip(idx).zip(ROW_RANGES) {
+        let v = c[c.len() - 1];
+        if !(lo..=hi).contains(&v) {
+            return Err(format!(
+                "{} = {v}; allowed: a finite number in [{lo}, {hi}]",
+                names[i]
+            ));
+        }
+    }
+    let pct = &cols[0];
+    if let [.., a, b] = pct.as_slice() {
+        if b <= a {
+            return Err(format!(
+                "gait_cycle_pct = {b} after {a}; allowed: increasing percentages"
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl NormativeJoint {

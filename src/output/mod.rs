@@ -1,21 +1,45 @@
 //! Output: result tables (Parquet, CSV) and JSON metrics. Models never touch this module; they
 //! return plain data that is turned into tables here.
 
+pub mod console;
 pub mod table;
 
 pub use table::{Column, Table};
 
 use std::path::Path;
 
+/// The folders a walk of a tree of results has entered, by canonical path (links resolved), so
+/// that a link to a folder already seen (to itself, a parent, a sibling) is not entered again:
+/// a walk of a tree with link loops ends, and visits each folder once.
+#[derive(Debug, Default)]
+pub struct Seen(std::collections::HashSet<std::path::PathBuf>);
+
+impl Seen {
+    /// A walk that starts at `root` (already entered).
+    pub fn from_root(root: &Path) -> Self {
+        let mut s = Seen::default();
+        s.enter(root);
+        s
+    }
+
+    /// Enter `dir`: false if it (or the folder it links to) was entered before, or cannot be
+    /// resolved (a dangling link).
+    pub fn enter(&mut self, dir: &Path) -> bool {
+        std::fs::canonicalize(dir).is_ok_and(|c| self.0.insert(c))
+    }
+}
+
 /// The subfolders of `dir` that may hold runs or studies — every folder but `figures/` — sorted
-/// by name (so that walking a tree of results visits it in one order).
-pub fn result_subfolders(dir: &Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+/// by name (so that walking a tree of results visits it in one order), leaving out those the
+/// walk has `seen` (a link back into the tree).
+pub fn result_subfolders(dir: &Path, seen: &mut Seen) -> std::io::Result<Vec<std::path::PathBuf>> {
     let mut subs: Vec<_> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok())
         .map(|e| e.path())
         .filter(|p| p.is_dir() && p.file_name().is_some_and(|n| n != "figures"))
         .collect();
     subs.sort();
+    subs.retain(|p| seen.enter(p));
     Ok(subs)
 }
 

@@ -62,7 +62,12 @@ pub fn plot_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     anyhow::ensure!(dir.is_dir(), "{} is not a folder", dir.display());
     let mut files = Vec::new();
     let mut errors = Vec::new();
-    walk(dir, &mut files, &mut errors)?;
+    walk(
+        dir,
+        &mut files,
+        &mut errors,
+        &mut crate::output::Seen::from_root(dir),
+    )?;
     if !errors.is_empty() {
         anyhow::bail!(
             "drew {} files, but could not draw:\n{}",
@@ -79,14 +84,19 @@ pub fn plot_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn walk(dir: &Path, files: &mut Vec<PathBuf>, errors: &mut Vec<String>) -> anyhow::Result<()> {
+fn walk(
+    dir: &Path,
+    files: &mut Vec<PathBuf>,
+    errors: &mut Vec<String>,
+    seen: &mut crate::output::Seen,
+) -> anyhow::Result<()> {
     match draw_folder(dir) {
         Ok(f) => files.extend(f),
         Err(e) => errors.push(format!("  {}: {e:#}", dir.display())),
     }
-    let subs = crate::output::result_subfolders(dir)?;
+    let subs = crate::output::result_subfolders(dir, seen)?;
     for s in &subs {
-        walk(s, files, errors)?;
+        walk(s, files, errors, seen)?;
     }
     // Figures that compare sibling runs (e.g. with and without position control).
     match bws::draw_comparisons(&subs, &figures_dir(dir)) {

@@ -16,6 +16,7 @@ pub mod html;
 pub mod reproduce;
 pub mod run;
 pub mod study;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 
@@ -69,13 +70,15 @@ pub fn save(dir: &Path, html: &str) -> anyhow::Result<PathBuf> {
 }
 
 /// After a run: write the folder's page; a page that cannot be written is a warning, not a
-/// failed run (its tables are on disk; `rehabtune report DIR` retries).
-pub fn write_after_run(dir: &Path) {
+/// failed run (its tables are on disk; `rehabtune report DIR` retries). Fails only when stdout
+/// is closed ([`crate::output::console::ClosedStdout`]).
+pub fn write_after_run(dir: &Path) -> anyhow::Result<()> {
     match write_folder(dir) {
-        Ok(Some(p)) => println!("report {}", p.display()),
+        Ok(Some(p)) => crate::outln!("report {}", p.display()),
         Ok(None) => {}
         Err(e) => eprintln!("warning: report not written: {e:#} (retry with `rehabtune report`)"),
     }
+    Ok(())
 }
 
 /// Write the page of `dir` and of every folder below it (a `reproduce` folder's page covers its
@@ -85,7 +88,12 @@ pub fn report_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     anyhow::ensure!(dir.is_dir(), "{} is not a folder", dir.display());
     let mut files = Vec::new();
     let mut errors = Vec::new();
-    walk(dir, &mut files, &mut errors)?;
+    walk(
+        dir,
+        &mut files,
+        &mut errors,
+        &mut crate::output::Seen::from_root(dir),
+    )?;
     if !errors.is_empty() {
         anyhow::bail!(
             "wrote {} pages, but could not write:\n{}",
@@ -102,7 +110,12 @@ pub fn report_tree(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn walk(dir: &Path, files: &mut Vec<PathBuf>, errors: &mut Vec<String>) -> anyhow::Result<()> {
+fn walk(
+    dir: &Path,
+    files: &mut Vec<PathBuf>,
+    errors: &mut Vec<String>,
+    seen: &mut crate::output::Seen,
+) -> anyhow::Result<()> {
     let k = kind(dir);
     match write_folder(dir) {
         Ok(f) => files.extend(f),
@@ -111,9 +124,9 @@ fn walk(dir: &Path, files: &mut Vec<PathBuf>, errors: &mut Vec<String>) -> anyho
     if k == Some(Kind::Reproduce) {
         return Ok(());
     }
-    let subs = crate::output::result_subfolders(dir)?;
+    let subs = crate::output::result_subfolders(dir, seen)?;
     for s in &subs {
-        walk(s, files, errors)?;
+        walk(s, files, errors, seen)?;
     }
     Ok(())
 }

@@ -31,13 +31,13 @@ pub fn page(dir: &Path) -> anyhow::Result<String> {
             dir.display()
         )
     })?;
-    let summary = read_json(&dir.join("summary.json")).unwrap_or(Value::Null);
-    let file = summary["study_file"]
-        .as_str()
-        .unwrap_or("study.toml")
-        .to_string();
+    let file = read_json(&dir.join("summary.json"))
+        .ok()
+        .and_then(|s| s["study_file"].as_str().map(String::from))
+        .unwrap_or_else(|| "study.toml".into());
     let study = Study::from_text(Path::new(&file), &text)
         .with_context(|| format!("{}: the stored study text", dir.display()))?;
+    let (summary, damaged) = super::summary::checked(dir, &study)?;
     let doc: toml::Table = text.parse().unwrap_or_default();
     let params: Vec<String> = study.space.params.iter().map(|p| p.key.clone()).collect();
     let objectives: Vec<String> = study.objectives.iter().map(|o| o.name.clone()).collect();
@@ -83,6 +83,9 @@ pub fn page(dir: &Path) -> anyhow::Result<String> {
               <a href=\"#evaluations\">evaluations</a> · <a href=\"#figures\">figures</a> · \
               <a href=\"#sensitivity\">sensitivity</a></nav>\n",
     );
+    if let Some(note) = damaged {
+        page.raw(&format!("<p class=\"warn\">{}</p>\n", esc(&note)));
+    }
     answer(&mut page, dir, &study, &summary, &data);
     page.raw(&not_a_local_optimum(&summary));
     what_ran(&mut page, &study, &doc, &summary, &data);
@@ -228,11 +231,25 @@ fn answer(page: &mut Page, dir: &Path, study: &Study, summary: &Value, data: &Va
         .as_array()
         .map(|a| format!(" --shard {}/{}", a[0], a[1]))
         .unwrap_or_default();
-    page.raw("<p>Re-check the best gains (exit 0 only within their tolerance), and resume the study:</p>\n");
-    page.pre(&format!(
-        "rehabtune check {d}/best.toml\nrehabtune study {} --out {d} --resume{shard}",
-        study.path.display()
-    ));
+    // The folder as it was given (a relative path stays relative): the commands are what a
+    // user types from where the page was written. A folder without its log (a committed or
+    // copied result) cannot be resumed: the study is run again instead.
+    if dir.join(crate::tune::log::LOG_FILE).is_file() {
+        page.raw("<p>Re-check the best gains (exit 0 only within their tolerance), and resume the study:</p>\n");
+        page.pre(&format!(
+            "rehabtune check {d}/best.toml\nrehabtune study {} --out {d} --resume{shard}",
+            study.path.display()
+        ));
+    } else {
+        page.raw(
+            "<p>Re-check the best gains (exit 0 only within their tolerance), and run the \
+             study again (this folder keeps no evaluation log to resume):</p>\n",
+        );
+        page.pre(&format!(
+            "rehabtune check {d}/best.toml\nrehabtune study {}{shard}",
+            study.path.display()
+        ));
+    }
 }
 
 /// A TOML value as short text.

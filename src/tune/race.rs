@@ -300,10 +300,19 @@ impl RaceRun {
         let summary = std::fs::read_to_string(self.dir.join("summary.json"))
             .ok()
             .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-        let finished = summary.is_some_and(|s| {
-            s["study_hash"].as_str() == Some(self.study.hash.as_str())
-                && s["evaluations"].as_u64() == Some(records.len() as u64)
-        });
+        // Finished only if the folder is whole, as a finished study leaves it: its study file,
+        // a summary of every logged record, its table (and best point, if one is feasible). A
+        // damaged one (a file deleted or corrupt) is resumed, which writes them again from the
+        // log without evaluating anything twice.
+        let whole = file.is_file()
+            && self.dir.join("evaluations.parquet").is_file()
+            && (self.dir.join("best.toml").is_file()
+                || !records.iter().any(|r| r.status == EvalStatus::Ok));
+        let finished = whole
+            && summary.is_some_and(|s| {
+                s["study_hash"].as_str() == Some(self.study.hash.as_str())
+                    && s["evaluations"].as_u64() == Some(records.len() as u64)
+            });
         Ok(if finished {
             RunState::Finished
         } else {

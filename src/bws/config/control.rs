@@ -219,8 +219,16 @@ impl Validate for RopeForceConfig {
         c.range("k_i", self.k_i, Range::NON_NEGATIVE);
         c.range("k_d", self.k_d, Range::NON_NEGATIVE);
         c.range("integral_limit", self.integral_limit, Range::NON_NEGATIVE);
-        c.range("derivative_cutoff", self.derivative_cutoff, Range::POSITIVE);
-        c.range("filter_omega", self.filter_omega, Range::POSITIVE);
+        c.range(
+            "derivative_cutoff",
+            self.derivative_cutoff,
+            Range::OpenClosed(0.0, 1e6),
+        );
+        c.range(
+            "filter_omega",
+            self.filter_omega,
+            Range::OpenClosed(0.0, 1e6),
+        );
         c.range("lambda", self.lambda, Range::NON_NEGATIVE);
         c.range("k_r", self.k_r, Range::NON_NEGATIVE);
         c.range("phi", self.phi, Range::POSITIVE);
@@ -287,7 +295,11 @@ impl Validate for PositionControlConfig {
         c.range("k_i", self.k_i, Range::NON_NEGATIVE);
         c.range("k_d", self.k_d, Range::NON_NEGATIVE);
         c.range("deadband", self.deadband, Range::Closed(0.0, 0.1));
-        c.range("filter_omega", self.filter_omega, Range::POSITIVE);
+        c.range(
+            "filter_omega",
+            self.filter_omega,
+            Range::OpenClosed(0.0, 1e6),
+        );
         c.range("lambda", self.lambda, Range::NON_NEGATIVE);
         c.range("k_r", self.k_r, Range::NON_NEGATIVE);
         c.range("phi", self.phi, Range::POSITIVE);

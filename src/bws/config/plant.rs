@@ -56,7 +56,7 @@ impl Default for PatientConfig {
 impl ValidateIn<BwsConfig> for PatientConfig {
     /// The rope attachment starts below the gantry pulley: 0 < z_p0 < H.
     fn validate_in(&self, bws: &BwsConfig, c: &mut Checker) {
-        c.range("mass", self.mass, Range::POSITIVE);
+        c.range("mass", self.mass, Range::Closed(20.0, 250.0));
         c.range("gravity", self.gravity, Range::POSITIVE);
         let h = bws.gantry.height;
         c.joint(
@@ -108,11 +108,12 @@ impl Default for GantryConfig {
 
 impl Validate for GantryConfig {
     fn validate(&self, c: &mut Checker) {
-        c.range("height", self.height, Range::POSITIVE);
-        c.range("mass", self.mass, Range::POSITIVE);
+        // A gantry over a person: its pulley 0.5-5 m above the floor, a trolley of 1-1000 kg.
+        c.range("height", self.height, Range::Closed(0.5, 5.0));
+        c.range("mass", self.mass, Range::Closed(1.0, 1000.0));
         c.range("inertia", self.inertia, Range::NON_NEGATIVE);
         c.range("damping", self.damping, Range::NON_NEGATIVE);
-        c.range("radius", self.radius, Range::POSITIVE);
+        c.range("radius", self.radius, Range::OpenClosed(0.0, 0.5));
         c.range("torque_limit", self.torque_limit, Range::POSITIVE);
         c.scope("friction", |c| self.friction.validate(c));
     }
@@ -188,18 +189,22 @@ impl Validate for ElasticConfig {
         c.range(
             "spring_free_length",
             self.spring_free_length,
-            Range::POSITIVE,
+            Range::OpenClosed(0.0, 2.0),
         );
         c.range(
             "plate1_initial",
             self.plate1_initial,
             Range::Closed(-10.0, 10.0),
         );
-        c.range("plate1_mass", self.plate1_mass, Range::NON_NEGATIVE);
-        c.range("plate2_mass", self.plate2_mass, Range::POSITIVE);
+        c.range("plate1_mass", self.plate1_mass, Range::Closed(0.0, 100.0));
+        c.range(
+            "plate2_mass",
+            self.plate2_mass,
+            Range::OpenClosed(0.0, 100.0),
+        );
         c.range("motor_inertia", self.motor_inertia, Range::NON_NEGATIVE);
         c.range("motor_damping", self.motor_damping, Range::NON_NEGATIVE);
-        c.range("lead", self.lead, Range::POSITIVE);
+        c.range("lead", self.lead, Range::OpenClosed(0.0, 0.1));
         c.range("efficiency", self.efficiency, Range::OpenClosed(0.0, 1.0));
         c.range("torque_limit", self.torque_limit, Range::POSITIVE);
         c.scope("plate1_friction", |c| self.plate1_friction.validate(c));
@@ -257,7 +262,7 @@ impl Validate for WinchConfig {
     fn validate(&self, c: &mut Checker) {
         c.range("inertia", self.inertia, Range::POSITIVE);
         c.range("damping", self.damping, Range::NON_NEGATIVE);
-        c.range("drum_radius", self.drum_radius, Range::POSITIVE);
+        c.range("drum_radius", self.drum_radius, Range::OpenClosed(0.0, 0.5));
         c.range("gear_ratio", self.gear_ratio, Range::POSITIVE);
         c.range("efficiency", self.efficiency, Range::OpenClosed(0.0, 1.0));
         c.range("torque_limit", self.torque_limit, Range::POSITIVE);

@@ -191,7 +191,8 @@ impl Validate for WalkConfig {
             Range::Closed(0.0, 1.0),
         );
         c.range("bob_amplitude", self.bob_amplitude, Range::Closed(0.0, 0.5));
-        c.range("frequency", self.frequency, Range::Closed(0.0, 100.0));
+        // A step frequency of walking, 0 (no sway or bob) to 5 Hz.
+        c.range("frequency", self.frequency, Range::Closed(0.0, 5.0));
         c.range("onset", self.onset, Range::POSITIVE);
         c.range("duration", self.duration, Range::Closed(0.0, 1e4));
     }

@@ -58,10 +58,20 @@ impl Default for LegConfig {
 
 impl Validate for LegConfig {
     fn validate(&self, c: &mut Checker) {
-        c.range("body_mass", self.body_mass, Range::POSITIVE);
-        c.range("body_height", self.body_height, Range::POSITIVE);
-        c.range("exo_thigh_mass", self.exo_thigh_mass, Range::NON_NEGATIVE);
-        c.range("exo_shank_mass", self.exo_shank_mass, Range::NON_NEGATIVE);
+        // An adult or adolescent patient (the segment tables are for adults), and an
+        // exoskeleton segment a person can carry.
+        c.range("body_mass", self.body_mass, Range::Closed(20.0, 250.0));
+        c.range("body_height", self.body_height, Range::Closed(1.0, 2.5));
+        c.range(
+            "exo_thigh_mass",
+            self.exo_thigh_mass,
+            Range::Closed(0.0, 50.0),
+        );
+        c.range(
+            "exo_shank_mass",
+            self.exo_shank_mass,
+            Range::Closed(0.0, 50.0),
+        );
         c.scope("friction", |c| {
             c.range("hip", self.friction.hip, Range::NON_NEGATIVE);
             c.range("knee", self.friction.knee, Range::NON_NEGATIVE);

@@ -167,8 +167,18 @@ impl Validate for GaitConfig {
                 "at most 1e8 steps: duration / dt <= 1e8",
             );
         }
-        c.range("desired_period", self.desired_period, Range::POSITIVE);
-        c.range("initial_period", self.initial_period, Range::POSITIVE);
+        // A gait cycle of a person on a treadmill or in a gait trainer: 0.5 s (a run) to 10 s
+        // (a very slow assisted step).
+        c.range(
+            "desired_period",
+            self.desired_period,
+            Range::Closed(0.5, 10.0),
+        );
+        c.range(
+            "initial_period",
+            self.initial_period,
+            Range::Closed(0.5, 10.0),
+        );
         c.scope("oscillator", |c| self.oscillator.validate(c));
         c.scope("fit", |c| self.fit.validate(c));
         c.scope("waveform", |c| self.waveform.validate(c));

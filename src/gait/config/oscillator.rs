@@ -51,7 +51,12 @@ impl Validate for OscillatorConfig {
         c.range("beta", self.beta, Range::POSITIVE);
         c.range("goal", self.goal, Range::Closed(-10.0, 10.0));
         c.range("amplitude", self.amplitude, Range::POSITIVE);
-        c.range("omega_min", self.omega_min, Range::POSITIVE);
+        // Ω = 2π/T: a clamp at or below the fastest gait cycle's (T = 0.5 s).
+        c.range(
+            "omega_min",
+            self.omega_min,
+            Range::OpenClosed(0.0, 4.0 * std::f64::consts::PI),
+        );
     }
 }
 

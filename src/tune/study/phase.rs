@@ -12,12 +12,18 @@
 //!   others start at seeded uniform points); cmaes (mean at the best) and annealing (start at the
 //!   best) use one point, so `best` must be 1.
 //!
+//! A chain has at most [`MAX_PHASES`] phases.
+//!
 //! `[budget] max_evaluations` is refused beside phases (each phase has its own; the study's is
 //! their sum); `[budget] target` and `wall_clock` apply to the whole chain.
 
 use super::file::StudyFile;
 use crate::tune::budget::MAX_EVALUATIONS;
 use crate::tune::solver::{PhaseSpec, SolverSpec};
+
+/// The most `[[phase]]` tables a chain may have (a chain is a few global and local phases;
+/// a longer one is refused before any is read).
+pub const MAX_PHASES: usize = 100;
 
 /// A refused solver or phase table: its table and occurrence (for the line), the key inside it,
 /// the full key and what is wrong.
@@ -90,6 +96,16 @@ pub(super) fn read(
             })?;
             Ok((spec, Vec::new()))
         }
+        (None, false) if file.phase.len() > MAX_PHASES => Err(PhaseError {
+            table: "phase",
+            n: MAX_PHASES,
+            field: "name".into(),
+            key: format!("phase[{MAX_PHASES}]"),
+            message: format!(
+                "{} [[phase]] tables; allowed: at most {MAX_PHASES} phases in a chain",
+                file.phase.len()
+            ),
+        }),
         (None, false) => {
             let mut chain = Vec::with_capacity(file.phase.len());
             for (i, t) in file.phase.iter().enumerate() {

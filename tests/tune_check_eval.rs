@@ -129,9 +129,15 @@ fn wall_clock_budget_and_no_progress_bar_off_a_terminal() {
         ],
         0,
     );
-    // The progress bar is drawn only on a terminal: the test's stderr is a pipe.
+    // The progress bar is drawn only on a terminal: the test's stderr is a pipe, which gets
+    // plain progress lines instead (here the closing one only: the default interval is 60 s).
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("evaluations"), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.contains("evaluations")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(
+        lines[0].starts_with("progress: ") && lines[0].contains("/80000 evaluations"),
+        "{err}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stop_reason"], "wall_clock");

@@ -22,6 +22,7 @@ pub mod race;
 pub mod report;
 pub mod reproduce;
 pub mod study;
+pub mod study_checks;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]

@@ -16,6 +16,10 @@ use crate::tune::progress::Progress;
 use crate::tune::solver::{PhaseRun, PhaseSpec, Restart};
 use crate::tune::{report, sensitivity, solver, Study};
 
+pub use super::study_checks::{
+    check_concurrent_memory, check_progress_every, dry_run_line, dry_run_log,
+};
+
 /// Bad command-line input (exit status 2).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -149,41 +153,6 @@ pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
     }
 }
 
-/// The full system records every run's gait series (the coupling reads it), and a study keeps
-/// `threads` × `lanes` runs alive at once (each worker a lockstep batch of `lanes`): the study's
-/// preflight bounds one run's recording, this bounds all of them together.
-pub fn check_concurrent_memory(
-    study: &Study,
-    threads: usize,
-    lanes: usize,
-) -> Result<(), UsageError> {
-    if study.system.name() != "full" {
-        return Ok(());
-    }
-    let g = &study.base_config.gait;
-    let runs = (threads * lanes) as u64;
-    crate::core::memory::fits(
-        &format!(
-            "{runs} full-system runs at once (--threads {threads} x --lanes {lanes}), each \
-             recording its gait series (gait.duration = {} s at gait.dt = {} s),",
-            g.duration, g.dt
-        ),
-        crate::gait::recorded_bytes(g).saturating_mul(runs),
-    )
-    .map_err(|m| UsageError(format!("{m}, or use fewer --threads or --lanes")))
-}
-
-/// `--progress-every SECONDS`: finite and ≥ 0.
-pub fn check_progress_every(s: f64) -> Result<(), UsageError> {
-    if s.is_finite() && s >= 0.0 {
-        Ok(())
-    } else {
-        Err(UsageError(format!(
-            "--progress-every {s}: allowed: a number of seconds >= 0"
-        )))
-    }
-}
-
 /// Refuse `--polish N` where it cannot run: with `--shard`, for two objectives, or a budget
 /// outside [parameters + 1, the study limit].
 fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
@@ -287,27 +256,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         Ok(())
     };
     if a.dry_run {
-        let logged = if resume {
-            let resumed = |e: anyhow::Error| UsageError(format!("--resume: {e:#}"));
-            let (old, records, _) = log::read(&log_path).map_err(resumed)?;
-            accept(&old).map_err(resumed)?;
-            records.len()
-        } else if log_path.exists() {
-            return Err(UsageError(format!(
-                "{} exists (a study already ran here: use --resume or another --out)",
-                log_path.display()
-            ))
-            .into());
-        } else {
-            0
-        };
         let planned = solver::planned(&study, shard) + a.polish.unwrap_or(0);
-        crate::outln!(
-            "dry run: {} is valid; {planned} evaluations planned{}, {logged} logged in {};              nothing run or created",
-            a.file.display(),
-            shard.map_or(String::new(), |(k, n)| format!(" for shard {k}/{n}")),
-            out.display()
-        );
+        let logged = dry_run_log(&log_path, resume, accept)?;
+        crate::outln!("{}", dry_run_line(&a.file, planned, shard, logged, &out));
         return Ok(0);
     }
     let (writer, cache, polish) = if resume {

@@ -23,6 +23,7 @@ use crate::config::Origin;
 use crate::tune::budget::BudgetSpec;
 use crate::tune::eval::Evaluator;
 use crate::tune::objective::{Reduce, Term};
+use crate::tune::point::Refused;
 use crate::tune::progress::Progress;
 use crate::tune::space::{Kind, Parameter, Scale};
 use crate::tune::{system_by_name, Study};
@@ -99,7 +100,7 @@ fn preset_value(p: &str) -> toml::Value {
 
 /// The study's search space as JSON (`--space`): the parameters in study-file order, the
 /// objectives (all minimised) and the penalty.
-fn space_json(study: &Study) -> serde_json::Value {
+pub fn space_json(study: &Study) -> serde_json::Value {
     let params: Vec<serde_json::Value> = study
         .space
         .params
@@ -169,53 +170,20 @@ pub fn run(a: EvalArgs) -> Result<i32> {
 /// error (exit 2, before anything is printed).
 fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
     let mut study = Study::load(path)?;
-    let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
-    let mut given = serde_json::Map::new();
-    let mut base = study.base.clone();
-    if let Some(f) = &a.config.config {
-        base.file(f)?;
+    let point = crate::tune::point::assign(&study, a.config.config.as_deref(), &a.config.set)
+        .map_err(|e| match e {
+            Refused::Usage(m) => anyhow::Error::from(UsageError(m)),
+            Refused::Config(c) => c.into(),
+        })?;
+    let given: serde_json::Map<String, serde_json::Value> = point
+        .given
+        .iter()
+        .map(|(k, x)| (k.clone(), json!(x)))
+        .collect();
+    let values = point.values;
+    if let Some(base) = point.base {
+        study.base = base;
     }
-    for s in &a.config.set {
-        let (k, v) = s
-            .split_once('=')
-            .ok_or_else(|| UsageError(format!("--set {s}: expected dotted.key=value")))?;
-        let k = k.trim();
-        match study.space.params.iter().position(|p| p.key == k) {
-            Some(i) => {
-                let p = &study.space.params[i];
-                let x = v
-                    .trim()
-                    .parse::<f64>()
-                    .map_err(|_| UsageError(format!("--set {s}: not a number")))?;
-                if !(x >= p.lower && x <= p.upper) {
-                    return Err(UsageError(format!(
-                        "--set {s}: key `{}` = {x} is outside the study's bounds; \
-                         allowed: [{}, {}]",
-                        p.key, p.lower, p.upper
-                    ))
-                    .into());
-                }
-                // Rounded as the solvers round it (`Parameter::value` finishes every point).
-                values[i] = p.finish(x);
-                given.insert(p.key.clone(), json!(x));
-            }
-            None => {
-                let system = &study.system;
-                if !crate::tune::system::reads_key(system.keys(), k) {
-                    return Err(UsageError(format!(
-                        "--set {s}: `{k}` is not read by the {} system (its keys: {})",
-                        system.name(),
-                        system.keys().join(", ")
-                    ))
-                    .into());
-                }
-                base.set(s)?;
-            }
-        }
-    }
-    let built = base.build()?;
-    study.system.preflight(&built).map_err(UsageError)?;
-    study.base = base;
     let budget = BudgetSpec::default().start(1);
     let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
     let r = ev.evaluate(0, &values);

@@ -84,21 +84,7 @@ pub fn simulate(args: &GaitArgs) -> anyhow::Result<i32> {
 
 /// Write `timeseries.parquet`, `cycles.parquet`, `cycles.csv` and `metrics.json` to `dir`.
 pub fn write_outputs(dir: &Path, run: &GaitRun) -> anyhow::Result<()> {
-    if let Some(ts) = &run.timeseries {
-        let mut t = Table::new()
-            .f64("t", ts.t.clone())
-            .f64("phi", ts.phi.clone())
-            .f64("omega", ts.omega.clone())
-            .f64("delta_s", ts.delta_s.clone());
-        for (name, j) in ["hip", "knee"].iter().zip(&ts.joints) {
-            t = t
-                .f64(&format!("y_d_{name}"), j.y_d.clone())
-                .f64(&format!("y_r_{name}"), j.y_r.clone())
-                .f64(&format!("q_{name}"), j.q.clone())
-                .f64(&format!("qd_{name}"), j.qd.clone())
-                .f64(&format!("tau_r_{name}"), j.tau_r.clone())
-                .f64(&format!("tau_h_{name}"), j.tau_h.clone());
-        }
+    if let Some(t) = timeseries_table(run) {
         t.write_parquet(&dir.join("timeseries.parquet"))?;
     }
     let cycles = cycles_table(run);
@@ -106,6 +92,26 @@ pub fn write_outputs(dir: &Path, run: &GaitRun) -> anyhow::Result<()> {
     cycles.write_csv(&dir.join("cycles.csv"))?;
     write_json(&dir.join("metrics.json"), &run.metrics_json())?;
     Ok(())
+}
+
+/// The recorded time series (`timeseries.parquet`), if the run recorded them.
+pub fn timeseries_table(run: &GaitRun) -> Option<Table> {
+    let ts = run.timeseries.as_ref()?;
+    let mut t = Table::new()
+        .f64("t", ts.t.clone())
+        .f64("phi", ts.phi.clone())
+        .f64("omega", ts.omega.clone())
+        .f64("delta_s", ts.delta_s.clone());
+    for (name, j) in ["hip", "knee"].iter().zip(&ts.joints) {
+        t = t
+            .f64(&format!("y_d_{name}"), j.y_d.clone())
+            .f64(&format!("y_r_{name}"), j.y_r.clone())
+            .f64(&format!("q_{name}"), j.q.clone())
+            .f64(&format!("qd_{name}"), j.qd.clone())
+            .f64(&format!("tau_r_{name}"), j.tau_r.clone())
+            .f64(&format!("tau_h_{name}"), j.tau_h.clone());
+    }
+    Some(t)
 }
 
 /// One row per cycle k: the RRMSE of window k and the period of reference cycle k.

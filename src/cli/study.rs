@@ -167,10 +167,40 @@ fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), 
     Ok(())
 }
 
+/// What a library caller of [`run_with`] (the Python package) adds to a study run.
+#[derive(Default)]
+pub struct Hooks {
+    /// Given the study's progress (drawn nowhere) as the study starts, to read as it runs,
+    /// instead of the bar on stderr.
+    pub progress: Option<Box<dyn FnOnce(Progress)>>,
+    /// Stop starting new batches once set ([`crate::tune::budget::Budget::with_interrupt`]):
+    /// the log and the tables are written with `stop_reason = "interrupted"` (resumable); the
+    /// polish, the sensitivity analysis, the figures and the report page are skipped.
+    pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
+    /// Print nothing on stdout (the closing lines).
+    pub silent: bool,
+}
+
+/// A finished (or interrupted) study run.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The output folder.
+    pub out: PathBuf,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Every record, in id order.
+    pub records: Vec<log::Record>,
+}
+
 /// Run `rehabtune study`.
 pub fn run(a: StudyArgs) -> Result<i32> {
-    let t0 = std::time::Instant::now();
     let study = Study::load(&a.file)?;
+    run_with(a, study, Hooks::default()).map(|_| 0)
+}
+
+/// Run `rehabtune study` on the loaded `study` (of `a.file`), with `hooks`.
+pub fn run_with(a: StudyArgs, study: Study, hooks: Hooks) -> Result<Outcome> {
+    let t0 = std::time::Instant::now();
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
     if let Some(n) = a.polish {
         check_polish(&study, n, shard)?;
@@ -262,14 +292,25 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     let mut budget = study.budget.start(crate::tune::budget::MAX_EVALUATIONS);
     budget.max_evaluations = budget.max_evaluations.saturating_add(polish.unwrap_or(0));
     let planned = solver::planned(&study, shard) + polish.unwrap_or(0);
-    let progress = Progress::new(!a.quiet, planned);
+    if let Some(flag) = hooks.interrupt {
+        budget = budget.with_interrupt(flag);
+    }
+    let progress = match hooks.progress {
+        Some(give) => {
+            let p = Progress::with_target(indicatif::ProgressDrawTarget::hidden(), planned);
+            give(p.clone());
+            p
+        }
+        None => Progress::new(!a.quiet, planned),
+    };
     let ev = Evaluator::new(&study, Some(writer), cache, budget, progress).with_lanes(lanes);
     let mut stop = pool.install(|| solver::run(&ev, shard))?;
+    let interrupted = stop == StopReason::Interrupted;
     let mut run_info = json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
                "threads": pool.current_num_threads()});
     // The sensitivity points of the best before the polish (reused when it keeps the best).
     let mut before: Option<(u64, Vec<sensitivity::Point>)> = None;
-    if let Some(n) = polish {
+    if let Some(n) = polish.filter(|_| !interrupted) {
         if matches!(stop, StopReason::Target | StopReason::WallClock) {
             eprintln!("note: no polish: the study stopped on its {stop:?} budget");
         } else {
@@ -300,6 +341,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     let records = ev.finish();
     run_info["wall_time"] = json!(t0.elapsed().as_secs_f64());
     report::write(&study, &records, stop, &out, run_info)?;
+    if interrupted {
+        return Ok(Outcome { out, stop, records });
+    }
     // A shard's best is not the study's: `merge` analyses the merged best.
     let mut better = None;
     if shard.is_none() && !a.no_sensitivity {
@@ -310,12 +354,14 @@ pub fn run(a: StudyArgs) -> Result<i32> {
         draw_figures(&out);
     }
     crate::report::write_after_run(&out);
-    print_best(&study, &records, &format!("{stop:?}"));
-    if let Some(b) = &better {
-        println!("{}", sensitivity::better_note(&study, b, polish.is_none()));
+    if !hooks.silent {
+        print_best(&study, &records, &format!("{stop:?}"));
+        if let Some(b) = &better {
+            println!("{}", sensitivity::better_note(&study, b, polish.is_none()));
+        }
+        println!("results in {}", out.display());
     }
-    println!("results in {}", out.display());
-    Ok(0)
+    Ok(Outcome { out, stop, records })
 }
 
 /// The sensitivity points of the study's best point `best` (parameter values), from their own

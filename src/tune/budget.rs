@@ -10,9 +10,14 @@
 //! - `wall_clock`: stop starting new batches after this many seconds (by nature not
 //!   reproducible; a resumed study continues where it stopped).
 //!
+//! A running study can also be interrupted from outside ([`Budget::with_interrupt`]: Ctrl-C in
+//! Python): it then stops starting new batches, as at its wall-clock limit, with the reason
+//! [`StopReason::Interrupted`].
+//!
 //! The evaluator ([`super::eval::Evaluator`]) enforces the budget; solvers only see that the
 //! cost function refuses further evaluations ([`Stopped`]).
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
@@ -76,6 +81,7 @@ impl BudgetSpec {
                 .wall_clock
                 .and_then(|s| Duration::try_from_secs_f64(s).ok())
                 .and_then(|d| Instant::now().checked_add(d)),
+            interrupt: None,
         }
     }
 }
@@ -89,12 +95,25 @@ pub struct Budget {
     pub target: Option<f64>,
     /// Wall-clock deadline.
     pub deadline: Option<Instant>,
+    /// Set from outside to stop the study (by nature not reproducible, like the deadline).
+    pub interrupt: Option<&'static AtomicBool>,
 }
 
 impl Budget {
     /// Has the wall-clock limit passed?
     pub fn out_of_time(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Stop when `flag` is set (checked where the deadline is: before each batch).
+    pub fn with_interrupt(mut self, flag: &'static AtomicBool) -> Self {
+        self.interrupt = Some(flag);
+        self
+    }
+
+    /// Has the interrupt flag been set?
+    pub fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
     /// Does `best` reach the target?
@@ -115,6 +134,8 @@ pub enum StopReason {
     Target,
     /// `wall_clock` passed.
     WallClock,
+    /// Interrupted from outside (Ctrl-C in Python); resumable like a wall-clock stop.
+    Interrupted,
     /// `merge --allow-incomplete` of shards or restarts with a gap: some are missing or did not
     /// finish.
     Incomplete,

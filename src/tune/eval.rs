@@ -494,6 +494,9 @@ impl<'s> Evaluator<'s> {
         if done >= self.budget.max_evaluations || done >= s.phase_limit || s.phase_spent {
             return Some(StopReason::MaxEvaluations);
         }
+        if self.budget.interrupted() {
+            return Some(StopReason::Interrupted);
+        }
         if self.budget.out_of_time() {
             return Some(StopReason::WallClock);
         }

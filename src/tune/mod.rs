@@ -10,6 +10,7 @@
 //! - [`space`]: the parameters (dotted configuration keys, bounds, scale, kind, grid points) and
 //!   the map between the solvers' unit cube and configuration values.
 //! - [`objective`]: objectives and constraints over named metrics.
+//! - [`point`]: a study point from `key=value` assignments (`eval --study`, Python).
 //! - [`population`]: robust objectives over a seeded population of simulated patients.
 //! - [`budget`]: the stopping rules shared by every solver.
 //! - [`log`]: the durable append-only evaluation log behind `--resume` and `merge`.
@@ -27,6 +28,7 @@ pub mod budget;
 pub mod eval;
 pub mod log;
 pub mod objective;
+pub mod point;
 pub mod population;
 pub mod preset;
 pub mod progress;

@@ -373,7 +373,10 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
         };
         let phase = PhaseRun::new(study, restart, i as u32, spec.max_evaluations, starts);
         stop = run_phase(ev, spec, &phase, slice)?;
-        if matches!(stop, StopReason::Target | StopReason::WallClock) {
+        if matches!(
+            stop,
+            StopReason::Target | StopReason::WallClock | StopReason::Interrupted
+        ) {
             break;
         }
     }

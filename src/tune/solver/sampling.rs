@@ -175,7 +175,9 @@ pub fn run(
         }
         ev.run_batch(chunk)?;
     }
-    if let Some(r @ (StopReason::Target | StopReason::WallClock)) = ev.stop_reason() {
+    if let Some(r @ (StopReason::Target | StopReason::WallClock | StopReason::Interrupted)) =
+        ev.stop_reason()
+    {
         return Ok(r);
     }
     let max = phase.max_evaluations.unwrap_or(u64::MAX);

@@ -1,0 +1,91 @@
+//! One point of a study given as `key=value` assignments — what `rehabtune eval --study FILE
+//! --set …` and the Python `Study.evaluate` run: an assignment to a study parameter sets that
+//! parameter (within its bounds; an integer parameter rounded as the solvers round it,
+//! [`super::space::Parameter::finish`]), any other key read by the study's system sets the
+//! study's base configuration.
+
+use std::path::Path;
+
+use super::Study;
+use crate::config::{ConfigError, Layers};
+use crate::Config;
+
+/// A refused assignment: a usage error (the message names the assignment, the key and what is
+/// allowed) or a refused configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum Refused {
+    /// Bad input named by its `--set` assignment.
+    #[error("{0}")]
+    Usage(String),
+    /// The configuration refuses a value.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// A study point from assignments.
+#[derive(Debug, Clone)]
+pub struct Point {
+    /// Every study parameter's value, in study order (the start value where none is assigned).
+    pub values: Vec<f64>,
+    /// The study parameters' values as given, in assignment order.
+    pub given: Vec<(String, f64)>,
+    /// The study's base with the file and the other assignments applied; `None` when neither
+    /// changed it.
+    pub base: Option<Layers<Config>>,
+}
+
+/// The point of `study` that `--config file` and the `key=value` assignments `sets` make, the
+/// changed base built and preflighted.
+pub fn assign(study: &Study, file: Option<&Path>, sets: &[String]) -> Result<Point, Refused> {
+    let mut values: Vec<f64> = study.space.params.iter().map(|p| p.start_value()).collect();
+    let mut given = Vec::new();
+    let mut base: Option<Layers<Config>> = None;
+    if let Some(f) = file {
+        base.get_or_insert_with(|| study.base.clone()).file(f)?;
+    }
+    for s in sets {
+        let (k, v) = s
+            .split_once('=')
+            .ok_or_else(|| Refused::Usage(format!("--set {s}: expected dotted.key=value")))?;
+        let k = k.trim();
+        match study.space.params.iter().position(|p| p.key == k) {
+            Some(i) => {
+                let p = &study.space.params[i];
+                let x = v
+                    .trim()
+                    .parse::<f64>()
+                    .map_err(|_| Refused::Usage(format!("--set {s}: not a number")))?;
+                if !(x >= p.lower && x <= p.upper) {
+                    return Err(Refused::Usage(format!(
+                        "--set {s}: key `{}` = {x} is outside the study's bounds; \
+                         allowed: [{}, {}]",
+                        p.key, p.lower, p.upper
+                    )));
+                }
+                // Rounded as the solvers round it (`Parameter::value` finishes every point).
+                values[i] = p.finish(x);
+                given.push((p.key.clone(), x));
+            }
+            None => {
+                let system = &study.system;
+                if !super::system::reads_key(system.keys(), k) {
+                    return Err(Refused::Usage(format!(
+                        "--set {s}: `{k}` is not read by the {} system (its keys: {})",
+                        system.name(),
+                        system.keys().join(", ")
+                    )));
+                }
+                base.get_or_insert_with(|| study.base.clone()).set(s)?;
+            }
+        }
+    }
+    if let Some(b) = &base {
+        let built = b.build()?;
+        study.system.preflight(&built).map_err(Refused::Usage)?;
+    }
+    Ok(Point {
+        values,
+        given,
+        base,
+    })
+}

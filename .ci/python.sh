@@ -10,6 +10,8 @@ cd "$(dirname "$0")/.."
 echo "== Python package (pip install ./python, pytest, the notebook)"
 venv=$(mktemp -d)/venv
 python3 -m venv "$venv"
+# maturin's build hook runs `maturin` from PATH: the venv's first.
+export PATH="$venv/bin:$PATH"
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy polars pyarrow pandas optuna \
   pytest nbclient nbformat ipykernel matplotlib

@@ -19,9 +19,17 @@ const REPORT: Duration = Duration::from_millis(500);
 
 /// A rayon pool of `threads` workers (default: all cores), refused as `--threads` is outside
 /// 1..=256. Pools are built once per thread count and kept.
+/// A forked child (multiprocessing's "fork") has none of its parent's worker threads: the
+/// parent's pools are forgotten there (never joined) and new ones built.
 pub fn pool(threads: Option<usize>) -> PyResult<Arc<rayon::ThreadPool>> {
-    static POOLS: Mutex<Vec<(Option<usize>, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
-    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    type Pools = (u32, Vec<(Option<usize>, Arc<rayon::ThreadPool>)>);
+    static POOLS: Mutex<Pools> = Mutex::new((0, Vec::new()));
+    let mut guard = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    let (pid, pools) = &mut *guard;
+    if *pid != std::process::id() {
+        std::mem::forget(std::mem::take(pools));
+        *pid = std::process::id();
+    }
     if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
         return Ok(p.clone());
     }

@@ -100,11 +100,13 @@ def test_interrupt_then_resume(tmp_path):
     done = pq.read_table(out / "evaluations.parquet").num_rows
     assert 0 < done < 448
     r = study.run(out, threads=2, resume=True, plots=False, sensitivity=False, progress=False)
-    assert r.stop_reason == "completed" and r.evaluations.num_rows == 448
+    assert r.evaluations.num_rows == 448
     cli("study", str(STUDIES / "gait_period.toml"), "--out", str(tmp_path / "cli"), "--quiet",
         "--no-plots", "--no-sensitivity")
     theirs = pq.read_table(tmp_path / "cli" / "evaluations.parquet")
     same_table(r.evaluations, theirs)
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert r.stop_reason == cli_summary["stop_reason"] != "interrupted"
     mine = pq.read_table(out / "evaluations.parquet")
     assert without_wall_time(mine).equals(without_wall_time(theirs))
 

@@ -25,11 +25,16 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import sys
+
 import numpy as np
 import optuna
 
-import rehabtune
-import rehabtune.optuna as rto
+# The installed package, not the source folder beside this script.
+sys.path = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+import rehabtune  # noqa: E402
+import rehabtune.optuna as rto  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = REPO / "target" / "release" / "rehabtune"

@@ -1,5 +1,5 @@
 //! Benchmark of the tuning engine: a 1000-evaluation grid (10 × 10 × 10 over the hip k_s, k_v,
-//! k_a) on condition 1 of [G] over 20 s simulated each, at 1 and 2 threads; prints evaluations
+//! k_a) on condition 1 of \[G\] over 20 s simulated each, at 1 and 2 threads; prints evaluations
 //! per second and the speed-up. Run: `cargo bench --bench tune` (release profile).
 //! Options: `-- --points N` (per axis, default 10), `-- --threads A,B` (default 1,2).
 

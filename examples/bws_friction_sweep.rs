@@ -1,4 +1,4 @@
-//! The walking force error of the body-weight support [B] against the plate-2 friction level,
+//! The walking force error of the body-weight support \[B\] against the plate-2 friction level,
 //! through the library API. docs/model.md §2.3: the walking error depends on this friction almost alone
 //! (≈ 2 N at the default 2.5 N Coulomb level, ≈ 3.5 N at 5 N), since it acts between the measured
 //! spring and the rope, where no loop sees it.

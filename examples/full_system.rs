@@ -1,6 +1,6 @@
-//! The full system through the library: [G] condition 3 (the gait's waveform and period both
-//! adapt) driving the body-weight support of [B], with the default force-loop gains and with the
-//! stiffer integral and derivative gains that hold [B]'s ±2.5 N while the gait adapts.
+//! The full system through the library: \[G\] condition 3 (the gait's waveform and period both
+//! adapt) driving the body-weight support of \[B\], with the default force-loop gains and with the
+//! stiffer integral and derivative gains that hold \[B\]'s ±2.5 N while the gait adapts.
 //!
 //! `cargo run --release --example full_system`
 

@@ -1,4 +1,4 @@
-//! Run the three conditions of [G] §3.2 through the library API and print how fast the
+//! Run the three conditions of \[G\] §3.2 through the library API and print how fast the
 //! waveform and the period converge.
 //!
 //! `cargo run --release --example gait_conditions`

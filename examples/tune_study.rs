@@ -1,4 +1,4 @@
-//! A tuning study through the library: the period-adaptation gains K_p, K_i of [G] condition 2
+//! A tuning study through the library: the period-adaptation gains K_p, K_i of \[G\] condition 2
 //! by Nelder–Mead (argmin), scored by the period's settling time and overshoot. The same study
 //! as a file runs with `rehabtune study`; this shows the pieces: a [`Study`] (parsed from TOML
 //! text), an [`Evaluator`] (runs the system, scores, keeps the budget) and the solver driver.

@@ -4,9 +4,9 @@
 //! Sinica 42(12), 2016:
 //!
 //! - [`gait`]: gait-trajectory adaptation with a Gaussian-kernel nonlinear oscillator driving a
-//!   two-link human–robot leg (Luo, Hou, Wang, Peng) — "[G]";
+//!   two-link human–robot leg (Luo, Hou, Wang, Peng) — "\[G\]";
 //! - [`bws`]: an active body-weight support with a series-elastic unit and three sliding-mode
-//!   controllers (Yu, Yang, Sun, Zou, Wang) — "[B]".
+//!   controllers (Yu, Yang, Sun, Zou, Wang) — "\[B\]".
 //!
 //! - [`full`]: the two together, the adapted gait driving the body-weight support.
 //!

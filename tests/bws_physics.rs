@@ -133,7 +133,7 @@ fn rk4_step_halving_changes_rope_force_by_less_than_0_01_newton() {
     }
 }
 
-/// The effect of the default plant step on the figures of [B] (docs/model.md §2.5): against
+/// The effect of the default plant step on the figures of \[B\] (docs/model.md §2.5): against
 /// two plant steps per control tick (1e-4 s), walking's maximum force error moves by less than
 /// 1e-3 N (measured 6e-5 N), the step's settle time not at all, and the squat's plate-2
 /// excursion by less than 1e-6 m (measured 3e-10 m).

@@ -1,4 +1,4 @@
-//! The engine on the real systems: Nelder–Mead from the paper's gains on condition 1 of [G]
+//! The engine on the real systems: Nelder–Mead from the paper's gains on condition 1 of \[G\]
 //! reaches an objective at least as good as the best point of a 5×5 grid; every shipped study
 //! validates and its start point evaluates `ok`.
 

@@ -7,7 +7,7 @@
 //! [`rehabtune::tune::eval::Evaluator`], and a whole study runs through
 //! [`rehabtune::cli::study::run_with`], so results are bit for bit the command line's. Long work
 //! runs on worker threads with the GIL released while the calling thread watches for Ctrl-C
-//! ([`work`]).
+//! (`work`).
 
 use pyo3::prelude::*;
 

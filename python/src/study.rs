@@ -260,6 +260,9 @@ impl Study {
             no_plots: !plots,
             no_sensitivity: !sensitivity,
             polish,
+            dry_run: false,
+            // The notebook's progress comes through the hook; no plain lines.
+            progress_every: rehabtune::tune::progress::DEFAULT_LINES_EVERY,
         };
         // The flag lives as long as the process: the budget holds a 'static reference.
         let flag: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));

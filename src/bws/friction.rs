@@ -1,4 +1,4 @@
-//! Friction of the four moving bodies (gantry, plate 1, plate 2, rope), [B] (B15) with the
+//! Friction of the four moving bodies (gantry, plate 1, plate 2, rope), \[B\] (B15) with the
 //! stiction clamp of `docs/model.md` §2.3.
 //!
 //! d(v) = z sgn(v) + k v,  d_a = d + (sat(T, F_st) − d) exp(−(v/l)²), where T is the net
@@ -47,7 +47,7 @@ impl<F: Real> Friction<F> {
     }
 
     /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
-    /// acting on the body. [B] (B15) with the stiction clamp.
+    /// acting on the body. \[B\] (B15) with the stiction clamp.
     #[inline(always)]
     pub fn force(&self, v: F, t: F) -> F {
         let zero = F::splat(0.0);

@@ -1,8 +1,8 @@
-//! Active body-weight support [B] (Yu, Yang, Sun, Zou, Wang, 2016): a single-rope gravity
+//! Active body-weight support \[B\] (Yu, Yang, Sun, Zou, Wang, 2016): a single-rope gravity
 //! offloading system with a gantry that follows the patient, a series-elastic unit (electric
 //! cylinder, two springs, plate 2 on a 2:1 rope) that regulates the rope force, and a winch that
 //! keeps plate 2 centred; three sliding-mode controllers, safety limits and the scenarios of
-//! [B] §4. Equations: `docs/model.md` §2 (plant, reconstructed) and §3 (controllers).
+//! \[B\] §4. Equations: `docs/model.md` §2 (plant, reconstructed) and §3 (controllers).
 
 pub mod config;
 pub mod controllers;

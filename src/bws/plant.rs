@@ -1,4 +1,4 @@
-//! The reconstructed plant of the active body-weight support [B], `docs/model.md` §2.2 eqs (1)–(10):
+//! The reconstructed plant of the active body-weight support \[B\], `docs/model.md` §2.2 eqs (1)–(10):
 //! gantry with its servo, the series-elastic unit (electric cylinder, plate 1, two parallel
 //! compression springs, plate 2 on the 2:1 rope), the winch, the unilateral rope and springs,
 //! friction (B15) with the stiction clamp on all four bodies. The patient is a prescribed motion

@@ -1,4 +1,4 @@
-//! Safety monitor of the body-weight support, [B] (B11–B14), `docs/model.md` §2.4: the
+//! Safety monitor of the body-weight support, \[B\] (B11–B14), `docs/model.md` §2.4: the
 //! unloading ratio c = F_d/(m g) within [c_min, c_max] (F_d = min(scheduled F_d, c_max m g)),
 //! the rope angle within θ_max = atan(F_latm/F_d) (B12–B13: F_lat = F_d tan θ ≤ F_latm), the
 //! vertical force within a band of F_d, plate 2 within its range around s0. Checked from the end

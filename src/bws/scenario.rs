@@ -1,4 +1,4 @@
-//! The scenarios of [B] §4.1 (`docs/model.md` §3.4): the patient's prescribed motion
+//! The scenarios of \[B\] §4.1 (`docs/model.md` §3.4): the patient's prescribed motion
 //! (x_p, z_p and their derivatives) after a pretension of F_d from a just-taut rope.
 //!
 //! - step: the pretension alone, patient at rest;
@@ -342,7 +342,7 @@ impl Sampled {
         self.dt.to_bits() == other.dt.to_bits() && self.x.len() == other.x.len()
     }
 
-    /// [`Sampled::position`] per lane, as [`Sampled::sample_lanes`].
+    /// `Sampled::position` per lane, as [`Sampled::sample_lanes`].
     #[inline(always)]
     pub fn position_lanes<F: Real>(motions: &[&Sampled], tau: f64) -> (F, F) {
         // The position's arithmetic is the sample's; inlined, the unused velocity and
@@ -351,7 +351,7 @@ impl Sampled {
         (p.x, p.z)
     }
 
-    /// [`Sampled::sample`] of lane l's motion `motions[l]` at τ, the motions on one grid
+    /// `Sampled::sample` of lane l's motion `motions[l]` at τ, the motions on one grid
     /// ([`Sampled::same_grid`]): the segment located once, the Hermite in lanes (each lane's
     /// bits those of its own motion's sample).
     #[inline(always)]

@@ -1,4 +1,4 @@
-//! `rehabtune simulate bws` and `rehabtune bench bws`: the body-weight support [B] from the
+//! `rehabtune simulate bws` and `rehabtune bench bws`: the body-weight support \[B\] from the
 //! command line.
 
 use std::path::PathBuf;

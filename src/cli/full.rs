@@ -1,5 +1,5 @@
 //! `rehabtune simulate full` and `rehabtune bench full`: the full system (issue 7), the adapted
-//! gait of [G] driving the body-weight support of [B], from the command line.
+//! gait of \[G\] driving the body-weight support of \[B\], from the command line.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -17,7 +17,7 @@ use crate::Config;
 /// Arguments of `rehabtune simulate full`.
 #[derive(Debug, Clone, Args)]
 pub struct FullArgs {
-    /// [G] §3.2 condition of the gait: 1 (waveform), 2 (period) or 3 (both).
+    /// \[G\] §3.2 condition of the gait: 1 (waveform), 2 (period) or 3 (both).
     #[arg(long, value_enum)]
     pub condition: GaitPreset,
     /// Brake the BWS winch (plate-2 position control off).

@@ -14,7 +14,7 @@ use crate::Config;
 /// Arguments of `simulate gait`.
 #[derive(Debug, Clone, Args)]
 pub struct GaitArgs {
-    /// [G] §3.2 condition: 1 (waveform), 2 (period) or 3 (both).
+    /// \[G\] §3.2 condition: 1 (waveform), 2 (period) or 3 (both).
     #[arg(long, value_enum)]
     pub condition: GaitPreset,
     /// Add the spasm preset (`gait.spasm.enabled = true`; see `gait.spasm.*`).

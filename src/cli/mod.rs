@@ -68,11 +68,11 @@ enum Command {
 /// The systems `simulate` can run.
 #[derive(Debug, Subcommand)]
 pub enum SimulateCommand {
-    /// Gait-trajectory adaptation [G].
+    /// Gait-trajectory adaptation \[G\].
     Gait(gait::GaitArgs),
-    /// Active body-weight support [B].
+    /// Active body-weight support \[B\].
     Bws(bws::BwsArgs),
-    /// The full system: the adapted gait [G] driving the body-weight support [B].
+    /// The full system: the adapted gait \[G\] driving the body-weight support \[B\].
     Full(full::FullArgs),
 }
 

@@ -46,7 +46,7 @@ pub struct StudyArgs {
     /// Run one of N independent pieces, e.g. `--shard 2/3`, for a cluster's job array; `merge`
     /// joins them. Grid, random, lhs: the K-th of N deterministic slices of the plan (the merge
     /// equals the unsharded study). Nelder-mead, pso, annealing, cmaes: restart K of N, a whole
-    /// run of the solver with the study's full [budget] per restart, its own seed (derived from
+    /// run of the solver with the study's full \[budget\] per restart, its own seed (derived from
     /// the study's seed and K) and start (restart 1: the study's `start` and seed, so it is the
     /// unsharded study; others: a seeded point of the space); CMA-ES doubles its population per
     /// restart (IPOP: lambda * 2^(K-1), at most max_evaluations/10); merge keeps the best.

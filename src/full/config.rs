@@ -17,9 +17,9 @@ use crate::gait::config::GaitConfig;
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
-    /// Gait-trajectory adaptation [G].
+    /// Gait-trajectory adaptation \[G\].
     pub gait: GaitConfig,
-    /// Active body-weight support [B].
+    /// Active body-weight support \[B\].
     pub bws: BwsConfig,
     /// The gait → BWS coupling of the full system (issue 7).
     #[serde(default)]

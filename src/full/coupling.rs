@@ -1,4 +1,4 @@
-//! The one-way coupling: the simulated gait of [G] as the patient motion of the BWS of [B].
+//! The one-way coupling: the simulated gait of \[G\] as the patient motion of the BWS of \[B\].
 //!
 //! Geometry of the two-link leg (`docs/model.md` §1.5; q1 thigh from vertical, a2 = q1 − q2 the
 //! shank's absolute angle, ankle = foot point, no foot segment):

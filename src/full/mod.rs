@@ -1,4 +1,4 @@
-//! The full system (issue 7): the adapted gait of [G] drives the body-weight support of [B].
+//! The full system (issue 7): the adapted gait of \[G\] drives the body-weight support of \[B\].
 //!
 //! One configuration ([`Config`]: `gait.*`, `bws.*`, `full.*`), one time base: the BWS clock t
 //! runs from the start of its pretension; the gait starts at the end of pretension, gait time

@@ -1,4 +1,4 @@
-//! The two adaptation laws of [G] (`docs/model.md` §1.3–1.4).
+//! The two adaptation laws of \[G\] (`docs/model.md` §1.3–1.4).
 //!
 //! - Waveform (G9–G11), once per reference cycle, at every stored sample indexed by phase:
 //!   Y_{r,n+1} = Y_{r,n} + k_s (Y_n − Y_{r,n}), and likewise Y′ with k_v and Y″ with k_a.
@@ -9,7 +9,7 @@ use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, Wavefo
 use super::cycle_samples::{actual, reference, CycleSamples, SampleRow, OMEGA};
 use crate::core::{Mask, Real};
 
-/// The phase deviation Δs of [G] eq. (12): the reference-minus-actual error, signed so that a
+/// The phase deviation Δs of \[G\] eq. (12): the reference-minus-actual error, signed so that a
 /// leading reference is positive, where reference and actual move in the same direction.
 #[inline]
 pub fn phase_deviation(y_r: f64, yd_r: f64, q: f64, qd: f64) -> f64 {
@@ -26,7 +26,7 @@ pub fn phase_deviation_lanes<F: Real>(y_r: F, yd_r: F, q: F, qd: F) -> F {
     F::select(leading, e, F::select(lagging, -e, zero))
 }
 
-/// Waveform adaptation of both joints, [G] eqs. (9)–(11).
+/// Waveform adaptation of both joints, \[G\] eqs. (9)–(11).
 #[derive(Debug, Clone)]
 pub struct WaveformAdaptation {
     gains: [WaveformGains; 2],
@@ -95,7 +95,7 @@ fn derivative(rows: &[SampleRow], c: usize, t: usize, dt: f64) -> f64 {
 }
 
 /// The running area ∫Δs dt and duration of every lane's open period window (one lane: the
-/// scalar run), accumulated in lane arithmetic at every step. [G] eq. (13)
+/// scalar run), accumulated in lane arithmetic at every step. \[G\] eq. (13)
 #[derive(Debug, Clone, Copy)]
 pub struct PeriodWindows<F: Real> {
     area: F,
@@ -133,7 +133,7 @@ impl<F: Real> Default for PeriodWindows<F> {
     }
 }
 
-/// Period adaptation, [G] eqs. (13)–(15). Holds S_m; the window's area is a [`PeriodWindows`].
+/// Period adaptation, \[G\] eqs. (13)–(15). Holds S_m; the window's area is a [`PeriodWindows`].
 #[derive(Debug, Clone, Default)]
 pub struct PeriodAdaptation {
     k_p: f64,
@@ -154,7 +154,7 @@ impl PeriodAdaptation {
         }
     }
 
-    /// Close the window of (`area`, `elapsed`): S_{m+1} = area/elapsed ([G] eq. (13)); return
+    /// Close the window of (`area`, `elapsed`): S_{m+1} = area/elapsed (\[G\] eq. (13)); return
     /// Ω_{m+1} (eq. (14)).
     pub fn update(&mut self, (area, elapsed): (f64, f64), omega: f64) -> f64 {
         let s = if elapsed > 0.0 { area / elapsed } else { 0.0 };

@@ -8,7 +8,7 @@
 //!
 //! y(φ) is the periodic steady state of y″ + αy′ + αβy = αβg + f(φ; w), linear in w
 //! ([`SteadyStateMap`], built once per (N, h, α, β, g, r, K) and shared). The guards against
-//! over-correction that [G]'s conclusion names as a clinical risk.
+//! over-correction that \[G\]'s conclusion names as a clinical risk.
 //!
 //! The QP is solved by constraint generation: the unconstrained optimum (a Cholesky solve) is
 //! returned when it meets every limit; otherwise the violated rows and their neighbours form a

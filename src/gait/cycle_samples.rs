@@ -25,7 +25,7 @@ pub const fn actual(j: usize) -> usize {
 #[derive(Debug, Clone, Default)]
 pub struct CycleSamples {
     /// Per step: φ, Ω, and per joint the reference y, y′ = z, y″ = ż/Ω (phase domain) and the
-    /// actual q, q̇, q̈ (time domain); the columns [`PHI`], [`OMEGA`], [`reference`], [`actual`].
+    /// actual q, q̇, q̈ (time domain); the columns `PHI`, `OMEGA`, `reference`, `actual`.
     pub rows: Vec<SampleRow>,
 }
 

@@ -1,7 +1,7 @@
-//! Kernel-weight fitting, [G] eqs. (5)–(8) and `docs/model.md` §1.2: from phase samples of a target
+//! Kernel-weight fitting, \[G\] eqs. (5)–(8) and `docs/model.md` §1.2: from phase samples of a target
 //! forcing f_target(φ_t), find the weights w with f(φ; w) ≈ f_target.
 //!
-//! - [`fit_eq8`]: [G] eq. (8), w_i = f_target(c_i)/r, linearly interpolated at c_i from the
+//! - [`fit_eq8`]: \[G\] eq. (8), w_i = f_target(c_i)/r, linearly interpolated at c_i from the
 //!   samples, periodically in φ;
 //! - [`fit_least_squares`]: minimise Σ_t (f_target(φ_t) − f(φ_t; w))², linear in w, through the
 //!   (banded) normal equations.
@@ -59,7 +59,7 @@ impl<'a> Phases<'a> {
     }
 }
 
-/// [G] eq. (8): w_i = f_target(c_i)/r. The phases ascending within one period [φ_0, φ_0 + 2π).
+/// \[G\] eq. (8): w_i = f_target(c_i)/r. The phases ascending within one period [φ_0, φ_0 + 2π).
 pub fn fit_eq8(k: &Kernels, phases: &Phases, f: &[f64]) -> Result<Vec<f64>, FitError> {
     let m = phases.phi().len();
     if m < 2 {

@@ -1,11 +1,11 @@
-//! The two-link human–robot leg of [G] eqs. (16)–(19) (`docs/model.md` §1.5): hip fixed, q1 = hip
+//! The two-link human–robot leg of \[G\] eqs. (16)–(19) (`docs/model.md` §1.5): hip fixed, q1 = hip
 //! flexion (thigh from vertical, + forward), q2 = knee flexion, absolute shank angle a2 = q1 − q2.
 //! Derived in absolute angles a = J q, J = [[1, 0], [1, −1]]:
 //!
 //! ```text
 //! M_a = [[A, B cos q2], [B cos q2, D]],  A = I1 + m1 lc1² + m2 L1²,  D = I2 + m2 lc2²,  B = m2 L1 lc2
 //! h_a = [ B sin q2 ȧ2² + g (m1 lc1 + m2 L1) sin q1,  −B sin q2 ȧ1² + g m2 lc2 sin a2 ]
-//! M(q) = Jᵀ M_a J,  h(q, q̇) = Jᵀ h_a,  M q̈ + h + b q̇ = τ_r + τ_h              [G] eq. (16)
+//! M(q) = Jᵀ M_a J,  h(q, q̇) = Jᵀ h_a,  M q̈ + h + b q̇ = τ_r + τ_h              \[G\] eq. (16)
 //! ```
 
 use super::config::{LegConfig, SegmentModel};
@@ -73,7 +73,7 @@ impl<F: Real> Trig<F> {
 }
 
 /// The leg's coefficients in the equations of motion, per lane: the inertia constants A, B, D,
-/// the gravity constants and the friction of [G] eq. (16). [`Leg`]'s methods are the one-lane
+/// the gravity constants and the friction of \[G\] eq. (16). [`Leg`]'s methods are the one-lane
 /// case.
 #[derive(Debug, Clone, Copy)]
 pub struct LegDynamics<F: Real> {
@@ -245,7 +245,7 @@ impl Leg {
         self.dynamics().bias_trig(tr, qd)
     }
 
-    /// q̈ from M q̈ = τ − h − b q̇. [G] eq. (16).
+    /// q̈ from M q̈ = τ − h − b q̇. \[G\] eq. (16).
     #[inline]
     pub fn acceleration(&self, q: [f64; 2], qd: [f64; 2], tau: [f64; 2]) -> [f64; 2] {
         let h = self.bias(q, qd);

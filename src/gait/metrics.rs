@@ -1,4 +1,4 @@
-//! The metrics of [G]: RRMSE per desired-period window (G20) and the period of every reference
+//! The metrics of \[G\]: RRMSE per desired-period window (G20) and the period of every reference
 //! cycle (`docs/model.md` §1.7).
 //!
 //! RRMSE = sqrt(mean((y_r − y_d)²)) / (max y_d − min y_d) over window k = [(k−1)T_d, kT_d).

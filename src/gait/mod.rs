@@ -1,4 +1,4 @@
-//! Gait-trajectory adaptation [G] (Luo, Hou, Wang, Peng, 2016): a Gaussian-kernel nonlinear
+//! Gait-trajectory adaptation \[G\] (Luo, Hou, Wang, Peng, 2016): a Gaussian-kernel nonlinear
 //! oscillator generates the hip and knee references of a lower-limb exoskeleton; once per gait
 //! cycle the waveform is adapted from the tracking error and, per phase window, the period from
 //! the area of the phase-deviation curve; a two-link human–robot leg closes the loop.

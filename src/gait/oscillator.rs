@@ -1,4 +1,4 @@
-//! The Gaussian-kernel nonlinear oscillator of [G] eqs. (1)–(4) (`docs/model.md` §1.1):
+//! The Gaussian-kernel nonlinear oscillator of \[G\] eqs. (1)–(4) (`docs/model.md` §1.1):
 //!
 //! ```text
 //! ż = Ω( α(β(g − y) − z) + f(φ) ),   ẏ = Ω z,   φ̇ = Ω
@@ -30,7 +30,7 @@ pub struct Kernels {
     pub width: f64,
     /// r.
     pub amplitude: f64,
-    /// Kernels on each side of φ that contribute above [`KERNEL_CUTOFF`].
+    /// Kernels on each side of φ that contribute above `KERNEL_CUTOFF`.
     pub half_band: usize,
 }
 
@@ -60,13 +60,13 @@ impl Kernels {
         TAU * i as f64 / self.n as f64
     }
 
-    /// ψ at phase distance d. [G] eq. (4).
+    /// ψ at phase distance d. \[G\] eq. (4).
     #[inline(always)]
     pub fn psi(&self, d: f64) -> f64 {
         (self.width * (d.cos() - 1.0)).exp()
     }
 
-    /// f(φ) by the exact N-kernel sum. [G] eq. (3).
+    /// f(φ) by the exact N-kernel sum. \[G\] eq. (3).
     #[inline(always)]
     pub fn forcing_exact(&self, w: &[f64], phi: f64) -> f64 {
         let (mut num, mut den) = (0.0, 0.0);
@@ -268,7 +268,7 @@ fn band_points(k: &Kernels, per_kernel: usize, points: usize) -> usize {
     }
 }
 
-/// The oscillator's right-hand side for one joint: (ẏ, ż) given (y, z), Ω and f. [G] eqs. (1)–(2).
+/// The oscillator's right-hand side for one joint: (ẏ, ż) given (y, z), Ω and f. \[G\] eqs. (1)–(2).
 #[inline]
 pub fn oscillator_rhs(cfg: &OscillatorConfig, omega: f64, y: f64, z: f64, f: f64) -> (f64, f64) {
     OscillatorConstants::of(cfg).rhs(omega, y, z, f)
@@ -307,7 +307,7 @@ impl<F: Real> OscillatorConstants<F> {
         }
     }
 
-    /// (ẏ, ż) given (y, z), Ω and f, per lane. [G] eqs. (1)–(2).
+    /// (ẏ, ż) given (y, z), Ω and f, per lane. \[G\] eqs. (1)–(2).
     #[inline(always)]
     pub fn rhs(&self, omega: F, y: F, z: F, f: F) -> (F, F) {
         let zdot = omega * (self.alpha * (self.beta * (self.goal - y) - z) + f);
@@ -316,7 +316,7 @@ impl<F: Real> OscillatorConstants<F> {
 }
 
 /// Target forcing of a phase-domain sample (y, y′, y″): f = y″ − α(β(g − y) − y′).
-/// [G] eq. (5)–(6) in phase form (`docs/model.md` §1.2).
+/// \[G\] eq. (5)–(6) in phase form (`docs/model.md` §1.2).
 #[inline]
 pub fn target_forcing(cfg: &OscillatorConfig, y: f64, yp: f64, ypp: f64) -> f64 {
     ypp - cfg.alpha * (cfg.beta * (cfg.goal - y) - yp)

@@ -1,4 +1,4 @@
-//! The figures of a body-weight-support run ([B] Fig. 9–17), drawn from `timeseries.parquet` and
+//! The figures of a body-weight-support run (\[B\] Fig. 9–17), drawn from `timeseries.parquet` and
 //! `metrics.json` in the run folder:
 //!
 //! - `bws_force`: vertical force F_r cos θ against the desired F_d (step, squat, walking), and the
@@ -6,7 +6,7 @@
 //! - `bws_rope_angle` (walking): rope angle θ with the 0.1° of claim B-4, and the gantry's tracking
 //!   error x_p − x;
 //! - `bws_plate2`: plate-2 excursion x_r − x_r(end of pretension);
-//! - `bws_patient` (squat, walking): the patient motion profile x_p, z_p ([B] Fig. 9–10).
+//! - `bws_patient` (squat, walking): the patient motion profile x_p, z_p (\[B\] Fig. 9–10).
 //!
 //! A folder holding runs of one scenario with and without position control also gets
 //! `bws_<scenario>_position_control`: plate-2 excursion and force error of both on one plot.

@@ -1,4 +1,4 @@
-//! The figures of a gait run ([G] Fig. 4–6), drawn from `timeseries.parquet`, `cycles.parquet` and
+//! The figures of a gait run (\[G\] Fig. 4–6), drawn from `timeseries.parquet`, `cycles.parquet` and
 //! `metrics.json` in the run folder:
 //!
 //! - `gait_joints`: hip and knee over time — reference y_r solid, actual q dash-dot, desired y_d

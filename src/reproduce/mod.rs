@@ -1,5 +1,5 @@
-//! The main job: every experiment of both papers with the defaults — [G] conditions 1–3
-//! (conditions 2 and 3 with n_win = 2 and with the paper's 32) and [B] step, squat and walking
+//! The main job: every experiment of both papers with the defaults — \[G\] conditions 1–3
+//! (conditions 2 and 3 with n_win = 2 and with the paper's 32) and \[B\] step, squat and walking
 //! with and without position control — and the claims of `docs/model.md` §4 checked on them.
 
 pub mod claims;

@@ -422,7 +422,7 @@ impl<'s> Evaluator<'s> {
     }
 
     /// Evaluate `(id, values)` items (cached ones taken from the resumed log): their (item,
-    /// patient) configurations run `lanes` at a time through [`System::run_batch`], the chunks in
+    /// patient) configurations run `lanes` at a time through `System::run_batch`, the chunks in
     /// parallel; each new record is logged as soon as all its patients have run. Returns the
     /// records in input order.
     pub fn run_batch(&self, items: &[(u64, Vec<f64>)]) -> anyhow::Result<Vec<Record>> {

@@ -2,15 +2,15 @@
 //! through [`System::base`](super::System::base)) and the command line (`--condition`,
 //! `--scenario`, `eval --preset`):
 //!
-//! - [`GaitPreset`]: a condition of [G] §3.2 (1, 2 or 3), for the gait and the full system;
-//! - [`BwsPreset`]: a scenario of [B] §4.1 (`step`, `squat`, `walk`).
+//! - [`GaitPreset`]: a condition of \[G\] §3.2 (1, 2 or 3), for the gait and the full system;
+//! - [`BwsPreset`]: a scenario of \[B\] §4.1 (`step`, `squat`, `walk`).
 
 use crate::bws::ScenarioKind;
 use crate::gait::Condition;
 use crate::Config;
 
 /// A preset of the gait system (and of the full system, whose gait it sets): one of the three
-/// conditions of [G] §3.2, given by its number.
+/// conditions of \[G\] §3.2, given by its number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GaitPreset(pub Condition);
 
@@ -51,7 +51,7 @@ impl GaitPreset {
     }
 }
 
-/// A preset of the body-weight support: one of the scenarios of [B] §4.1 (the CSV scenario is
+/// A preset of the body-weight support: one of the scenarios of \[B\] §4.1 (the CSV scenario is
 /// no preset: it needs a file, `bws.scenario.csv.*`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BwsPreset {

@@ -408,7 +408,7 @@ pub fn check_study(
     Ok(())
 }
 
-/// The metrics of the gait system [G] (`GaitMetrics`).
+/// The metrics of the gait system \[G\] (`GaitMetrics`).
 pub fn gait() -> Schema {
     use Shape::*;
     Schema::new(&[
@@ -428,7 +428,7 @@ pub fn gait() -> Schema {
     ])
 }
 
-/// The metrics of the body-weight support [B] (`BwsMetrics`).
+/// The metrics of the body-weight support \[B\] (`BwsMetrics`).
 pub fn bws() -> Schema {
     use Shape::*;
     Schema::new(&[

@@ -1,6 +1,6 @@
 //! The system trait: the whole of what the tuning engine knows about a model.
 //!
-//! A [`System`] builds its base configuration from an optional preset (a [G] condition, a [B]
+//! A [`System`] builds its base configuration from an optional preset (a \[G\] condition, a \[B\]
 //! scenario: [`super::preset`]) and runs one configuration to named metrics. Metrics are a JSON object with at least
 //! `status` (`"ok"` or `"diverged"`) and otherwise any numbers, arrays of numbers or nested
 //! objects of numbers; objectives address them by name (`saturation.winch` for nested keys).
@@ -172,7 +172,7 @@ mod adapters {
         }
     }
 
-    /// The active body-weight support [B]; preset = scenario `step`, `squat` or `walk`
+    /// The active body-weight support \[B\]; preset = scenario `step`, `squat` or `walk`
     /// (position control and every profile setting are `bws.*` keys). Metrics: its
     /// `metrics.json` (`force_error_max`, `force_error_rms`, `rope_angle_max_deg`,
     /// `plate2_min`, `plate2_max`, `rise_time`, `settle_time`, `estops`, `saturation`, …).
@@ -222,7 +222,7 @@ mod adapters {
         }
     }
 
-    /// The gait-trajectory adaptation system [G]; preset = condition 1, 2 or 3. Metrics: its
+    /// The gait-trajectory adaptation system \[G\]; preset = condition 1, 2 or 3. Metrics: its
     /// `metrics.json` (`rrmse_hip`, `rrmse_knee`, `period`, `settle_cycle_*`, …).
     #[derive(Debug, Clone, Copy)]
     pub struct Gait;

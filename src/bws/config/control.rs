@@ -1,4 +1,4 @@
-//! Configuration of the three sliding-mode loops of [B], `docs/model.md` §3: the numerics and the
+//! Configuration of the three sliding-mode loops of \[B\], `docs/model.md` §3: the numerics and the
 //! settings they share (sample rate, switching function, robustness bounds, runaway limits), then
 //! the rope-angle, rope-force and plate-2 position loops. Each section checks its own ranges
 //! beside its fields.

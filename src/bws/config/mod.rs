@@ -1,11 +1,11 @@
-//! Configuration of the active body-weight support [B] (Yu et al., 2016), `docs/model.md` §2–§3.
+//! Configuration of the active body-weight support \[B\] (Yu et al., 2016), `docs/model.md` §2–§3.
 //!
 //! Every parameter of the reconstructed plant, the three controllers, the safety limits and the
 //! scenarios lives here once, under `bws.*`, one file per concern: [`plant`] (patient, gantry,
 //! series-elastic unit, winch, friction), [`control`] (numerics and the three loops), [`safety`]
 //! and [`scenario`]. Each section checks its ranges beside its fields ([`Validate`], or
 //! [`ValidateIn`] where a bound is another section's value); [`BwsConfig`] walks them in order.
-//! Defaults are the `docs/model.md` values; † marks rehabtune's own choices where [B] gives none.
+//! Defaults are the `docs/model.md` values; † marks rehabtune's own choices where \[B\] gives none.
 //! Units are in the doc comments; angles in rad.
 
 pub mod control;
@@ -28,7 +28,7 @@ use crate::config::{Checker, Range, Validate, ValidateIn};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BwsConfig {
-    /// Desired vertical support force F_d, N ([B] Table 1: 600 N).
+    /// Desired vertical support force F_d, N (\[B\] Table 1: 600 N).
     pub desired_force: f64,
     /// The patient (a prescribed motion input).
     pub patient: PatientConfig,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::BwsConfig;
 use crate::config::{Checker, Range, Validate, ValidateIn};
 
-/// Friction of one body, [B] (B15): d(v) = z sgn(v) + k v, with the stiction clamp
+/// Friction of one body, \[B\] (B15): d(v) = z sgn(v) + k v, with the stiction clamp
 /// d_a = d + (sat(T, F_st) − d) exp(−(v/l)²).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

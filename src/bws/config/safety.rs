@@ -1,4 +1,4 @@
-//! Configuration of the safety limits of [B] (B11–B14), checked from the end of pretension.
+//! Configuration of the safety limits of \[B\] (B11–B14), checked from the end of pretension.
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! The three sliding-mode controllers of [B] (`docs/model.md` §3), each a small `Copy` value type with
+//! The three sliding-mode controllers of \[B\] (`docs/model.md` §3), each a small `Copy` value type with
 //! `Default`, `reset()` and `update(dt, measurements) -> torque`. They run at their own sample rate
 //! (zero-order hold); the drive limits are the plant's and are applied by the simulation.
 

@@ -1,4 +1,4 @@
-//! Plate-2 position controller of the winch, [B] §3.3 (A22–A28), `docs/model.md` §3.3: a slow,
+//! Plate-2 position controller of the winch, \[B\] §3.3 (A22–A28), `docs/model.md` §3.3: a slow,
 //! integral-dominant PID keeps plate 2 at x_r,d = s0 by reeling rope in or out; a sliding mode
 //! on the winch angle tracks the filtered reference.
 //!
@@ -6,7 +6,7 @@
 //! θ_d2 = −(2/k_r)(K_pX e_r + K_iX ∫e_r − K_dX ẋ_r) → 2nd-order filter → (θ_d2, θ̇_d2, θ̈_d2),
 //! e_θ = θ_d2 − θ2, r2 = ė_θ + λ2 e_θ,
 //! τ_m2 = J_m2 θ̈_d2 + J_m2 λ2 ė_θ + c_m2 θ̇2 + [(r/(j2η2)) F_r] + ρ2 sw(r2) + k_r2 r2.
-//! [B]'s A25/A26 print λ2 ė_θ without J_m2 — a typo (taken literally the winch saturates 97 % of
+//! \[B\]'s A25/A26 print λ2 ė_θ without J_m2 — a typo (taken literally the winch saturates 97 % of
 //! the time at 5 kHz); it is corrected here in both bound modes. "Compensated": bracket included,
 //! ρ2 = (r/(j2η2))(ΔF_rmax + f_vmax); "literal" (A26/A28): no bracket,
 //! ρ2 = (r/(j2η2))(F_rmax + f_vmax).

@@ -1,4 +1,4 @@
-//! Rope-angle sliding-mode controller of the gantry, [B] (A1–A8), `docs/model.md` §3.1: the gantry
+//! Rope-angle sliding-mode controller of the gantry, \[B\] (A1–A8), `docs/model.md` §3.1: the gantry
 //! follows the patient so that the rope stays vertical.
 //!
 //! e_x = x_p − x, r3 = ė_x + λ3 e_x,

@@ -1,4 +1,4 @@
-//! Rope-force controller, [B] §3.2 (A14–A21), `docs/model.md` §3.2: an outer PID on the rope force
+//! Rope-force controller, \[B\] §3.2 (A14–A21), `docs/model.md` §3.2: an outer PID on the rope force
 //! gives the desired spring force F_sd; an inner sliding mode on the spring deformation Δs drives
 //! the electric cylinder (plate 1).
 //!

@@ -1,4 +1,4 @@
-//! The closed-loop body-weight-support simulation of [B]: the plant of `docs/model.md` §2 integrated
+//! The closed-loop body-weight-support simulation of \[B\]: the plant of `docs/model.md` §2 integrated
 //! by RK4 at its own step through [`crate::core::stream_lanes`], the three controllers of
 //! §3 sampled at their own rate with zero-order hold, the safety monitor (B11–B14) and the
 //! metrics, for one scenario. One configuration ([`simulate`]) is the one-lane instance of the
@@ -146,7 +146,7 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 /// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
 /// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. The runs stream through
 /// the lanes ([`crate::core::stream`]): grouped by what the lockstep shares
-/// ([`lockstep_key`]), the runs of one scenario together and the longest first, a lane taking
+/// (`lockstep_key`), the runs of one scenario together and the longest first, a lane taking
 /// the next run the moment its run ends. No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
     let scenarios: Vec<Result<Scenario, CsvError>> =
@@ -175,7 +175,7 @@ fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
 /// up to `width` (1, 2 or 4) in lockstep, each `(cfg, scenario, name)` as in
 /// [`simulate_scenario`]: result `i` is bit for bit
 /// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a lockstep may run
-/// different scenarios; they share the [`lockstep_key`]. No time series is recorded.
+/// different scenarios; they share the `lockstep_key`. No time series is recorded.
 pub fn simulate_scenarios_batch(
     runs: &[(&BwsConfig, &Scenario, &str)],
     width: usize,

@@ -1,4 +1,4 @@
-//! Configuration of the two adaptations of [G]: the waveform, once per gait cycle (G9–G11), and
+//! Configuration of the two adaptations of \[G\]: the waveform, once per gait cycle (G9–G11), and
 //! the period, per phase window (G12–G15). Each section checks its own ranges beside its fields.
 
 use serde::{Deserialize, Serialize};
@@ -43,7 +43,7 @@ impl Validate for WaveformGains {
 pub struct WaveformConfig {
     /// Adapt the waveform at all.
     pub enabled: bool,
-    /// Per-joint gains ([G]: 0.65 hip, 0.5 knee).
+    /// Per-joint gains (\[G\]: 0.65 hip, 0.5 knee).
     pub gains: JointPair<WaveformGains>,
     /// Adapt only samples whose |Y − Y_r| exceeds this, rad (0 = adapt every sample).
     pub error_threshold: f64,
@@ -99,7 +99,7 @@ pub struct PeriodConfig {
     pub k_p: f64,
     /// K_i, s⁻¹.
     pub k_i: f64,
-    /// Integration windows per cycle: ΔT_int = T/n_win ([G]: 32; default 2 †).
+    /// Integration windows per cycle: ΔT_int = T/n_win (\[G\]: 32; default 2 †).
     pub n_win: usize,
     /// Joint(s) whose Δs is integrated.
     pub source: PhaseSource,

@@ -1,8 +1,8 @@
-//! The three conditions of [G] §3.2 (`docs/model.md` §1.8) as presets of the gait configuration.
+//! The three conditions of \[G\] §3.2 (`docs/model.md` §1.8) as presets of the gait configuration.
 
 use super::{GaitConfig, InitialWaveform};
 
-/// The three conditions of [G] §3.2 (`docs/model.md` §1.8).
+/// The three conditions of \[G\] §3.2 (`docs/model.md` §1.8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Condition {
     /// Different waveform, T_r = T_d = 2 s, period adaptation off, 30 s.
@@ -33,7 +33,7 @@ impl Condition {
         }
     }
 
-    /// Apply the preset to a configuration ([G] §3.2, `docs/model.md` §1.8): the initial waveform,
+    /// Apply the preset to a configuration (\[G\] §3.2, `docs/model.md` §1.8): the initial waveform,
     /// the initial reference period, whether the period adapts (the waveform always does) and
     /// the duration; T_d = 2 s in all three.
     pub fn apply(self, c: &mut GaitConfig) {

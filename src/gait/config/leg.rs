@@ -12,7 +12,7 @@ use crate::config::{Checker, Range, Validate};
 pub enum SegmentModel {
     /// Winter's segment fractions plus exoskeleton rods † (rehabtune's departure).
     Winter,
-    /// [G]'s uniform rods: same m and L, lc = L/2, I = mL²/12.
+    /// \[G\]'s uniform rods: same m and L, lc = L/2, I = mL²/12.
     UniformRods,
 }
 
@@ -34,7 +34,7 @@ pub struct LegConfig {
     pub friction: JointPair<f64>,
     /// Gravitational acceleration, m/s².
     pub gravity: f64,
-    /// Add the inertia feed-forward M(q)ÿ_r to the robot torque (not in [G]).
+    /// Add the inertia feed-forward M(q)ÿ_r to the robot torque (not in \[G\]).
     pub inertia_feedforward: bool,
 }
 

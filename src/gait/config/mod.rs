@@ -1,9 +1,9 @@
-//! Configuration of the gait-trajectory adaptation system, [G] and `docs/model.md` §1, under `gait.*`,
+//! Configuration of the gait-trajectory adaptation system, \[G\] and `docs/model.md` §1, under `gait.*`,
 //! one file per concern: [`oscillator`] (oscillator and weight fitting), [`adaptation`]
 //! (waveform and period), [`leg`] (leg and impedances), [`trajectory`] (desired, initial, spasm),
-//! [`constraints`] (the constrained fit's limits) and [`condition`] (the presets of [G] §3.2).
+//! [`constraints`] (the constrained fit's limits) and [`condition`] (the presets of \[G\] §3.2).
 //! Each section checks its ranges beside its fields ([`Validate`]); [`GaitConfig`] walks them in
-//! order. Every default is the `docs/model.md` value; † marks rehabtune's own choices where [G] gives
+//! order. Every default is the `docs/model.md` value; † marks rehabtune's own choices where \[G\] gives
 //! none.
 
 pub mod adaptation;

@@ -11,7 +11,7 @@ use crate::config::{Checker, Range, Validate};
 pub struct OscillatorConfig {
     /// Number of Gaussian kernels N (≥ 2).
     pub kernels: usize,
-    /// Kernel width h (dimensionless; [G]: h = 2.5 N).
+    /// Kernel width h (dimensionless; \[G\]: h = 2.5 N).
     pub width: f64,
     /// α (dimensionless).
     pub alpha: f64,
@@ -64,7 +64,7 @@ impl Validate for OscillatorConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FitMethod {
-    /// [G] eq. (8): w_i = f_target(c_i)/r.
+    /// \[G\] eq. (8): w_i = f_target(c_i)/r.
     Eq8,
     /// Least squares over all samples.
     LeastSquares,

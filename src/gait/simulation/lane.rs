@@ -89,7 +89,7 @@ impl<'m> Lane<'m> {
         }
     }
 
-    /// f(φ) of [hip, knee]: the table, or the exact kernel sum. [G] eq. (3).
+    /// f(φ) of [hip, knee]: the table, or the exact kernel sum. \[G\] eq. (3).
     #[inline(always)]
     pub(super) fn forcing(&self, phi: f64) -> [f64; 2] {
         if self.model.cfg.oscillator.exact_forcing {

@@ -1,4 +1,4 @@
-//! The closed loop of [G]: oscillator → impedance-controlled human–robot leg → once-per-cycle
+//! The closed loop of \[G\]: oscillator → impedance-controlled human–robot leg → once-per-cycle
 //! waveform adaptation (G9–G11) and once-per-window period adaptation (G12–G15), integrated by
 //! the fixed-step RK4 core with both adaptations as events between steps.
 //!
@@ -194,7 +194,7 @@ pub(super) fn steps(cfg: &GaitConfig) -> usize {
 /// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
 /// [`crate::core::LANE_WIDTHS`]) in lockstep at a time; result `i` is bit for bit
 /// `simulate(cfgs[i], false)`. The runs stream through the lanes ([`crate::core::stream`]):
-/// those of one time step ([`lockstep_key`]) share a lockstep, the longest first, and a lane
+/// those of one time step (`lockstep_key`) share a lockstep, the longest first, and a lane
 /// whose run ends (its duration, a runaway) takes the next run at once while the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
     let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();

@@ -164,7 +164,7 @@ impl<F: Real> GaitSim<'_, F> {
         (dx, zdot)
     }
 
-    /// Δs of each lane's period-adaptation source. [G] eq. (12)
+    /// Δs of each lane's period-adaptation source. \[G\] eq. (12)
     #[inline(always)]
     pub(super) fn delta_s(&self, x: &LaneState<F, N>, s: &Signals<F>) -> F {
         let ds = |j: usize| phase_deviation_lanes(x[1 + 2 * j], s.yd_r[j], x[5 + j], x[7 + j]);

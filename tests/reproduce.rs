@@ -4,10 +4,9 @@
 
 use rehabtune::reproduce::{evaluate, experiments, run_all, Results};
 
-/// Relative tolerance on every reproduced figure. The runs are deterministic; what may differ
-/// between machines is the last bits of libm's transcendental functions, amplified over tens of
-/// thousands of steps, which stays far below this.
-const REL_TOL: f64 = 1e-6;
+/// The tolerance on every reproduced figure: the regression policy the golden checks use too
+/// (`rehabtune::tune::tolerance`, absolute).
+const TOL: f64 = rehabtune::tune::tolerance::REGRESSION;
 
 #[test]
 fn every_claim_passes_and_matches_the_committed_summary() {
@@ -27,7 +26,7 @@ fn every_claim_passes_and_matches_the_committed_summary() {
         assert_eq!(s["pass"], c.pass, "{}", c.id);
         for (name, &v) in &c.values {
             let sv = s["values"][name].as_f64().unwrap_or(f64::NAN);
-            let tol = REL_TOL * sv.abs().max(1e-3);
+            let tol = TOL;
             assert!(
                 (v - sv).abs() <= tol || (v.is_nan() && sv.is_nan()),
                 "{} {name}: now {v}, committed {sv} (tolerance {tol})",

@@ -228,8 +228,23 @@ mod tests {
         }
     }
 
+    #[cfg_attr(
+        not(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu")),
+        ignore = "glibc's FMA build exists on x86-64 Linux with glibc only"
+    )]
     #[test]
     fn it_is_glibcs_exp_on_an_fma_cpu() {
+        #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+        if !(std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2")) {
+            // Written past the test harness's capture, so that a skip is seen, not a silent pass.
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "skipped {}: this CPU has no FMA and AVX2 (glibc runs its other build of {})",
+                "it_is_glibcs_exp_on_an_fma_cpu",
+                "exp"
+            );
+        }
         // glibc picks its FMA build of exp on a CPU with FMA (and AVX2); elsewhere its bits may
         // differ from this (correctly rounded-fma) evaluation by an ulp now and then.
         #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]

@@ -40,6 +40,7 @@ pub mod solver;
 pub mod space;
 pub mod study;
 pub mod system;
+pub mod tolerance;
 
 pub use study::{Study, StudyError};
 pub use system::{system_by_name, Metrics, System};

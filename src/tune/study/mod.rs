@@ -597,7 +597,7 @@ impl Study {
             .check
             .as_ref()
             .and_then(|c| c.tolerance)
-            .unwrap_or(1e-9);
+            .unwrap_or(super::tolerance::REGRESSION);
         if !(tolerance.is_finite() && tolerance >= 0.0) {
             return Err(err(
                 "check",

@@ -4,6 +4,7 @@
 //! keeps plate 2 centred; three sliding-mode controllers, safety limits and the scenarios of
 //! [B] §4. Equations: `docs/model.md` §2 (plant, reconstructed) and §3 (controllers).
 
+pub mod cap;
 pub mod config;
 pub mod controllers;
 pub mod filter;
@@ -19,7 +20,7 @@ pub use config::{BwsConfig, ScenarioKind};
 pub use metrics::{BwsMetrics, Saturation, Status};
 pub use safety::{Event, EventKind};
 pub use scenario::CsvError;
-pub use simulation::{simulate, simulate_batch, BwsRun, BwsSeries};
+pub use simulation::{simulate, simulate_batch, simulate_batch_capped, BwsRun, BwsSeries};
 
 /// Bytes of the time series a recorded run of `duration` seconds keeps ([`BwsSeries`]: 14
 /// columns of f64, one row per control tick), for the memory bound of [`crate::core::memory`].

@@ -141,6 +141,11 @@ impl<F: Real> SafetyMonitor<F> {
         any
     }
 
+    /// Lane `i`'s events so far.
+    pub fn events(&self, i: usize) -> &[Event] {
+        &self.events[i]
+    }
+
     /// Lane `i`'s events, taken out.
     pub fn take_events(&mut self, i: usize) -> Vec<Event> {
         std::mem::take(&mut self.events[i])

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
+use super::cap::{LaneCap, LaneCaps};
 use super::config::{Bounds, BwsConfig, Switching};
 use super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
@@ -20,6 +21,7 @@ use super::motion_table::MotionTable;
 use super::plant::{ix, Outputs, Plant, PlantState, Torques, N};
 use super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::scenario::{CsvError, Motion, PatientLanes, PatientSample, Sampled, Scenario};
+use crate::core::cap::{CapCheck, CappedAt};
 use crate::core::{
     dispatch, dispatch_chunks, lockstep_order, run_lanes, LaneKernel, LaneSystem, Mask, Outcome,
     Real,
@@ -91,12 +93,18 @@ pub struct BwsRun {
     pub final_state: PlantState,
     /// The final applied torques.
     pub final_torques: Torques,
+    /// Where the run was capped ([`crate::core::cap`]), if it was.
+    pub capped: Option<CappedAt>,
 }
 
 impl BwsRun {
     /// The `metrics.json` object.
     pub fn to_json(&self) -> serde_json::Value {
-        self.metrics.to_json()
+        let mut m = self.metrics.to_json();
+        if let Some(c) = self.capped {
+            crate::core::cap::mark_capped(&mut m, c);
+        }
+        m
     }
 }
 
@@ -139,6 +147,7 @@ struct Loop<'a, F: Real> {
     /// Plant steps left until the next control tick.
     until_tick: usize,
     control: Control<F>,
+    cap: LaneCaps<'a>,
 }
 
 impl<F: Real> LaneSystem<F, N> for Loop<'_, F> {
@@ -228,6 +237,16 @@ impl<F: Real> Loop<'_, F> {
         if live.any() {
             let p = self.patient_sample(t1);
             stop = stop.or(self.tick(t1, &p, x1, &out, live));
+        }
+        if self.cap.due() {
+            let c = &self.control;
+            let partial = |i, name: &str, pc| {
+                let estops = c.safety.events(i).to_vec();
+                let mut m = c.metrics.clone();
+                m.finish(i, Status::Ok, t1, None, None, name, pc, estops)
+                    .to_json()
+            };
+            stop = stop.or(self.cap.check::<F>(t1, active.and(stop.not()), partial));
         }
         stop
     }
@@ -403,11 +422,19 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
     // The one-lane instance of the batch kernel (compiled with FMA where the CPU has it).
     let batch = Batch {
-        runs: vec![(cfg, scenario, name)],
+        runs: vec![(cfg, scenario, name, None)],
         record,
     };
     dispatch(1, batch).pop().expect("one run")
 }
+
+/// One run of a batch: its configuration, scenario, scenario name and cap rule.
+type Run<'a> = (
+    &'a BwsConfig,
+    &'a Scenario,
+    &'a str,
+    Option<&'a CapCheck<'a>>,
+);
 
 /// The plant step's bits, the steps per control tick, position control on, the switching
 /// function and the bounds.
@@ -438,6 +465,17 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 ///
 /// [`width_for`]: crate::core::width_for
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
+    simulate_batch_capped(cfgs, width, &[])
+}
+
+/// [`simulate_batch`] with a cap rule per configuration (`caps[i]` for `cfgs[i]`; missing:
+/// none): a lane whose rule fires stops there ([`crate::core::cap`]), its run marked
+/// [`BwsRun::capped`]; every other lane is bit for bit its uncapped run.
+pub fn simulate_batch_capped(
+    cfgs: &[&BwsConfig],
+    width: usize,
+    caps: &[Option<&CapCheck<'_>>],
+) -> Vec<Result<BwsRun, CsvError>> {
     let mut out: Vec<Option<Result<BwsRun, CsvError>>> = (0..cfgs.len()).map(|_| None).collect();
     let scenarios: Vec<Result<Scenario, CsvError>> =
         cfgs.iter().map(|c| Scenario::new(c)).collect();
@@ -446,11 +484,12 @@ pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, C
         Some((i, lockstep_key(cfgs[i]), sc, plant_steps(cfgs[i], sc)))
     });
     for (_, members) in lockstep_order(keyed) {
-        let runs: Vec<(&BwsConfig, &Scenario, &str)> = members
+        let runs: Vec<Run> = members
             .iter()
             .filter_map(|&i| {
                 let sc = scenarios[i].as_ref().ok()?;
-                Some((cfgs[i], sc, cfgs[i].scenario.kind.name()))
+                let cap = caps.get(i).copied().flatten();
+                Some((cfgs[i], sc, cfgs[i].scenario.kind.name(), cap))
             })
             .collect();
         for (&i, r) in members.iter().zip(run_group(&runs, width)) {
@@ -494,7 +533,10 @@ pub fn simulate_scenarios_batch(
         .enumerate()
         .map(|(i, &(cfg, scenario, _))| (i, lockstep_key(cfg), (), plant_steps(cfg, scenario)));
     for (_, members) in &lockstep_order(keyed) {
-        let group: Vec<(&BwsConfig, &Scenario, &str)> = members.iter().map(|&i| runs[i]).collect();
+        let group: Vec<Run> = members
+            .iter()
+            .map(|&i| (runs[i].0, runs[i].1, runs[i].2, None))
+            .collect();
         for (&i, r) in members.iter().zip(run_group(&group, width)) {
             out[i] = Some(r);
         }
@@ -506,7 +548,7 @@ pub fn simulate_scenarios_batch(
 
 /// Run a group that can share a lockstep in batches of `width`; a short one at the narrowest
 /// width that holds it.
-fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun> {
+fn run_group(runs: &[Run], width: usize) -> Vec<BwsRun> {
     dispatch_chunks(runs, width, |part| Batch {
         runs: part.to_vec(),
         record: false,
@@ -516,7 +558,7 @@ fn run_group(runs: &[(&BwsConfig, &Scenario, &str)], width: usize) -> Vec<BwsRun
 /// A group of configurations that can share a lockstep, each with its scenario and scenario
 /// name, as a [`LaneKernel`]: batches of the lane width.
 struct Batch<'a> {
-    runs: Vec<(&'a BwsConfig, &'a Scenario, &'a str)>,
+    runs: Vec<Run<'a>>,
     /// Record the time series (a one-configuration run).
     record: bool,
 }
@@ -654,8 +696,8 @@ impl<'a> LaneScenarios<'a> {
 /// a lane that ends first is masked while the others go on. The missing lanes are padding (a
 /// copy of the first, never active).
 #[inline(always)]
-fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool) -> Vec<BwsRun> {
-    let (cfg0, _, _) = runs[0];
+fn simulate_lanes<F: Real>(runs: &[Run], record: bool) -> Vec<BwsRun> {
+    let cfg0 = runs[0].0;
     let dt = cfg0.control.plant_step;
     let steps_per_tick = cfg0.control.steps_per_tick().unwrap_or(1);
     let steps: Vec<usize> = runs.iter().map(|r| plant_steps(r.0, r.1)).collect();
@@ -665,7 +707,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     let mut setups: Vec<Setup> = runs
         .iter()
         .zip(&steps)
-        .map(|(&(cfg, scenario, _), &n_steps)| {
+        .map(|(&(cfg, scenario, _, _), &n_steps)| {
             let p0 = scenario.sample(0.0);
             Setup::new(cfg, scenario, &p0, n_steps, steps_per_tick, record)
         })
@@ -693,6 +735,12 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
         tc: dt * steps_per_tick as f64,
         steps_per_tick,
         until_tick: steps_per_tick,
+        cap: LaneCaps::new(
+            runs.iter()
+                .map(|r| -> LaneCap { (r.3, r.2, r.0.position_control.enabled, r.1.duration) })
+                .collect(),
+            dt * steps_per_tick as f64,
+        ),
         control: Control {
             safety: SafetyMonitor::gather(|i| setups[i].limits),
             halt: F::Mask::from_fn(|i| setups[i].halt),
@@ -717,7 +765,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
     let some = |v: f64| (!v.is_nan()).then_some(v);
     runs.iter()
         .enumerate()
-        .map(|(i, &(cfg, _, name))| {
+        .map(|(i, &(cfg, _, name, _))| {
             let outcome = if active.lane(i) {
                 run.outcomes[i]
             } else {
@@ -755,6 +803,7 @@ fn simulate_lanes<F: Real>(runs: &[(&BwsConfig, &Scenario, &str)], record: bool)
                     winch: tau.winch.lane(i),
                     gantry: tau.gantry.lane(i),
                 },
+                capped: sys.cap.at[i],
             }
         })
         .collect()

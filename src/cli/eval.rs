@@ -61,6 +61,11 @@ pub struct EvalArgs {
     /// that parallel outside workers do not oversubscribe the machine).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// With --study: stop the run once its first objective is known to be >= VALUE (or the run
+    /// infeasible for sure) and print `status = "capped"` with the lower bound as `objective`
+    /// and `bound` (exit 0): a pruned trial for an outside optimiser.
+    #[arg(long, value_name = "VALUE", requires = "study")]
+    pub cap: Option<f64>,
     #[command(flatten)]
     pub config: ConfigArgs,
 }
@@ -217,8 +222,12 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
     study.system.preflight(&built).map_err(UsageError)?;
     study.base = base;
     let budget = BudgetSpec::default().start(1);
-    let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0));
-    let r = ev.evaluate(0, &values);
+    if let Some(c) = a.cap.filter(|c| c.is_nan()) {
+        return Err(UsageError(format!("--cap {c}: allowed: a number")).into());
+    }
+    let ev = Evaluator::new(&study, None, Vec::new(), budget, Progress::new(false, 0))
+        .with_capping(a.cap.is_some());
+    let r = ev.evaluate_capped(0, &values, a.cap);
     let out = json!({
         "status": r.status,
         "message": r.message,
@@ -230,6 +239,12 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
         "threads": rayon::current_num_threads(),
         "wall_time": r.wall_time,
     });
+    let mut out = out;
+    if let Some(c) = &r.cap {
+        out["bound"] = json!(c.bound);
+        out["stopped_at"] = json!(c.at);
+        out["full_time"] = json!(c.of);
+    }
     Ok(out)
 }
 

@@ -95,6 +95,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
             no_plots: true,
             no_sensitivity: true,
             polish: None,
+            no_cap: false,
         })?;
     }
     let results = runs

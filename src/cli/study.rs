@@ -64,6 +64,16 @@ pub struct StudyArgs {
     /// polishing. Not with `--shard`, nor for two objectives.
     #[arg(long, value_name = "N", num_args = 0..=1, default_missing_value = "200")]
     pub polish: Option<u64>,
+    /// Run every evaluation to its end. By default a run is stopped once its answer is decided
+    /// (exact capping: the same points, best and best.toml): a run infeasible for sure (e.g. at
+    /// its first e-stop under `estops` count <= 0), and, for grid/random/lhs (against the 10th
+    /// best of the batches before) and pso (against the particle's best), a run whose
+    /// objective's lower bound reaches that cap. Nelder-mead, annealing and cmaes (whose next
+    /// step reads the value itself: simplex order, acceptance draw, ranking), two objectives
+    /// (Pareto) and mean/cvar populations are capped only when infeasible for sure. Capped
+    /// evaluations are logged with status `capped` and their bound.
+    #[arg(long)]
+    pub no_cap: bool,
 }
 
 /// Refuse an output folder that exists as something other than a folder.
@@ -263,7 +273,9 @@ pub fn run(a: StudyArgs) -> Result<i32> {
     budget.max_evaluations = budget.max_evaluations.saturating_add(polish.unwrap_or(0));
     let planned = solver::planned(&study, shard) + polish.unwrap_or(0);
     let progress = Progress::new(!a.quiet, planned);
-    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress).with_lanes(lanes);
+    let ev = Evaluator::new(&study, Some(writer), cache, budget, progress)
+        .with_lanes(lanes)
+        .with_capping(!a.no_cap);
     let mut stop = pool.install(|| solver::run(&ev, shard))?;
     let mut run_info = json!({"shard": shard.map(|(k, n)| [k, n]), "resumed_from": resumed,
                "threads": pool.current_num_threads()});

@@ -10,6 +10,7 @@
 //! non-finite state per lane and reports that lane's divergence instead of propagating NaN;
 //! the other lanes go on.
 
+pub mod cap;
 pub mod exp;
 mod interp;
 pub mod lanes;

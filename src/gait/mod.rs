@@ -5,6 +5,7 @@
 //! Equations: `docs/model.md` §1.
 
 pub mod adaptation;
+pub mod cap;
 pub mod config;
 pub mod constrained;
 pub mod cycle_samples;
@@ -18,7 +19,8 @@ pub mod trajectory;
 pub use config::{Condition, GaitConfig};
 pub use metrics::GaitMetrics;
 pub use simulation::{
-    simulate, simulate_batch, simulate_model, simulate_models_batch, GaitModel, GaitRun, TimeSeries,
+    simulate, simulate_batch, simulate_batch_capped, simulate_model, simulate_models_batch,
+    GaitModel, GaitRun, TimeSeries,
 };
 
 use config::{DesiredConfig, DesiredSource};

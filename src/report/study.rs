@@ -284,6 +284,19 @@ fn what_ran(page: &mut Page, study: &Study, doc: &toml::Table, summary: &Value, 
         counts = c.iter().map(|(k, v)| format!("{k} {v}")).collect();
     }
     f.push(("counts by status".into(), esc(&counts.join(" · "))));
+    if let Some(c) = summary.get("capping") {
+        let g = |k: &str| c[k].as_f64().unwrap_or(f64::NAN);
+        f.push((
+            "capping".into(),
+            esc(&format!(
+                "{} evaluations stopped once decided: {} simulated s of {} s run, {} s saved",
+                c["capped"],
+                num(g("capped_simulated_s")),
+                num(g("capped_full_s")),
+                num(g("simulated_s_saved"))
+            )),
+        ));
+    }
     let run = &summary["run"];
     if let Some(obj) = run.as_object() {
         for (k, v) in obj {

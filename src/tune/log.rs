@@ -59,8 +59,9 @@ pub struct LogMismatch(pub String);
 /// The format tag of the header.
 pub const FORMAT: &str = "rehabtune-study-log/1";
 
-/// The status of an evaluation, in increasing severity. Written as its lowercase name
-/// (`"ok"`, `"infeasible"`, `"diverged"`, `"failed"`) in the log, the tables and JSON.
+/// The status of an evaluation, in increasing severity (but `capped`, which is no verdict on
+/// the run, last). Written as its lowercase name (`"ok"`, `"infeasible"`, `"diverged"`,
+/// `"failed"`, `"capped"`) in the log, the tables and JSON.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EvalStatus {
@@ -73,15 +74,20 @@ pub enum EvalStatus {
     /// The configuration was refused, the run failed or panicked, or an objective could not be
     /// computed: objectives are the penalty.
     Failed,
+    /// Stopped once its answer was decided ([`super::bound`]): its first objective is at least
+    /// the bound in [`Record::cap`] (every objective, when the run was infeasible for sure:
+    /// then the penalty); no metrics.
+    Capped,
 }
 
 impl EvalStatus {
     /// Every status, in increasing severity.
-    pub const ALL: [EvalStatus; 4] = [
+    pub const ALL: [EvalStatus; 5] = [
         EvalStatus::Ok,
         EvalStatus::Infeasible,
         EvalStatus::Diverged,
         EvalStatus::Failed,
+        EvalStatus::Capped,
     ];
 
     /// The name written in the outputs.
@@ -91,6 +97,7 @@ impl EvalStatus {
             EvalStatus::Infeasible => "infeasible",
             EvalStatus::Diverged => "diverged",
             EvalStatus::Failed => "failed",
+            EvalStatus::Capped => "capped",
         }
     }
 }
@@ -127,6 +134,41 @@ pub struct Record {
     pub metrics: BTreeMap<String, Option<f64>>,
     /// Wall time of the evaluation, s (the one non-reproducible field).
     pub wall_time: f64,
+    /// A capped evaluation: its bound and where it stopped; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cap: Option<CapInfo>,
+}
+
+/// Where a capped evaluation stopped ([`EvalStatus::Capped`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CapInfo {
+    /// The first objective is at least this.
+    pub bound: f64,
+    /// Simulated seconds run, over its patients.
+    pub at: f64,
+    /// Simulated seconds of its full runs, over its patients.
+    pub of: f64,
+}
+
+impl CapInfo {
+    /// The share of the full runs that was simulated.
+    pub fn share(&self) -> f64 {
+        if self.of > 0.0 {
+            self.at / self.of
+        } else {
+            1.0
+        }
+    }
+
+    /// "≥ 7.12, stopped at 9.3 s of 37 s".
+    pub fn describe(&self) -> String {
+        format!(
+            "≥ {}, stopped at {:.1} s of {:.1} s",
+            (self.bound * 1e3).round() / 1e3,
+            self.at,
+            self.of
+        )
+    }
 }
 
 impl Record {

@@ -23,6 +23,7 @@
 //! - [`race`]: a study run with several solvers and seeds at one budget, and the tables that
 //!   compare them.
 
+pub mod bound;
 pub mod budget;
 pub mod eval;
 pub mod log;
@@ -33,6 +34,7 @@ pub mod progress;
 pub mod race;
 pub mod report;
 pub mod schema;
+pub mod score;
 pub mod sensitivity;
 pub mod solver;
 pub mod space;

@@ -159,20 +159,34 @@ pub fn table(study: &Study, records: &[Record]) -> Table {
     for (i, o) in study.objectives.iter().enumerate() {
         t = t.f64(&o.name, records.iter().map(|r| r.objectives[i]).collect());
     }
-    t.with(
-        "status",
-        Column::Str(records.iter().map(|r| r.status.to_string()).collect()),
-    )
-    .with(
-        "message",
-        Column::Str(
-            records
-                .iter()
-                .map(|r| r.message.clone().unwrap_or_default())
-                .collect(),
-        ),
-    )
-    .f64("wall_time", records.iter().map(|r| r.wall_time).collect())
+    t = t
+        .with(
+            "status",
+            Column::Str(records.iter().map(|r| r.status.to_string()).collect()),
+        )
+        .with(
+            "message",
+            Column::Str(
+                records
+                    .iter()
+                    .map(|r| r.message.clone().unwrap_or_default())
+                    .collect(),
+            ),
+        )
+        .f64("wall_time", records.iter().map(|r| r.wall_time).collect());
+    if records.iter().any(|r| r.cap.is_some()) {
+        // Capped evaluations ([`EvalStatus::Capped`]): the bound, where each stopped (simulated
+        // seconds over its patients) and the share of its full runs simulated.
+        let col = |f: fn(&super::log::CapInfo) -> f64| {
+            Column::OptF64(records.iter().map(|r| r.cap.as_ref().map(f)).collect())
+        };
+        t = t
+            .with("cap_bound", col(|c| c.bound))
+            .with("cap_stopped_at", col(|c| c.at))
+            .with("cap_full_time", col(|c| c.of))
+            .with("cap_share", col(|c| c.share()));
+    }
+    t
 }
 
 /// `best.toml` text: identification, the tolerance, the study's text, then the parameters and
@@ -231,6 +245,23 @@ pub fn best_toml(study: &Study, best: &Record) -> String {
     )
 }
 
+/// What capping saved ([`EvalStatus::Capped`]): the capped evaluations, the simulated seconds
+/// they ran and would have run, and the seconds saved; None when nothing was capped.
+pub fn capping_summary(records: &[Record]) -> Option<serde_json::Value> {
+    let caps: Vec<&super::log::CapInfo> = records.iter().filter_map(|r| r.cap.as_ref()).collect();
+    if caps.is_empty() {
+        return None;
+    }
+    let at: f64 = caps.iter().map(|c| c.at).sum();
+    let of: f64 = caps.iter().map(|c| c.of).sum();
+    Some(json!({
+        "capped": caps.len(),
+        "capped_simulated_s": at,
+        "capped_full_s": of,
+        "simulated_s_saved": of - at,
+    }))
+}
+
 /// Write every output of a finished (or merged) study.
 pub fn write(
     study: &Study,
@@ -263,10 +294,10 @@ pub fn write(
     }
     let mut counts = serde_json::Map::new();
     for s in EvalStatus::ALL {
-        counts.insert(
-            s.to_string(),
-            records.iter().filter(|r| r.status == s).count().into(),
-        );
+        let n = records.iter().filter(|r| r.status == s).count();
+        if s != EvalStatus::Capped || n > 0 {
+            counts.insert(s.to_string(), n.into());
+        }
     }
     let summary = json!({
         "study_file": study.path.display().to_string(),
@@ -296,6 +327,9 @@ pub fn write(
         "run": extra,
     });
     let mut summary = summary;
+    if let Some(c) = capping_summary(records) {
+        summary["capping"] = c;
+    }
     if has_phases(study, records) {
         summary["phases"] = phase_summary(study, records);
     }

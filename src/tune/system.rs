@@ -12,6 +12,7 @@ use anyhow::Result;
 use serde_json::{json, Value};
 
 use super::schema::{self, Schema};
+use crate::core::cap::{mark_capped, CapCheck, CappedAt};
 use crate::Config;
 
 /// Named metrics of one run, as the system's `metrics.json` object.
@@ -36,6 +37,21 @@ pub trait System: Send + Sync {
     fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<Result<Metrics>> {
         let _ = lanes;
         configs.iter().map(|c| self.run(c)).collect()
+    }
+
+    /// [`System::run_batch`] with a cap rule per configuration (`caps[i]` for `configs[i]`;
+    /// missing: none, [`crate::core::cap`]): a run whose rule fires stops there and returns
+    /// its metrics so far marked `status = "capped"` (with `capped_at` and `duration`, s);
+    /// every other result is bit for bit its uncapped run. The default ignores the rules (a
+    /// model without a running bound is never capped).
+    fn run_batch_capped(
+        &self,
+        configs: &[&Config],
+        lanes: usize,
+        caps: &[Option<&CapCheck<'_>>],
+    ) -> Vec<Result<Metrics>> {
+        let _ = caps;
+        self.run_batch(configs, lanes)
     }
 
     /// The names and shapes of the metrics [`System::run`] produces (tested against them).
@@ -102,7 +118,7 @@ pub fn system_names() -> Vec<&'static str> {
 
 /// Adapters of the real models.
 mod adapters {
-    use super::{schema, Metrics, Schema, System};
+    use super::{schema, CapCheck, Metrics, Schema, System};
     use crate::tune::preset::{BwsPreset, GaitPreset};
     use crate::Config;
 
@@ -200,8 +216,18 @@ mod adapters {
         /// rate and laws' shape run `lanes` at a time in lockstep, each lane its own scenario
         /// and duration (those of one scenario kept together).
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
+            self.run_batch_capped(configs, lanes, &[])
+        }
+
+        /// [`crate::bws::simulate_batch_capped`]: checked every 0.1 s of simulated time.
+        fn run_batch_capped(
+            &self,
+            configs: &[&Config],
+            lanes: usize,
+            caps: &[Option<&CapCheck<'_>>],
+        ) -> Vec<anyhow::Result<Metrics>> {
             let bws: Vec<&crate::bws::BwsConfig> = configs.iter().map(|c| &c.bws).collect();
-            crate::bws::simulate_batch(&bws, lanes)
+            crate::bws::simulate_batch_capped(&bws, lanes, caps)
                 .into_iter()
                 .map(|r| Ok(r?.to_json()))
                 .collect()
@@ -247,8 +273,18 @@ mod adapters {
         /// [`crate::gait::simulate_batch`]: configurations with one time step (`gait.dt`) run
         /// `lanes` at a time in lockstep, each lane for its own duration.
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
+            self.run_batch_capped(configs, lanes, &[])
+        }
+
+        /// [`crate::gait::simulate_batch_capped`]: checked at each reference cycle's end.
+        fn run_batch_capped(
+            &self,
+            configs: &[&Config],
+            lanes: usize,
+            caps: &[Option<&CapCheck<'_>>],
+        ) -> Vec<anyhow::Result<Metrics>> {
             let gait: Vec<&crate::gait::GaitConfig> = configs.iter().map(|c| &c.gait).collect();
-            crate::gait::simulate_batch(&gait, lanes)
+            crate::gait::simulate_batch_capped(&gait, lanes, caps)
                 .into_iter()
                 .map(|r| r.map(|run| run.metrics_json()))
                 .collect()
@@ -309,6 +345,40 @@ impl System for Synthetic {
     }
 
     fn run(&self, config: &Config) -> Result<Metrics> {
+        self.run_capped(config, None)
+    }
+
+    /// The "simulation" reveals `err` cycle by cycle (every 4 s of its 20 s), each cycle a
+    /// check of the cap rule.
+    fn run_batch_capped(
+        &self,
+        configs: &[&Config],
+        _lanes: usize,
+        caps: &[Option<&CapCheck<'_>>],
+    ) -> Vec<Result<Metrics>> {
+        configs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| self.run_capped(c, caps.get(i).copied().flatten()))
+            .collect()
+    }
+
+    fn schema(&self) -> Schema {
+        schema::synthetic()
+    }
+
+    fn keys(&self) -> &'static [&'static str] {
+        &[
+            "gait.waveform.gains.hip.k_s",
+            "gait.waveform.gains.knee.k_s",
+            "gait.period.n_win",
+        ]
+    }
+}
+
+impl Synthetic {
+    /// One run, stopped after the cycle at which `cap` fires.
+    fn run_capped(&self, config: &Config, cap: Option<&CapCheck<'_>>) -> Result<Metrics> {
         let x = config.gait.waveform.gains.hip.k_s;
         let y = config.gait.waveform.gains.knee.k_s;
         let n = config.gait.period.n_win as f64;
@@ -333,6 +403,19 @@ impl System for Synthetic {
         }
         let f = Self::f(x, y, n);
         let err: Vec<f64> = (1..=5).map(|k| f * (1.0 + 1.0 / k as f64)).collect();
+        if let Some(cap) = cap {
+            for k in 1..5 {
+                let mut m = json!({"status": "ok", "diverged_at": null, "err": err[..k]});
+                if cap(&m) {
+                    let at = CappedAt {
+                        at: 4.0 * k as f64,
+                        of: 20.0,
+                    };
+                    mark_capped(&mut m, at);
+                    return Ok(m);
+                }
+            }
+        }
         Ok(json!({
             "status": "ok",
             "diverged_at": null,
@@ -340,17 +423,5 @@ impl System for Synthetic {
             "err": err,
             "q_final": q[0],
         }))
-    }
-
-    fn schema(&self) -> Schema {
-        schema::synthetic()
-    }
-
-    fn keys(&self) -> &'static [&'static str] {
-        &[
-            "gait.waveform.gains.hip.k_s",
-            "gait.waveform.gains.knee.k_s",
-            "gait.period.n_win",
-        ]
     }
 }

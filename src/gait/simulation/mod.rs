@@ -21,11 +21,13 @@ mod spasm;
 
 use std::f64::consts::TAU;
 
+use crate::core::cap::{CapCheck, CappedAt};
 use crate::core::{self, LaneState, LaneSystem, Mask, Outcome, Real};
 
 use super::adaptation::{
     phase_deviation_lanes, PeriodAdaptation, PeriodWindows, WaveformAdaptation,
 };
+use super::cap::LaneCaps;
 use super::config::{GaitConfig, PhaseSource};
 use super::cycle_samples::{CycleSamples, SampleRow, PHI};
 use super::fitting::Phases;
@@ -139,12 +141,18 @@ pub struct GaitRun {
     pub weights: [Vec<f64>; 2],
     /// The weights after every waveform adaptation, in cycle order.
     pub weight_history: Vec<[Vec<f64>; 2]>,
+    /// Where the run was capped ([`crate::core::cap`]), if it was.
+    pub capped: Option<CappedAt>,
 }
 
 impl GaitRun {
     /// The metrics as the `metrics.json` object.
     pub fn metrics_json(&self) -> serde_json::Value {
-        self.metrics.to_json()
+        let mut m = self.metrics.to_json();
+        if let Some(c) = self.capped {
+            crate::core::cap::mark_capped(&mut m, c);
+        }
+        m
     }
 }
 
@@ -382,6 +390,8 @@ struct GaitSim<'m, F: Real> {
     dt: f64,
     /// (t, x, ẋ) of the last evaluation in `after_step`.
     cache: Option<Evaluated<F>>,
+    /// The lanes' cap rules, checked at each reference cycle's end.
+    caps: LaneCaps<'m>,
 }
 
 impl<F: Real> GaitSim<'_, F> {
@@ -575,6 +585,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         let cycle_end = crossed(F::splat(TAU));
         let window_end = self.period_on.and(crossed(self.window_spacing));
         let events = active.and(cycle_end.or(window_end));
+        let mut capped = F::Mask::splat(false);
         if events.any() {
             for l in (0..F::LANES).filter(|&l| events.lane(l)) {
                 let o = self.lanes[l].events(
@@ -589,6 +600,16 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
             }
             // The lanes that changed nothing evaluate to the same values again.
             (dx, zdot) = self.eval(t1, x1, &mut s);
+            if self.caps.any() {
+                let (lanes, omega) = (&self.lanes, self.omega);
+                let partial = |l: usize| {
+                    let lane = &lanes[l];
+                    let failures = lane.fit_failures.clone();
+                    let (cfg, w, c) = (&lane.model.cfg, &lane.windows, &lane.ref_cycle_start);
+                    GaitMetrics::new(cfg, w, c, None, failures, omega.lane(l)).to_json()
+                };
+                capped = self.caps.check::<F>(t1, active.and(cycle_end), partial);
+            }
         }
         self.cache = Some((t1, *x1, dx));
         self.push_sample(x1, &s, zdot, active);
@@ -607,7 +628,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 }
             }
         }
-        stop
+        stop.or(capped)
     }
 }
 
@@ -643,7 +664,7 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun
     core::dispatch(
         1,
         Batch {
-            models: &[model],
+            models: &[(model, None)],
             record,
         },
     )
@@ -671,9 +692,25 @@ fn steps(cfg: &GaitConfig) -> usize {
 /// lane that diverges, whose refit fails or whose run is shorter is handled on its own while
 /// the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
+    simulate_batch_capped(cfgs, width, &[])
+}
+
+/// [`simulate_batch`] with a cap rule per configuration (`caps[i]` for `cfgs[i]`; missing:
+/// none): a lane whose rule fires at a reference cycle's end stops there
+/// ([`crate::core::cap`]), its run marked [`GaitRun::capped`]; every other lane is bit for bit
+/// its uncapped run.
+pub fn simulate_batch_capped(
+    cfgs: &[&GaitConfig],
+    width: usize,
+    caps: &[Option<&CapCheck<'_>>],
+) -> Vec<anyhow::Result<GaitRun>> {
     let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();
-    let built: Vec<&GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
-    let mut runs = simulate_models_batch(&built, false, width).into_iter();
+    let (built, rules): (Vec<&GaitModel>, Vec<Option<&CapCheck>>) = models
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| Some((m.as_ref().ok()?, caps.get(i).copied().flatten())))
+        .unzip();
+    let mut runs = simulate_models_capped(&built, &rules, false, width).into_iter();
     models
         .into_iter()
         .map(|m| match m {
@@ -691,13 +728,26 @@ pub fn simulate_models_batch(
     record: bool,
     width: usize,
 ) -> Vec<anyhow::Result<GaitRun>> {
+    simulate_models_capped(models, &[], record, width)
+}
+
+/// [`simulate_models_batch`] with a cap rule per model (missing: none).
+fn simulate_models_capped(
+    models: &[&GaitModel],
+    caps: &[Option<&CapCheck<'_>>],
+    record: bool,
+    width: usize,
+) -> Vec<anyhow::Result<GaitRun>> {
     let mut out: Vec<Option<anyhow::Result<GaitRun>>> = (0..models.len()).map(|_| None).collect();
     let keyed = models
         .iter()
         .enumerate()
         .map(|(i, model)| (i, lockstep_key(&model.cfg), (), steps(&model.cfg)));
     for (_, idx) in core::lockstep_order(keyed) {
-        let group: Vec<&GaitModel> = idx.iter().map(|&i| models[i]).collect();
+        let group: Vec<(&GaitModel, Option<&CapCheck>)> = idx
+            .iter()
+            .map(|&i| (models[i], caps.get(i).copied().flatten()))
+            .collect();
         let runs = core::dispatch_chunks(&group, width, |part| Batch {
             models: part,
             record,
@@ -713,7 +763,7 @@ pub fn simulate_models_batch(
 
 /// A group of models with one time step, run `F::LANES` at a time.
 struct Batch<'a, 'm> {
-    models: &'a [&'m GaitModel],
+    models: &'a [(&'m GaitModel, Option<&'m CapCheck<'m>>)],
     record: bool,
 }
 
@@ -734,10 +784,15 @@ impl core::LaneKernel for Batch<'_, '_> {
 /// A model whose initial fit fails is an error and an inactive lane, like the padding lanes
 /// (copies of a lane that runs, never stepped).
 #[inline(always)]
-fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Result<GaitRun>> {
+fn run_lockstep<F: Real>(
+    models: &[(&GaitModel, Option<&CapCheck>)],
+    record: bool,
+) -> Vec<anyhow::Result<GaitRun>> {
     assert!(!models.is_empty() && models.len() <= F::LANES);
-    let mut setup: Vec<Option<anyhow::Result<Lane>>> =
-        models.iter().map(|m| Some(Lane::new(m, record))).collect();
+    let mut setup: Vec<Option<anyhow::Result<Lane>>> = models
+        .iter()
+        .map(|m| Some(Lane::new(m.0, record)))
+        .collect();
     let Some(first) = setup.iter().position(|r| matches!(r, Some(Ok(_)))) else {
         return setup
             .into_iter()
@@ -807,6 +862,7 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
         step: 0,
         dt,
         cache: None,
+        caps: LaneCaps::new(models.iter().map(|m| (m.1, m.0.cfg.duration)).collect()),
         lanes,
     };
     let mut s = Signals::default();
@@ -851,6 +907,7 @@ fn run_lockstep<F: Real>(models: &[&GaitModel], record: bool) -> Vec<anyhow::Res
                 timeseries: lane.series,
                 weights: lane.weights,
                 weight_history: lane.weight_history,
+                capped: sim.caps.at[l],
             })
         })
         .collect()
@@ -896,6 +953,8 @@ mod tests {
             .iter()
             .map(|m| fingerprint(&simulate_model(m, true).unwrap()))
             .collect();
+        let refs: Vec<(&GaitModel, Option<&CapCheck>)> =
+            refs.into_iter().map(|m| (m, None)).collect();
         for (width, lanes) in [(4, 0..4), (2, 0..2), (2, 2..4)] {
             let got = core::dispatch(
                 width,

@@ -20,6 +20,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
 use super::cmaes::{CmaEs, CmaesSettings};
+use super::mirror::Mirror;
 use super::{count, positive, size, unit_step, PhaseRun, SolverSpec, BOUNDS_WEIGHT};
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
@@ -162,6 +163,9 @@ pub struct TuneProblem<'a, 's> {
     failed: Mutex<Option<Error>>,
     /// Annealing only: how it moves.
     moves: Option<Moves>,
+    /// Particle swarm and Nelder–Mead, when capping: the mirror of what the solver's next
+    /// decision reads, which gives each point's cap ([`Mirror`]).
+    mirror: Option<Mutex<Mirror>>,
 }
 
 impl<'a, 's> TuneProblem<'a, 's> {
@@ -172,6 +176,36 @@ impl<'a, 's> TuneProblem<'a, 's> {
             grace: Mutex::new(grace),
             failed: Mutex::new(None),
             moves: None,
+            mirror: None,
+        }
+    }
+
+    /// Cap the solver's points by `mirror` when the evaluator caps and no later phase starts
+    /// from more than the best point (a capped point may rank anywhere after the cap).
+    fn with_mirror(mut self, mirror: Mirror) -> Self {
+        if self.ev.capping() && self.ev.keep() <= 1 {
+            self.mirror = Some(Mutex::new(mirror));
+        }
+        self
+    }
+
+    /// The caps of `points` (clamped into the unit cube as `clamped`): the mirror's, where
+    /// the point is inside the cube (its cost is then its objective, with no bounds term).
+    fn caps(&self, points: &[&Vec<f64>], clamped: &[Vec<f64>]) -> Vec<Option<f64>> {
+        let Some(m) = &self.mirror else {
+            return Vec::new();
+        };
+        let caps = m.lock().unwrap().caps(points.len());
+        caps.into_iter()
+            .zip(points.iter().zip(clamped))
+            .map(|(cap, (p, c))| cap.filter(|_| **p == *c))
+            .collect()
+    }
+
+    /// Note the costs handed to the solver.
+    fn note_costs(&self, costs: &[f64]) {
+        if let Some(m) = &self.mirror {
+            m.lock().unwrap().note(costs);
         }
     }
 
@@ -195,7 +229,8 @@ impl<'a, 's> TuneProblem<'a, 's> {
                     .collect()
             })
             .collect();
-        let obj = match self.ev.solver_batch(&clamped, force) {
+        let caps = self.caps(points, &clamped);
+        let obj = match self.ev.solver_batch_capped(&clamped, &caps, force) {
             Ok(obj) => obj,
             // argmin's Nelder–Mead unwraps the costs of its initial simplex: an error there
             // would be a panic. It is kept, the points cost +inf, and the study ends with it
@@ -206,7 +241,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
             }
             Err(e) => return Err(e),
         };
-        Ok(points
+        let costs: Vec<f64> = points
             .iter()
             .zip(&clamped)
             .zip(obj)
@@ -214,7 +249,9 @@ impl<'a, 's> TuneProblem<'a, 's> {
                 let d2: f64 = p.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
                 o + self.bounds_weight * d2
             })
-            .collect())
+            .collect();
+        self.note_costs(&costs);
+        Ok(costs)
     }
 }
 
@@ -305,7 +342,7 @@ fn nelder_mead(
         simplex.push(v);
     }
     let solver = NelderMead::new(simplex).with_sd_tolerance(s.sd_tolerance)?;
-    let problem = TuneProblem::new(ev, d + 1, s.bounds_weight);
+    let problem = TuneProblem::new(ev, d + 1, s.bounds_weight).with_mirror(Mirror::simplex(d + 1));
     let r = Executor::new(problem, solver)
         .configure(|c| c.max_iters(iterations(s.max_iters)))
         .run();
@@ -320,7 +357,7 @@ fn pso(ev: &Evaluator, s: &PsoSettings, phase: &PhaseRun) -> anyhow::Result<Stop
     let n = s.particles.map_or(10 + 2 * d, |p| p as usize);
     let solver = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), n)
         .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(phase.seed));
-    let problem = TuneProblem::new(ev, 0, s.bounds_weight);
+    let problem = TuneProblem::new(ev, 0, s.bounds_weight).with_mirror(Mirror::swarm());
     let population = if phase.index == 0 {
         None
     } else {

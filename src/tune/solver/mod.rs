@@ -20,6 +20,7 @@
 
 pub mod cmaes;
 pub mod local;
+pub mod mirror;
 pub mod sampling;
 
 use serde::Deserialize;
@@ -365,7 +366,10 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     };
     let slice = shard.filter(|_| study.is_sampling());
     let mut stop = StopReason::Completed;
-    for (i, spec) in study.phases().iter().enumerate() {
+    let phases = study.phases();
+    for (i, spec) in phases.iter().enumerate() {
+        // The best points the later phases start from: what this phase's caps leave exact.
+        ev.set_keep(phases[i + 1..].iter().map(|p| p.best).max().unwrap_or(0));
         let starts = if i == 0 {
             Vec::new()
         } else {

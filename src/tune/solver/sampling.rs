@@ -14,6 +14,11 @@ use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
 use crate::tune::Study;
 
+/// The best points of a sampling study that capping leaves exact (the best, and the ten best
+/// in the table, as uncapped): a batch's cap is the `KEPT`-th best `ok` objective of the
+/// batches before it.
+pub const KEPT: usize = 10;
+
 /// `[solver] name = "grid"`: the full factorial of every parameter's `points` or `values`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -168,12 +173,16 @@ pub fn run(
         other => anyhow::bail!("`{}` is not a sampling solver", other.name()),
     };
     let batch = batch.max(1) as usize;
+    // The cap of a batch: the KEPT-th best of the batches before it (the best points a later
+    // phase starts from, if more): a capped point could not have been among them.
+    let kept = KEPT.max(ev.keep());
     for chunk in items.chunks(batch) {
         match ev.stop_reason() {
             Some(StopReason::MaxEvaluations) | None => {}
             Some(r) => return Ok(r),
         }
-        ev.run_batch(chunk)?;
+        let cap = ev.kth_best_ok(kept);
+        ev.run_batch_capped(chunk, &vec![cap; chunk.len()])?;
     }
     if let Some(r @ (StopReason::Target | StopReason::WallClock)) = ev.stop_reason() {
         return Ok(r);

@@ -1,0 +1,222 @@
+//! Running an evaluator's configurations: each point's patients configured (the same
+//! validation as `--set`), their cap rules ([`crate::tune::bound`]), the (item, patient) runs in
+//! chunks of the lane width through [`crate::tune::System::run_batch_capped`], the chunks in
+//! parallel on the current rayon pool, a panicking model turned into a failed evaluation.
+
+use std::sync::Mutex;
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde_json::Value;
+
+use super::Evaluator;
+use crate::config::Origin;
+use crate::core::cap::CapCheck;
+use crate::tune::bound::CapRule;
+use crate::tune::log::Record;
+use crate::tune::population::{Aggregate, Patient};
+use crate::tune::schema::Schema;
+use crate::tune::score::score;
+use crate::Config;
+
+impl Evaluator<'_> {
+    /// Build one patient's configuration with the parameter values. A refused configuration is
+    /// `Err`.
+    pub(super) fn configure(
+        &self,
+        pi: usize,
+        patient: &Patient,
+        values: &[f64],
+    ) -> Result<Config, String> {
+        let study = self.study;
+        let mut layers = study.base.clone();
+        for (k, v) in patient {
+            layers
+                .set_value(k, v.clone(), Origin::Preset(format!("patient {pi}")))
+                .map_err(|e| e.to_string())?;
+        }
+        for (p, v) in study.space.params.iter().zip(values) {
+            layers
+                .set_value(&p.key, p.toml(*v), Origin::Preset("study parameter".into()))
+                .map_err(|e| e.to_string())?;
+        }
+        layers.build().map_err(|e| e.to_string())
+    }
+
+    /// Run a chunk of configurations (at most `lanes`) through [`System::run_batch`]. A failed
+    /// run and a panicking model are `Err`; if the batch panics, its configurations are run
+    /// again one by one so that only the panicking one fails.
+    pub(super) fn run_chunk(
+        &self,
+        configs: &[&Config],
+        caps: &[Option<&CapCheck<'_>>],
+    ) -> Vec<Result<Value, String>> {
+        let system = &*self.study.system;
+        let text = |r: anyhow::Result<Value>| r.map_err(|e| format!("{e:#}"));
+        match catch(|| system.run_batch_capped(configs, self.lanes, caps)) {
+            Ok(runs) => runs.into_iter().map(text).collect(),
+            Err(_) if configs.len() > 1 => configs
+                .iter()
+                .map(|c| catch(|| system.run(c)).and_then(text))
+                .collect(),
+            Err(e) => vec![Err(e)],
+        }
+    }
+
+    /// The study's patients (one without overrides when it has none).
+    pub(super) fn patients(&self) -> std::borrow::Cow<'_, [Patient]> {
+        if self.study.patients.is_empty() {
+            vec![Vec::new()].into()
+        } else {
+            self.study.patients.as_slice().into()
+        }
+    }
+
+    /// Run the items' (item, patient) configurations in chunks of up to `lanes` (fewer when
+    /// there are too few jobs to keep every thread busy), the chunks in parallel on the current
+    /// rayon pool, and call `done(index, record)` for each item as soon
+    /// as all its patients have run (from the worker that finished it).
+    pub(super) fn evaluate_items(
+        &self,
+        items: &[super::Item],
+        done: impl Fn(usize, Record) -> anyhow::Result<()> + Sync,
+    ) -> anyhow::Result<()> {
+        let patients = self.patients();
+        let schema = self.study.system.schema();
+        let t0 = Instant::now();
+        // Every item's patients; the refused configurations fail at once.
+        let mut slots: Vec<Slot> = Vec::with_capacity(items.len());
+        let mut jobs: Vec<(usize, usize, Config, Option<CapRule>)> = Vec::new();
+        for (ii, &(_, values, cap)) in items.iter().enumerate() {
+            let mut slot = Slot {
+                runs: vec![None; patients.len()],
+                left: patients.len(),
+                seconds: 0.0,
+            };
+            for (pi, patient) in patients.iter().enumerate() {
+                match self.configure(pi, patient, values) {
+                    Ok(c) => jobs.push((ii, pi, c, self.cap_rule(&schema, cap))),
+                    Err(e) => {
+                        slot.runs[pi] = Some(Err(e));
+                        slot.left -= 1;
+                    }
+                }
+            }
+            slots.push(slot);
+        }
+        // Patient-major: a chunk holds the same patient (the same scenario, typically) of
+        // consecutive items, so that a batch simulator can run it in one lockstep group.
+        jobs.sort_by_key(|&(ii, pi, _, _)| (pi, ii));
+        let setup = t0.elapsed().as_secs_f64() / items.len().max(1) as f64;
+        let finish = |ii: usize, slot: Slot| {
+            let runs = slot.runs.into_iter().map(|r| r.expect("run")).collect();
+            let (id, values, _) = items[ii];
+            done(
+                ii,
+                score(self.study, id, values, runs, setup + slot.seconds),
+            )
+        };
+        // Items none of whose patients run (all refused) are done now.
+        for (ii, slot) in slots.iter_mut().enumerate() {
+            if slot.left == 0 {
+                finish(ii, std::mem::take(slot))?;
+            }
+        }
+        let slots = Mutex::new(slots);
+        // Chunks of the lane width, but no fewer chunks than threads while there are jobs for
+        // them (the results do not depend on the chunking).
+        let threads = rayon::current_num_threads().max(1);
+        let chunk = self.lanes.min(jobs.len().div_ceil(threads)).max(1);
+        jobs.par_chunks(chunk)
+            .map(|chunk| {
+                let t = Instant::now();
+                let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
+                let rules: Vec<_> = chunk
+                    .iter()
+                    .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
+                    .collect();
+                let caps: Vec<Option<&CapCheck>> = rules
+                    .iter()
+                    .map(|r| r.as_ref().map(|f| f as &CapCheck))
+                    .collect();
+                let runs = self.run_chunk(&configs, &caps);
+                let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
+                let mut finished = Vec::new();
+                {
+                    let mut slots = slots.lock().unwrap();
+                    for (&(ii, pi, _, _), run) in chunk.iter().zip(runs) {
+                        let slot = &mut slots[ii];
+                        slot.runs[pi] = Some(run);
+                        slot.seconds += share;
+                        slot.left -= 1;
+                        if slot.left == 0 {
+                            finished.push((ii, std::mem::take(slot)));
+                        }
+                    }
+                }
+                finished
+                    .into_iter()
+                    .try_for_each(|(ii, slot)| finish(ii, slot))
+            })
+            .collect::<Vec<anyhow::Result<()>>>()
+            .into_iter()
+            .collect()
+    }
+
+    /// The stop rule of one patient's run of an item capped at `cap` (None: only the runs
+    /// infeasible for sure stop), or None when capping is off or nothing could stop it. A
+    /// patient's run is capped at the item's cap when its own bound decides the aggregate:
+    /// one patient, or the `worst`; a `mean` or `cvar` needs every patient and is not capped
+    /// by value.
+    pub(super) fn cap_rule<'a>(
+        &'a self,
+        schema: &'a Schema,
+        cap: Option<f64>,
+    ) -> Option<CapRule<'a>> {
+        if !self.capping {
+            return None;
+        }
+        let study = self.study;
+        let single = study.objectives.len() == 1
+            && study
+                .population
+                .as_ref()
+                .is_none_or(|p| p.aggregate == Aggregate::Worst);
+        let cap = cap.filter(|_| single).filter(|c| !c.is_nan());
+        let bounded = |m: &str| schema.partial(m).is_some();
+        let by_value =
+            cap.is_some() && study.objectives[0].terms.iter().all(|t| bounded(&t.metric));
+        let by_constraint = study.constraints.iter().any(|c| bounded(&c.metric));
+        (by_value || by_constraint).then_some(CapRule {
+            schema,
+            objectives: &study.objectives,
+            constraints: &study.constraints,
+            penalty: study.penalty,
+            cap: cap.filter(|_| by_value),
+        })
+    }
+}
+
+/// One item's runs as its chunks finish.
+#[derive(Debug, Default)]
+struct Slot {
+    /// Patient by patient (None: not run yet).
+    runs: Vec<Option<Result<Value, String>>>,
+    /// Patients still running.
+    left: usize,
+    /// Its share of the chunks' wall time, s.
+    seconds: f64,
+}
+
+/// Run `f`, a panic turned into the failure "the model panicked: …" (a failed evaluation, not
+/// a failed study).
+fn catch<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        format!("the model panicked: {what}")
+    })
+}

@@ -54,6 +54,12 @@ pub trait System: Send + Sync {
         self.run_batch(configs, lanes)
     }
 
+    /// The simulated seconds of a full run of `config`, where the model knows them (what a
+    /// capped evaluation's runs would have taken).
+    fn duration(&self, _config: &Config) -> Option<f64> {
+        None
+    }
+
     /// The names and shapes of the metrics [`System::run`] produces (tested against them).
     fn schema(&self) -> Schema;
 
@@ -241,6 +247,14 @@ mod adapters {
             &["bws."]
         }
 
+        fn duration(&self, config: &Config) -> Option<f64> {
+            Some(
+                crate::bws::scenario::Scenario::new(&config.bws)
+                    .ok()?
+                    .duration,
+            )
+        }
+
         fn preflight(&self, config: &Config) -> Result<(), String> {
             crate::bws::scenario::Scenario::new(&config.bws)
                 .map(|_| ())
@@ -288,6 +302,10 @@ mod adapters {
                 .into_iter()
                 .map(|r| r.map(|run| run.metrics_json()))
                 .collect()
+        }
+
+        fn duration(&self, config: &Config) -> Option<f64> {
+            Some(config.gait.duration)
         }
 
         fn preflight(&self, config: &Config) -> Result<(), String> {

@@ -86,7 +86,7 @@ impl Evaluator<'_> {
         let t0 = Instant::now();
         // Every item's patients; the refused configurations fail at once.
         let mut slots: Vec<Slot> = Vec::with_capacity(items.len());
-        let mut jobs: Vec<(usize, usize, Config, Option<CapRule>)> = Vec::new();
+        let mut jobs: Vec<Job> = Vec::new();
         for (ii, &(_, values, cap)) in items.iter().enumerate() {
             let mut slot = Slot {
                 runs: vec![None; patients.len()],
@@ -124,43 +124,77 @@ impl Evaluator<'_> {
         }
         let slots = Mutex::new(slots);
         // Chunks of the lane width, but no fewer chunks than threads while there are jobs for
-        // them (the results do not depend on the chunking).
+        // them (the results do not depend on the chunking). Patient by patient: an item one of
+        // whose earlier patients was capped is decided (its aggregate is at least that bound,
+        // or the penalty), and its later patients do not run; as that depends only on the
+        // earlier patients' results, it does not depend on the threads.
         let threads = rayon::current_num_threads().max(1);
-        let chunk = self.lanes.min(jobs.len().div_ceil(threads)).max(1);
-        jobs.par_chunks(chunk)
-            .map(|chunk| {
-                let t = Instant::now();
-                let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
-                let rules: Vec<_> = chunk
-                    .iter()
-                    .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
-                    .collect();
-                let caps: Vec<Option<&CapCheck>> = rules
-                    .iter()
-                    .map(|r| r.as_ref().map(|f| f as &CapCheck))
-                    .collect();
-                let runs = self.run_chunk(&configs, &caps);
-                let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
-                let mut finished = Vec::new();
-                {
+        for p in 0..patients.len() {
+            let mut group: Vec<&Job> = Vec::new();
+            for job in jobs.iter().filter(|j| j.1 == p) {
+                let decided = self.capping
+                    && {
+                        let slots = slots.lock().unwrap();
+                        slots[job.0].runs[..p].iter().any(|r| {
+                        matches!(r, Some(Ok(m)) if m.get("status").and_then(Value::as_str) == Some("capped"))
+                    })
+                    };
+                if !decided {
+                    group.push(job);
+                    continue;
+                }
+                let of = self.study.system.duration(&job.2).unwrap_or(0.0);
+                let marker =
+                    serde_json::json!({"status": "capped", "capped_at": 0.0, "duration": of});
+                let finished = {
                     let mut slots = slots.lock().unwrap();
-                    for (&(ii, pi, _, _), run) in chunk.iter().zip(runs) {
-                        let slot = &mut slots[ii];
-                        slot.runs[pi] = Some(run);
-                        slot.seconds += share;
-                        slot.left -= 1;
-                        if slot.left == 0 {
-                            finished.push((ii, std::mem::take(slot)));
+                    let slot = &mut slots[job.0];
+                    slot.runs[p] = Some(Ok(marker));
+                    slot.left -= 1;
+                    (slot.left == 0).then(|| std::mem::take(slot))
+                };
+                if let Some(slot) = finished {
+                    finish(job.0, slot)?;
+                }
+            }
+            let chunk = self.lanes.min(group.len().div_ceil(threads)).max(1);
+            group
+                .par_chunks(chunk)
+                .map(|chunk| {
+                    let t = Instant::now();
+                    let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
+                    let rules: Vec<_> = chunk
+                        .iter()
+                        .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
+                        .collect();
+                    let caps: Vec<Option<&CapCheck>> = rules
+                        .iter()
+                        .map(|r| r.as_ref().map(|f| f as &CapCheck))
+                        .collect();
+                    let runs = self.run_chunk(&configs, &caps);
+                    let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
+                    let mut finished = Vec::new();
+                    {
+                        let mut slots = slots.lock().unwrap();
+                        for (&&(ii, pi, _, _), run) in chunk.iter().zip(runs) {
+                            let slot = &mut slots[ii];
+                            slot.runs[pi] = Some(run);
+                            slot.seconds += share;
+                            slot.left -= 1;
+                            if slot.left == 0 {
+                                finished.push((ii, std::mem::take(slot)));
+                            }
                         }
                     }
-                }
-                finished
-                    .into_iter()
-                    .try_for_each(|(ii, slot)| finish(ii, slot))
-            })
-            .collect::<Vec<anyhow::Result<()>>>()
-            .into_iter()
-            .collect()
+                    finished
+                        .into_iter()
+                        .try_for_each(|(ii, slot)| finish(ii, slot))
+                })
+                .collect::<Vec<anyhow::Result<()>>>()
+                .into_iter()
+                .collect::<anyhow::Result<()>>()?;
+        }
+        Ok(())
     }
 
     /// The stop rule of one patient's run of an item capped at `cap` (None: only the runs
@@ -196,6 +230,9 @@ impl Evaluator<'_> {
         })
     }
 }
+
+/// One (item, patient) run: its indices, configuration and cap rule.
+type Job<'a> = (usize, usize, Config, Option<CapRule<'a>>);
 
 /// One item's runs as its chunks finish.
 #[derive(Debug, Default)]

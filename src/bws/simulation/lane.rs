@@ -2,6 +2,7 @@
 //! (its first control tick on the initial state, spliced into the running lockstep) and its
 //! result when it ends.
 
+use super::super::cap::LaneCaps;
 use super::super::config::BwsConfig;
 use super::super::controllers::{
     PlatePositionController, RopeAngleController, RopeForceController,
@@ -28,6 +29,8 @@ impl<'a, F: Real> LaneModel<F, N> for Loop<'a, F> {
         let mut fresh = fresh.sys;
         self.splice(l, &fresh);
         self.scenario.splice(l, &mut fresh.scenario);
+        // The run's own cap: its rule, its check schedule from its t = 0, no capped-at record.
+        self.cap.start(l, job.cap.is_some());
         if stopped0 {
             return Err(self.finish(l, Outcome::Stopped { t: 0.0 }, &x0));
         }
@@ -74,6 +77,7 @@ impl<'a, F: Real> LaneModel<F, N> for Loop<'a, F> {
                 winch: self.tau.winch.lane(l),
                 gantry: self.tau.gantry.lane(l),
             },
+            capped: self.cap.take(l),
         }
     }
 
@@ -122,6 +126,7 @@ impl<'a, F: Real> Loop<'a, F> {
             tc: dt * steps_per_tick as f64,
             steps_per_tick,
             until_tick: steps_per_tick,
+            cap: LaneCaps::new(F::LANES, dt * steps_per_tick as f64),
             control: Control {
                 safety: SafetyMonitor::gather(|_| s.limits),
                 halt: F::Mask::splat(s.halt),

@@ -21,6 +21,7 @@ use super::metrics::BwsMetrics;
 use super::motion_table::MotionTable;
 use super::plant::{PlantState, Torques, N};
 use super::scenario::{CsvError, Scenario};
+use crate::core::cap::{CapCheck, CappedAt};
 use crate::core::{run_batch, BatchModel, Real};
 use step::Loop;
 
@@ -94,12 +95,18 @@ pub struct BwsRun {
     pub final_state: PlantState,
     /// The final applied torques.
     pub final_torques: Torques,
+    /// Where the run was capped ([`crate::core::cap`]), if it was.
+    pub capped: Option<CappedAt>,
 }
 
 impl BwsRun {
     /// The `metrics.json` object.
     pub fn to_json(&self) -> serde_json::Value {
-        self.metrics.to_json()
+        let mut m = self.metrics.to_json();
+        if let Some(c) = self.capped {
+            crate::core::cap::mark_capped(&mut m, c);
+        }
+        m
     }
 }
 
@@ -121,10 +128,18 @@ pub fn simulate(cfg: &BwsConfig, record: bool) -> Result<BwsRun, CsvError> {
 /// `cfg.scenario` is not read.
 pub fn simulate_scenario(cfg: &BwsConfig, scenario: &Scenario, name: &str, record: bool) -> BwsRun {
     // The one-lane instance of the batch kernel (compiled with FMA where the CPU has it).
-    run_jobs(&[(cfg, scenario, name)], 1, record)
+    run_jobs(&[(cfg, scenario, name, None)], 1, record)
         .pop()
         .expect("one run")
 }
+
+/// One run of a batch: its configuration, scenario, scenario name and cap rule.
+type Run<'a> = (
+    &'a BwsConfig,
+    &'a Scenario,
+    &'a str,
+    Option<&'a CapCheck<'a>>,
+);
 
 /// The plant step's bits, the steps per control tick, position control on, the switching
 /// function and the bounds.
@@ -149,12 +164,28 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
 /// ([`lockstep_key`]), the runs of one scenario together and the longest first, a lane taking
 /// the next run the moment its run ends. No time series is recorded.
 pub fn simulate_batch(cfgs: &[&BwsConfig], width: usize) -> Vec<Result<BwsRun, CsvError>> {
+    simulate_batch_capped(cfgs, width, &[])
+}
+
+/// [`simulate_batch`] with a cap rule per configuration (`caps[i]` for `cfgs[i]`; missing:
+/// none): a lane whose rule fires stops there ([`crate::core::cap`]), its run marked
+/// [`BwsRun::capped`], and takes the next run at once; every other run is bit for bit its
+/// uncapped run. The rule and the cap state belong to the run, not to the lane.
+pub fn simulate_batch_capped(
+    cfgs: &[&BwsConfig],
+    width: usize,
+    caps: &[Option<&CapCheck<'_>>],
+) -> Vec<Result<BwsRun, CsvError>> {
     let scenarios: Vec<Result<Scenario, CsvError>> =
         cfgs.iter().map(|c| Scenario::new(c)).collect();
-    let runs: Vec<(&BwsConfig, &Scenario, &str)> = cfgs
+    let runs: Vec<Run> = cfgs
         .iter()
         .zip(&scenarios)
-        .filter_map(|(c, sc)| Some((*c, sc.as_ref().ok()?, c.scenario.kind.name())))
+        .enumerate()
+        .filter_map(|(i, (c, sc))| {
+            let cap = caps.get(i).copied().flatten();
+            Some((*c, sc.as_ref().ok()?, c.scenario.kind.name(), cap))
+        })
         .collect();
     let mut done = run_jobs(&runs, width, false).into_iter();
     scenarios
@@ -180,11 +211,13 @@ pub fn simulate_scenarios_batch(
     runs: &[(&BwsConfig, &Scenario, &str)],
     width: usize,
 ) -> Vec<BwsRun> {
-    run_jobs(runs, width, false)
+    let runs: Vec<Run> = runs.iter().map(|&(c, s, n)| (c, s, n, None)).collect();
+    run_jobs(&runs, width, false)
 }
 
 /// One run queued for a lane: its configuration, scenario (and the scenario's number in the
-/// batch: equal numbers, equal scenarios), scenario name, plant steps and motion table.
+/// batch: equal numbers, equal scenarios), scenario name, plant steps, motion table and cap
+/// rule.
 #[derive(Clone)]
 pub(super) struct BwsJob<'a> {
     pub(super) cfg: &'a BwsConfig,
@@ -193,6 +226,7 @@ pub(super) struct BwsJob<'a> {
     pub(super) id: usize,
     pub(super) steps: usize,
     pub(super) table: Option<Arc<MotionTable>>,
+    pub(super) cap: Option<&'a CapCheck<'a>>,
 }
 
 /// The BWS as a [`BatchModel`].
@@ -216,7 +250,7 @@ impl<'a> BatchModel<N> for BwsBatch<'a> {
 /// Stream `runs` through lanes of up to `width`; a walking scenario that two or more runs
 /// share reads its motion from a table ([`MotionTable::shared`]), another one the table the
 /// process keeps, if any ([`MotionTable::kept`]).
-fn run_jobs(runs: &[(&BwsConfig, &Scenario, &str)], width: usize, record: bool) -> Vec<BwsRun> {
+fn run_jobs<'a>(runs: &[Run<'a>], width: usize, record: bool) -> Vec<BwsRun> {
     // Each run's scenario number: the first run's index with an equal scenario.
     let ids: Vec<usize> = (0..runs.len())
         .map(|i| {
@@ -230,7 +264,7 @@ fn run_jobs(runs: &[(&BwsConfig, &Scenario, &str)], width: usize, record: bool) 
     let jobs = runs
         .iter()
         .enumerate()
-        .map(|(i, &(cfg, scenario, name))| {
+        .map(|(i, &(cfg, scenario, name, cap))| {
             let steps = plant_steps(cfg, scenario);
             let id = ids[i];
             let dt = cfg.control.plant_step;
@@ -250,6 +284,7 @@ fn run_jobs(runs: &[(&BwsConfig, &Scenario, &str)], width: usize, record: bool) 
                 id,
                 steps,
                 table,
+                cap,
             };
             (lockstep_key(cfg), id, steps, job)
         })

@@ -7,6 +7,7 @@ use std::f64::consts::TAU;
 use crate::core::{self, LaneModel, LaneSplice, LaneState, Mask, Outcome, Real, Start};
 
 use super::super::adaptation::{PeriodAdaptation, PeriodWindows, WaveformAdaptation};
+use super::super::cap::RunCap;
 use super::super::config::{GaitConfig, PhaseSource};
 use super::super::cycle_samples::{CycleSamples, PHI};
 use super::super::fitting::Phases;
@@ -15,7 +16,7 @@ use super::super::metrics::{GaitMetrics, OpenWindows, WindowAccumulator};
 use super::super::oscillator::{ForcingTable, OscillatorConstants};
 use super::desired::DesiredSignal;
 use super::step::GaitSim;
-use super::{initial_weights, steps, GaitModel, GaitRun, Signals, TimeSeries, N};
+use super::{initial_weights, steps, GaitJob, GaitModel, GaitRun, Signals, TimeSeries, N};
 
 /// One lane's discrete state: its model, weights and forcing table, the adaptations' memory,
 /// the cycle's samples, the metrics' closed windows and the events. Only the lane's own
@@ -41,6 +42,8 @@ pub(super) struct Lane<'m> {
     pub(super) weight_history: Vec<[Vec<f64>; 2]>,
     /// The initial state: oscillator at (y_r(0), y_r′(0)), leg at (y_r(0), ẏ_r(0)).
     pub(super) x0: [f64; N],
+    /// The run's cap rule and where it was capped (per run: a refilled lane starts afresh).
+    pub(super) cap: RunCap<'m>,
 }
 
 impl<'m> Lane<'m> {
@@ -86,6 +89,7 @@ impl<'m> Lane<'m> {
             desired: DesiredSignal::new(&model.desired, cfg.desired_period, cfg.dt),
             weight_history: Vec::new(),
             x0,
+            cap: RunCap::new(None, cfg.duration),
         }
     }
 
@@ -284,11 +288,12 @@ impl<'m, F: Real> GaitSim<'m, F> {
 }
 
 impl<'m, F: Real> LaneModel<F, N> for GaitSim<'m, F> {
-    type Job = &'m GaitModel;
+    type Job = GaitJob<'m>;
     type Result = anyhow::Result<GaitRun>;
 
-    fn start(&mut self, l: usize, model: &'m GaitModel) -> Result<Start<N>, Self::Result> {
-        let lane = Lane::new(model, self.record).map_err(Err)?;
+    fn start(&mut self, l: usize, (model, rule): GaitJob<'m>) -> Result<Start<N>, Self::Result> {
+        let mut lane = Lane::new(model, self.record).map_err(Err)?;
+        lane.cap = RunCap::new(rule, model.cfg.duration);
         let x0 = lane.x0;
         let mut fresh = GaitSim::<F>::new(lane, self.record);
         self.splice(l, &fresh);
@@ -323,6 +328,7 @@ impl<'m, F: Real> LaneModel<F, N> for GaitSim<'m, F> {
             timeseries: lane.series.take(),
             weights: std::mem::take(&mut lane.weights),
             weight_history: std::mem::take(&mut lane.weight_history),
+            capped: lane.cap.at.take(),
         })
     }
 }

@@ -9,7 +9,7 @@ use crate::core::{LaneState, LaneSystem, Mask, Real};
 use super::super::adaptation::{phase_deviation_lanes, PeriodWindows};
 use super::super::cycle_samples::SampleRow;
 use super::super::leg::{LegDynamics, Trig};
-use super::super::metrics::OpenWindows;
+use super::super::metrics::{GaitMetrics, OpenWindows};
 use super::super::oscillator::{ForcingTable, OscillatorConstants};
 use super::lane::Lane;
 use super::{Signals, N};
@@ -290,6 +290,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         let cycle_end = crossed(F::splat(TAU));
         let window_end = self.period_on.and(crossed(self.window_spacing));
         let events = active.and(cycle_end.or(window_end));
+        let mut capped = F::Mask::splat(false);
         if events.any() {
             for l in (0..F::LANES).filter(|&l| events.lane(l)) {
                 let o = self.lanes[l].events(
@@ -304,6 +305,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
             }
             // The lanes that changed nothing evaluate to the same values again.
             (dx, zdot) = self.eval(t1, x1, &mut s);
+            capped = self.cap_check(t1, active.and(cycle_end));
         }
         self.cache = Some((t1, *x1, dx));
         self.push_sample(x1, &s, zdot, active);
@@ -322,6 +324,28 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 }
             }
         }
-        stop
+        stop.or(capped)
+    }
+}
+
+impl<F: Real> GaitSim<'_, F> {
+    /// The cap check at a reference cycle's end of the lanes in `due` at their times `t1`
+    /// ([`RunCap::check`]): each run's metrics so far. Returns the lanes capped here.
+    fn cap_check(&mut self, t1: F, due: F::Mask) -> F::Mask {
+        let mut capped = F::Mask::splat(false);
+        let omega = self.omega;
+        for (l, lane) in self.lanes.iter_mut().enumerate() {
+            if !due.lane(l) || !lane.cap.armed() {
+                continue;
+            }
+            let (cfg, w, c) = (&lane.model.cfg, &lane.windows, &lane.ref_cycle_start);
+            let failures = &lane.fit_failures;
+            let partial =
+                || GaitMetrics::new(cfg, w, c, None, failures.clone(), omega.lane(l)).to_json();
+            if lane.cap.check(t1.lane(l), partial) {
+                capped.set_lane(l, true);
+            }
+        }
+        capped
     }
 }

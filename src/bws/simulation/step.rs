@@ -1,11 +1,12 @@
 //! The closed loop's step of a BWS lockstep: the plant's right-hand side between control ticks
 //! and the tick itself (sensors, metrics, safety, the three laws, hold), masked per lane.
 
+use super::super::cap::LaneCaps;
 use super::super::controllers::{
     PlatePositionController, PlatePositionMeasurement, RopeAngleController, RopeAngleMeasurement,
     RopeForceController, RopeForceMeasurement,
 };
-use super::super::metrics::Accumulator;
+use super::super::metrics::{Accumulator, Status};
 use super::super::plant::{ix, Outputs, Plant, Torques, N};
 use super::super::safety::SafetyMonitor;
 use super::super::scenario::PatientLanes;
@@ -62,6 +63,8 @@ pub(super) struct Loop<'a, F: Real> {
     /// Plant steps left until the next control tick.
     pub(super) until_tick: usize,
     pub(super) control: Control<F>,
+    /// Each lane's run's cap state (per run: set in `start`, read out in `finish`).
+    pub(super) cap: LaneCaps,
     /// Each lane's configuration and scenario name (for its metrics).
     pub(super) jobs: Vec<BwsJob<'a>>,
     /// Record the time series (a one-configuration run).
@@ -154,7 +157,28 @@ impl<F: Real> Loop<'_, F> {
             let p = self.patient_sample(t1);
             stop = stop.or(self.tick(t1, &p, x1, &out, live));
         }
+        let due = self.cap.due::<F>().and(active).and(stop.not());
+        if due.any() {
+            stop = stop.or(self.cap_check(t1, due));
+        }
         stop
+    }
+
+    /// The cap check of the lanes in `due` at their times `t1` ([`LaneCaps::check`]): each
+    /// run's metrics so far, as if it ended at this tick. Returns the lanes capped here.
+    #[inline(never)]
+    fn cap_check(&mut self, t1: F, due: F::Mask) -> F::Mask {
+        let (c, jobs) = (&self.control, &self.jobs);
+        let rule = |l: usize| (jobs[l].cap, jobs[l].scenario.duration);
+        let partial = |l: usize| {
+            let job = &jobs[l];
+            let estops = c.safety.events(l).to_vec();
+            let mut m = c.metrics.clone();
+            let pc = job.cfg.position_control.enabled;
+            m.finish(l, Status::Ok, t1.lane(l), None, None, job.name, pc, estops)
+                .to_json()
+        };
+        self.cap.check(t1, due, rule, partial)
     }
 
     /// Each lane's patient position, velocity and acceleration at its time `t`.

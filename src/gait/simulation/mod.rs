@@ -23,6 +23,7 @@ mod step;
 
 use std::marker::PhantomData;
 
+use crate::core::cap::{CapCheck, CappedAt};
 use crate::core::{self, BatchModel, Real};
 
 use super::config::GaitConfig;
@@ -136,12 +137,18 @@ pub struct GaitRun {
     pub weights: [Vec<f64>; 2],
     /// The weights after every waveform adaptation, in cycle order.
     pub weight_history: Vec<[Vec<f64>; 2]>,
+    /// Where the run was capped ([`crate::core::cap`]), if it was.
+    pub capped: Option<CappedAt>,
 }
 
 impl GaitRun {
     /// The metrics as the `metrics.json` object.
     pub fn metrics_json(&self) -> serde_json::Value {
-        self.metrics.to_json()
+        let mut m = self.metrics.to_json();
+        if let Some(c) = self.capped {
+            crate::core::cap::mark_capped(&mut m, c);
+        }
+        m
     }
 }
 
@@ -197,9 +204,25 @@ pub(super) fn steps(cfg: &GaitConfig) -> usize {
 /// those of one time step (`lockstep_key`) share a lockstep, the longest first, and a lane
 /// whose run ends (its duration, a runaway) takes the next run at once while the others go on.
 pub fn simulate_batch(cfgs: &[&GaitConfig], width: usize) -> Vec<anyhow::Result<GaitRun>> {
+    simulate_batch_capped(cfgs, width, &[])
+}
+
+/// [`simulate_batch`] with a cap rule per configuration (`caps[i]` for `cfgs[i]`; missing:
+/// none): a lane whose rule fires at a reference cycle's end stops there
+/// ([`crate::core::cap`]), its run marked [`GaitRun::capped`]; every other lane is bit for bit
+/// its uncapped run.
+pub fn simulate_batch_capped(
+    cfgs: &[&GaitConfig],
+    width: usize,
+    caps: &[Option<&CapCheck<'_>>],
+) -> Vec<anyhow::Result<GaitRun>> {
     let models: Vec<anyhow::Result<GaitModel>> = cfgs.iter().map(|c| GaitModel::new(c)).collect();
-    let built: Vec<&GaitModel> = models.iter().filter_map(|m| m.as_ref().ok()).collect();
-    let mut runs = simulate_models_batch(&built, false, width).into_iter();
+    let (built, rules): (Vec<&GaitModel>, Vec<Option<&CapCheck>>) = models
+        .iter()
+        .enumerate()
+        .filter_map(|(i, m)| Some((m.as_ref().ok()?, caps.get(i).copied().flatten())))
+        .unzip();
+    let mut runs = simulate_models_capped(&built, &rules, false, width).into_iter();
     models
         .into_iter()
         .map(|m| match m {
@@ -216,9 +239,24 @@ pub fn simulate_models_batch(
     record: bool,
     width: usize,
 ) -> Vec<anyhow::Result<GaitRun>> {
+    simulate_models_capped(models, &[], record, width)
+}
+
+/// [`simulate_models_batch`] with a cap rule per model (missing: none): the rule travels
+/// with its run through the lanes.
+fn simulate_models_capped<'m>(
+    models: &[&'m GaitModel],
+    caps: &[Option<&'m CapCheck<'m>>],
+    record: bool,
+    width: usize,
+) -> Vec<anyhow::Result<GaitRun>> {
     let jobs = models
         .iter()
-        .map(|&m| (lockstep_key(&m.cfg), (), steps(&m.cfg), m))
+        .enumerate()
+        .map(|(i, &m)| {
+            let cap = caps.get(i).copied().flatten();
+            (lockstep_key(&m.cfg), (), steps(&m.cfg), (m, cap))
+        })
         .collect();
     let batch = GaitBatch {
         record,
@@ -227,17 +265,20 @@ pub fn simulate_models_batch(
     core::run_batch(&batch, jobs, width)
 }
 
-/// The gait as a [`BatchModel`]: a job is a model.
+/// A gait run queued for a lane: its model and cap rule.
+pub(super) type GaitJob<'m> = (&'m GaitModel, Option<&'m CapCheck<'m>>);
+
+/// The gait as a [`BatchModel`]: a job is a model and its cap rule.
 struct GaitBatch<'m> {
     record: bool,
     _models: PhantomData<&'m ()>,
 }
 
 impl<'m> BatchModel<N> for GaitBatch<'m> {
-    type Job = &'m GaitModel;
+    type Job = GaitJob<'m>;
     type Result = anyhow::Result<GaitRun>;
     type Lanes<F: Real> = GaitSim<'m, F>;
-    fn lanes<F: Real>(&self, first: &&'m GaitModel) -> GaitSim<'m, F> {
+    fn lanes<F: Real>(&self, &(first, _): &GaitJob<'m>) -> GaitSim<'m, F> {
         match Lane::new(first, self.record) {
             Ok(lane) => GaitSim::new(lane, self.record),
             // The first job fails at its start too; any lane of a model that fits will do
@@ -245,7 +286,7 @@ impl<'m> BatchModel<N> for GaitBatch<'m> {
             Err(_) => GaitSim::new(Lane::blank(first, self.record), self.record),
         }
     }
-    fn dt(&self, first: &&'m GaitModel) -> f64 {
+    fn dt(&self, (first, _): &GaitJob<'m>) -> f64 {
         first.cfg.dt
     }
 }

@@ -35,8 +35,19 @@ fn value_json(kind: Kind, v: f64) -> Value {
 }
 
 /// One evaluation as `rehabtune eval --study` prints it.
-fn record_json(study: &Inner, r: &Record, given: &[(String, f64)], threads: usize) -> Value {
+fn record_json(study: &Inner, r: &Record, point: &Point, threads: usize) -> Value {
     let params = &study.space.params;
+    // The configuration keys assigned beside the parameters, as they ran (the study's base is
+    // the point's).
+    let keys = point.configured_keys();
+    let configuration = match keys.is_empty() {
+        true => serde_json::Map::new(),
+        false => study
+            .base
+            .build()
+            .map(|c| rehabtune::tune::point::ran(&c, &keys))
+            .unwrap_or_default(),
+    };
     json!({
         "status": r.status,
         "message": r.message,
@@ -45,7 +56,8 @@ fn record_json(study: &Inner, r: &Record, given: &[(String, f64)], threads: usiz
             .map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "parameters": params.iter().zip(&r.params)
             .map(|(p, v)| (p.key.clone(), value_json(p.kind, *v))).collect::<serde_json::Map<_, _>>(),
-        "given": given.iter().map(|(k, x)| (k.clone(), json!(x))).collect::<serde_json::Map<_, _>>(),
+        "given": point.given_json(),
+        "configuration": configuration,
         "metrics": r.metrics,
         "threads": threads,
         "wall_time": r.wall_time,
@@ -138,7 +150,7 @@ impl Study {
                 pool.install(|| {
                     let ev = Evaluator::unlogged(&study).with_lanes(lanes);
                     let r = ev.evaluate(0, &point.values);
-                    record_json(&study, &r, &point.given, threads)
+                    record_json(&study, &r, &point, threads)
                 })
             }))
         });
@@ -189,7 +201,7 @@ impl Study {
                     .collect();
                 let records = pool.install(|| ev.run_batch(&items)).expect("no log");
                 for (&i, r) in part.iter().zip(&records) {
-                    out[i] = Some(record_json(&shared, r, &assigned[i].given, threads));
+                    out[i] = Some(record_json(&shared, r, &assigned[i], threads));
                 }
                 done2.fetch_add(part.len() as u64, Ordering::Relaxed);
             }
@@ -203,7 +215,7 @@ impl Study {
                         .with_lanes(lanes)
                         .evaluate(i as u64, &assigned[i].values)
                 });
-                out[i] = Some(record_json(study, &r, &assigned[i].given, threads));
+                out[i] = Some(record_json(study, &r, &assigned[i], threads));
                 done2.fetch_add(1, Ordering::Relaxed);
             }
             out.into_iter().map(|v| v.expect("evaluated")).collect()
@@ -261,6 +273,8 @@ impl Study {
             no_sensitivity: !sensitivity,
             polish,
             dry_run: false,
+            // Exact capping as the command line does it: the same points and best.
+            no_cap: false,
             // The notebook's progress comes through the hook; no plain lines.
             progress_every: rehabtune::tune::progress::DEFAULT_LINES_EVERY,
         };
@@ -304,9 +318,16 @@ impl Study {
         d.set_item("stop_reason", json_to_py(py, &json!(outcome.stop))?)?;
         let best = rehabtune::tune::report::best(&outcome.records)
             .map(|r| {
-                let mut v = record_json(&self.inner, r, &[], 0);
+                let none = Point {
+                    values: Vec::new(),
+                    given: Vec::new(),
+                    configured: Vec::new(),
+                    base: None,
+                };
+                let mut v = record_json(&self.inner, r, &none, 0);
                 let o = v.as_object_mut().expect("object");
                 o.remove("given");
+                o.remove("configuration");
                 o.remove("threads");
                 o.insert("id".into(), json!(r.id));
                 o.insert("phase".into(), json!(r.phase));

@@ -183,17 +183,9 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
             Refused::Usage(m) => anyhow::Error::from(UsageError(m)),
             Refused::Config(c) => c.into(),
         })?;
-    let mut given: serde_json::Map<String, serde_json::Value> = point
-        .given
-        .iter()
-        .map(|(k, x)| (k.clone(), json!(x)))
-        .collect();
+    let given = point.given_json();
     // The `--set` keys that are not study parameters, echoed as they ran under `configuration`.
-    let mut configured = Vec::new();
-    for (k, v) in &point.configured {
-        given.insert(k.clone(), given_json(v));
-        configured.push(k.clone());
-    }
+    let configured = point.configured_keys();
     let values = point.values;
     let base = point.base.unwrap_or_else(|| study.base.clone());
     let built = base.build()?;
@@ -214,7 +206,7 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
         "objectives": study.objectives.iter().zip(&r.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "parameters": study.space.params.iter().zip(&r.params).map(|(p, v)| (p.key.clone(), value_json(p, *v))).collect::<serde_json::Map<_, _>>(),
         "given": given,
-        "configuration": ran(&built, &configured),
+        "configuration": crate::tune::point::ran(&built, &configured),
         "metrics": r.metrics,
         "threads": rayon::current_num_threads(),
         "wall_time": r.wall_time,
@@ -232,22 +224,6 @@ fn eval_study(a: &EvalArgs, path: &Path) -> Result<serde_json::Value> {
 fn given_json(raw: &str) -> serde_json::Value {
     let v = crate::config::parse_value(raw.trim());
     serde_json::to_value(&v).unwrap_or_else(|_| json!(raw.trim()))
-}
-
-/// The values `keys` (dotted) had in the configuration that ran, by key (`null` for a key that
-/// names no value).
-fn ran(config: &crate::Config, keys: &[String]) -> serde_json::Map<String, serde_json::Value> {
-    let tree = serde_json::to_value(config).unwrap_or_default();
-    keys.iter()
-        .map(|k| {
-            let v = k
-                .split('.')
-                .try_fold(&tree, |t, part| t.get(part.trim()))
-                .cloned()
-                .unwrap_or_default();
-            (k.clone(), v)
-        })
-        .collect()
 }
 
 /// One run of a system as JSON: its metrics and, with `--objective`, the summed objective.
@@ -318,7 +294,7 @@ fn eval_system(a: &EvalArgs) -> Result<serde_json::Value> {
     let metrics = system.run(&config)?;
     let status = metrics["status"].as_str().unwrap_or("ok").to_string();
     let mut out = json!({"system": system.name(), "status": status, "given": given,
-                         "configuration": ran(&config, &configured), "metrics": metrics,
+                         "configuration": crate::tune::point::ran(&config, &configured), "metrics": metrics,
                          "threads": rayon::current_num_threads(), "wall_time": t0.elapsed().as_secs_f64()});
     if !terms.is_empty() && status != "ok" {
         // A diverged or stopped run has no objective outside a study (no penalty): null.

@@ -240,9 +240,8 @@ mod tests {
             use std::io::Write;
             let _ = writeln!(
                 std::io::stderr(),
-                "skipped {}: this CPU has no FMA and AVX2 (glibc runs its other build of {})",
-                "it_is_glibcs_exp_on_an_fma_cpu",
-                "exp"
+                "skipped it_is_glibcs_exp_on_an_fma_cpu: this CPU has no FMA and AVX2 (glibc runs its other \
+                 build of exp)"
             );
         }
         // glibc picks its FMA build of exp on a CPU with FMA (and AVX2); elsewhere its bits may

@@ -459,9 +459,8 @@ mod tests {
             use std::io::Write;
             let _ = writeln!(
                 std::io::stderr(),
-                "skipped {}: this CPU has no FMA and AVX2 (glibc runs its other build of {})",
-                "it_is_glibcs_sincos_on_an_fma_cpu",
-                "sincos"
+                "skipped it_is_glibcs_sincos_on_an_fma_cpu: this CPU has no FMA and AVX2 (glibc runs its other \
+                 build of sincos)"
             );
         }
         // glibc picks its FMA build of sincos on a CPU with FMA and AVX2; elsewhere its bits may

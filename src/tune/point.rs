@@ -95,3 +95,42 @@ pub fn assign(study: &Study, file: Option<&Path>, sets: &[String]) -> Result<Poi
         base,
     })
 }
+
+impl Point {
+    /// The `given` object of `eval`'s JSON: every assignment as given, a study parameter as its
+    /// number, another configuration key as its value parsed as the command line parses it.
+    pub fn given_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        let mut given: serde_json::Map<String, serde_json::Value> = self
+            .given
+            .iter()
+            .map(|(k, x)| (k.clone(), serde_json::json!(x)))
+            .collect();
+        for (k, v) in &self.configured {
+            let parsed = crate::config::parse_value(v.trim());
+            let v = serde_json::to_value(&parsed).unwrap_or_else(|_| serde_json::json!(v.trim()));
+            given.insert(k.clone(), v);
+        }
+        given
+    }
+
+    /// The keys of the configuration assignments, in assignment order.
+    pub fn configured_keys(&self) -> Vec<String> {
+        self.configured.iter().map(|(k, _)| k.clone()).collect()
+    }
+}
+
+/// The values `keys` (dotted) had in the configuration that ran, by key (`null` for a key that
+/// names no value): `eval`'s `configuration` object.
+pub fn ran(config: &Config, keys: &[String]) -> serde_json::Map<String, serde_json::Value> {
+    let tree = serde_json::to_value(config).unwrap_or_default();
+    keys.iter()
+        .map(|k| {
+            let v = k
+                .split('.')
+                .try_fold(&tree, |t, part| t.get(part.trim()))
+                .cloned()
+                .unwrap_or_default();
+            (k.clone(), v)
+        })
+        .collect()
+}

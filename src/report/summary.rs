@@ -10,8 +10,8 @@ use std::path::Path;
 use serde_json::{json, Value};
 
 use crate::plot::data::read_json;
-use crate::tune::log::{self, EvalStatus, LOG_FILE};
-use crate::tune::report::{at_bounds, best, phase_summary};
+use crate::tune::log::{self, LOG_FILE};
+use crate::tune::report::{best, phase_summary};
 use crate::tune::Study;
 
 /// The folder's summary, and a note for the page when it was rebuilt from the log.
@@ -55,26 +55,8 @@ pub fn checked(dir: &Path, study: &Study) -> anyhow::Result<(Value, Option<Strin
         }
         Ok(s) => return Ok((s.clone(), None)),
     };
-    let mut counts = serde_json::Map::new();
-    for s in EvalStatus::ALL {
-        let n = records.iter().filter(|r| r.status == s).count();
-        counts.insert(s.to_string(), n.into());
-    }
-    let best = best(&records).map(|b| {
-        let mut j = json!({
-            "id": b.id,
-            "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-            "at_bound": at_bounds(study, &b.params).into_iter().map(|(i, b)| (study.space.params[i].key.clone(), json!(b.as_str()))).collect::<serde_json::Map<_, _>>(),
-        });
-        if let Some(k) = b.restart {
-            j["restart"] = json!(k);
-        }
-        if b.phase != 0 {
-            j["phase"] = json!(b.phase);
-        }
-        j
-    });
+    let counts = crate::tune::report::status_counts(&records);
+    let best = best(&records).map(|b| crate::tune::report::best_json(study, b));
     let mut summary = json!({
         "study_file": header.study_file,
         "study_hash": header.study_hash,
@@ -84,6 +66,9 @@ pub fn checked(dir: &Path, study: &Study) -> anyhow::Result<(Value, Option<Strin
         "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
         "run": {"shard": header.shard},
     });
+    if let Some(c) = crate::tune::report::capping_summary(&records) {
+        summary["capping"] = c;
+    }
     if !study.chain.is_empty() || records.iter().any(|r| r.phase != 0) {
         summary["phases"] = phase_summary(study, &records);
     }

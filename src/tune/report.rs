@@ -262,6 +262,37 @@ pub fn capping_summary(records: &[Record]) -> Option<serde_json::Value> {
     }))
 }
 
+/// `summary.json`'s `status_counts`: the evaluations of each status (`capped` only where some
+/// were).
+pub fn status_counts(records: &[Record]) -> serde_json::Map<String, serde_json::Value> {
+    let mut counts = serde_json::Map::new();
+    for s in EvalStatus::ALL {
+        let n = records.iter().filter(|r| r.status == s).count();
+        if s != EvalStatus::Capped || n > 0 {
+            counts.insert(s.to_string(), n.into());
+        }
+    }
+    counts
+}
+
+/// `summary.json`'s `best`: the best record's id, parameters, objectives, the parameters at a
+/// bound, and its restart and phase where it has them.
+pub fn best_json(study: &Study, b: &Record) -> serde_json::Value {
+    let mut j = json!({
+        "id": b.id,
+        "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "at_bound": at_bounds(study, &b.params).into_iter().map(|(i, b)| (study.space.params[i].key.clone(), json!(b.as_str()))).collect::<serde_json::Map<_, _>>(),
+    });
+    if let Some(k) = b.restart {
+        j["restart"] = json!(k);
+    }
+    if b.phase != 0 {
+        j["phase"] = json!(b.phase);
+    }
+    j
+}
+
 /// Write every output of a finished (or merged) study.
 pub fn write(
     study: &Study,
@@ -292,13 +323,7 @@ pub fn write(
             .collect();
         table(study, &front).write_parquet(&out.join("pareto.parquet"))?;
     }
-    let mut counts = serde_json::Map::new();
-    for s in EvalStatus::ALL {
-        let n = records.iter().filter(|r| r.status == s).count();
-        if s != EvalStatus::Capped || n > 0 {
-            counts.insert(s.to_string(), n.into());
-        }
-    }
+    let counts = status_counts(records);
     let summary = json!({
         "study_file": study.path.display().to_string(),
         "study_hash": study.hash,
@@ -308,21 +333,7 @@ pub fn write(
         "evaluations": records.len(),
         "status_counts": counts,
         "stop_reason": stop,
-        "best": best.map(|b| {
-            let mut j = json!({
-                "id": b.id,
-                "parameters": study.space.params.iter().zip(&b.params).map(|(p, v)| (p.key.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-                "objectives": study.objectives.iter().zip(&b.objectives).map(|(o, v)| (o.name.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
-                "at_bound": at_bounds(study, &b.params).into_iter().map(|(i, b)| (study.space.params[i].key.clone(), json!(b.as_str()))).collect::<serde_json::Map<_, _>>(),
-            });
-            if let Some(k) = b.restart {
-                j["restart"] = json!(k);
-            }
-            if b.phase != 0 {
-                j["phase"] = json!(b.phase);
-            }
-            j
-        }),
+        "best": best.map(|b| best_json(study, b)),
         "wall_time_total": records.iter().map(|r| r.wall_time).sum::<f64>(),
         "run": extra,
     });

@@ -25,9 +25,22 @@ def main(argv):
     assert ids == sorted(ids) and len(set(ids)) == len(ids), "ids not sorted and unique"
     assert str(t.schema.field("wall_time").type) == "double"
     statuses = set(t.column("status").to_pylist())
-    assert statuses <= {"ok", "infeasible", "diverged", "failed"}, statuses
+    assert statuses <= {"ok", "infeasible", "diverged", "failed", "capped"}, statuses
     summary = json.load(open(f"{out}/summary.json"))
     assert summary["evaluations"] == rows, summary["evaluations"]
+    if "capped" in statuses:
+        # A capped row records its lower bound, where it stopped and the full run's length.
+        for c in ["cap_bound", "cap_stopped_at", "cap_full_time", "cap_share"]:
+            assert c in cols, f"capped rows but no {c}; has {cols}"
+        status = t.column("status").to_pylist()
+        bound = t.column("cap_bound").to_pylist()
+        share = t.column("cap_share").to_pylist()
+        for s, b, f in zip(status, bound, share):
+            if s == "capped":
+                assert b is not None and f is not None and 0.0 <= f <= 1.0, (b, f)
+        n = status.count("capped")
+        assert summary["capping"]["capped"] == n, (summary["capping"], n)
+        assert summary["capping"]["simulated_s_saved"] > 0, summary["capping"]
     if len(objectives) == 2:
         p = pq.read_table(f"{out}/pareto.parquet")
         assert 1 <= p.num_rows <= rows, p.num_rows

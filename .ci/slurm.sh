@@ -237,11 +237,31 @@ def best(path):
     return b["parameters"], b["objectives"]
 
 def same_result(a, b, what):
-    ra, rb = rows(f"{a}/evaluations.parquet"), rows(f"{b}/evaluations.parquet")
-    assert ra[0] == rb[0], f"{what}: columns {ra[0]} != {rb[0]}"
-    assert ra[1] == rb[1], f"{what}: evaluations differ"
-    assert best(f"{a}/best.toml") == best(f"{b}/best.toml"), f"{what}: best.toml differs"
-    print(f"{what}: {len(ra[1])} evaluations and best.toml equal")
+    """The same points in the same order and the same best.toml; rows that ran to their end in
+    both runs identical. Exact capping stops a run once its lower bound reaches the cap of the
+    decision it feeds, and a shard's caps come from its own finished batches, so a row may be
+    capped in one run and not in the other: its parameters are the same and its recorded bound
+    is <= the value the other run computed."""
+    params, objectives = best(f"{b}/best.toml")
+    assert (params, objectives) == best(f"{a}/best.toml"), f"{what}: best.toml differs"
+    ta, tb = (pq.read_table(f"{x}/evaluations.parquet").drop_columns(["wall_time"]).to_pylist()
+              for x in (a, b))
+    assert len(ta) == len(tb), f"{what}: {len(ta)} != {len(tb)} evaluations"
+    capped = 0
+    for ra, rb in zip(ta, tb):
+        keys = ["id", *params]
+        assert [ra[k] for k in keys] == [rb[k] for k in keys], f"{what}: points differ at {ra['id']}"
+        if "capped" in (ra["status"], rb["status"]):
+            capped += 1
+            for r, o in ((ra, rb), (rb, ra)):
+                if r["status"] == "capped" and o["status"] == "ok":
+                    for k in objectives:
+                        assert r[k] <= o[k], f"{what}: capped bound {r[k]} > {o[k]} at {r['id']}"
+            continue
+        ca = {k: v for k, v in ra.items() if not k.startswith("cap_")}
+        cb = {k: v for k, v in rb.items() if not k.startswith("cap_")}
+        assert repr(ca) == repr(cb), f"{what}: evaluation {ra['id']} differs"
+    print(f"{what}: {len(ta)} evaluations ({capped} capped in one run or both) and best.toml equal")
 
 # (a) Three Slurm shards merged == the unsharded run.
 same_result(f"{tmp}/grid-local", f"{tmp}/grid/merged", "(a) grid, merged vs unsharded")

@@ -640,20 +640,6 @@ pub fn lockstep_order<K: PartialEq, S: PartialEq>(
         .collect()
 }
 
-/// Run `items` in batches of up to `width`, each through [`dispatch`] at the narrowest width that
-/// holds it ([`width_for`]), as the kernel `batch(part)`; the results in the items' order.
-pub fn dispatch_chunks<'a, T, R, K: LaneKernel<Output = Vec<R>>>(
-    items: &'a [T],
-    width: usize,
-    batch: impl Fn(&'a [T]) -> K,
-) -> Vec<R> {
-    let mut out = Vec::with_capacity(items.len());
-    for part in items.chunks(width.max(1)) {
-        out.extend(dispatch(width_for(part.len(), width), batch(part)));
-    }
-    out
-}
-
 /// A batch computation written once over the lane type.
 pub trait LaneKernel {
     /// What it returns.

@@ -23,8 +23,8 @@ pub mod stream;
 
 pub use interp::{hermite, hermite_lanes};
 pub use lanes::{
-    dispatch, dispatch_chunks, lane_width, lockstep_order, width_for, LaneKernel, LaneMask, Lanes,
-    Mask, Real, LANE_WIDTHS,
+    dispatch, lane_width, lockstep_order, width_for, LaneKernel, LaneMask, Lanes, Mask, Real,
+    LANE_WIDTHS,
 };
 
 pub use rk4::{rk4_step, State};

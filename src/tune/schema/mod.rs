@@ -5,7 +5,7 @@
 //! schema before the first evaluation ([`Schema::check_term`]), so a misspelt metric, a `mean`
 //! over a scalar, an `overshoot` without a target or an empty index range is refused up front with
 //! the metrics that exist, instead of penalising every evaluation. The declared schemas are tested
-//! against what the systems actually produce ([`Schema::of_metrics`], `tests/bad_input.rs`), so
+//! against what the systems actually produce ([`Schema::of_metrics`], `tests/cli/bad_input/schema.rs`), so
 //! they cannot drift from the models.
 
 use std::fmt;

@@ -3,7 +3,7 @@
 //! `merge` never hides a gap: missing, unfinished or differently-sliced shards exit 1 unless
 //! `--allow-incomplete`; mixes and an occupied `--out` are refused (exit 2).
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::{Path, PathBuf};
 

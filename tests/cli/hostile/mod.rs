@@ -3,8 +3,7 @@
 //! panic is printed. Shared here: running the binary with a closed stdout or a hang guard, and
 //! a small synthetic study.
 
-#[path = "../tune_common/mod.rs"]
-mod tune_common;
+use crate::tune_common;
 
 mod damaged;
 mod data;

@@ -2,7 +2,7 @@
 //! redraws them and adds the with/without position-control comparison. SVGs are well-formed XML with
 //! the expected titles; PNGs have the figure's size and are not blank.
 
-mod plot_support;
+use crate::plot_support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! then `rehabtune plot DIR`) draws history and projections but no grid figures. SVGs are
 //! well-formed XML with the expected titles; PNGs have the figure's size and are not blank.
 
-mod plot_support;
+use crate::plot_support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

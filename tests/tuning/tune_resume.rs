@@ -2,7 +2,7 @@
 //! included; and a real `kill -9` of a running study) and resumed yields exactly the rows of an
 //! uninterrupted run. A changed study file is refused.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 use std::time::Duration;

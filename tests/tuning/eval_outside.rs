@@ -3,7 +3,7 @@
 //! bad input exits 2 with nothing on stdout, integers are rounded as the solvers round them, and
 //! one thread is the default.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::{Path, PathBuf};
 

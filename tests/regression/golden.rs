@@ -1,6 +1,6 @@
 //! Regression test on optimal gains: `rehabtune check results/golden/*.toml` re-evaluates the
 //! committed best gains of every shipped study. Each file's tolerance (1e-9 absolute,
-//! `rehabtune::tune::tolerance::REGRESSION`, the policy `tests/reproduce.rs` uses too) is a
+//! `rehabtune::tune::tolerance::REGRESSION`, the policy `tests/regression/reproduce.rs` uses too) is a
 //! numerical one: the studies are deterministic (same file and seed → the same bits at any thread
 //! count), so the run-to-run spread of every objective is zero.
 

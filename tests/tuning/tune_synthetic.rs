@@ -1,7 +1,7 @@
 //! The solvers on the synthetic system (known optimum f = 0 at x = 0.3, y = 0.6, n = 4; a
 //! diverging region x > 0.9 and y > 0.9), through the library.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 

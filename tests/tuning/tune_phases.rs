@@ -4,7 +4,7 @@
 //! analysis says when the best is not a local optimum, and `--polish` runs a local phase from
 //! the better point, appended to the study's folder and resumable.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! alone; every SVG is well-formed XML with the expected title, every PNG has the figure's size and
 //! is not blank.
 
-mod plot_support;
+use crate::plot_support;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

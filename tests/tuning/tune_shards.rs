@@ -1,6 +1,6 @@
 //! Shards: three shards of a sampling study, merged, equal the unsharded study.
 
-mod tune_common;
+use crate::tune_common;
 
 use tune_common::*;
 

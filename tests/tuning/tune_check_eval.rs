@@ -1,7 +1,7 @@
 //! `rehabtune check` (regression checks of stored best gains) and `rehabtune eval` (one
 //! evaluation as JSON, for external optimisers).
 
-mod tune_common;
+use crate::tune_common;
 
 use tune_common::*;
 

@@ -4,7 +4,7 @@
 //! `--no-cap` objective. On the synthetic system (which reveals its `err` cycle by cycle), on a
 //! robust population of it, and on short runs of the shipped BWS rope-force study.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 

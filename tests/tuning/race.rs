@@ -3,7 +3,7 @@
 //! one, each run is exactly `rehabtune study` of its `study.toml`, and bad input is exit 2 with
 //! nothing created.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::{Path, PathBuf};
 

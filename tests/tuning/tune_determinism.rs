@@ -2,7 +2,7 @@
 //! (all but wall time) and a byte-identical `best.toml`, for a sampling and for parallel and
 //! sequential argmin solvers.
 
-mod tune_common;
+use crate::tune_common;
 
 use tune_common::*;
 

@@ -2,7 +2,7 @@
 //! per evaluation; hostile study text shown as text, never markup; no external URL; the
 //! `reproduce` page with every claim and figure. (The pages in a real browser: `.ci/browser.sh`.)
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 

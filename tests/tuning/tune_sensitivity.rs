@@ -1,7 +1,7 @@
 //! The closing sensitivity analysis of a study's best point (issue 5), on the synthetic system
 //! f = (x − 0.3)² + 2 (y − 0.6)² + 0.01 (n − 4)², whose grid contains the optimum exactly.
 
-mod tune_common;
+use crate::tune_common;
 
 use std::path::Path;
 

@@ -1,7 +1,7 @@
 //! Configuration layering around bad values: `--set` overrides a bad file value and every
 //! violation is listed; a good configuration runs and writes its tables; `config` prints a
 //! complete reloadable default. The refused values themselves (ranges, unknown keys, types,
-//! bad files) are rows of the configuration table in `tests/bad_input.rs`.
+//! bad files) are rows of the configuration table in `tests/cli/bad_input/`.
 
 use std::path::PathBuf;
 use std::process::Command;

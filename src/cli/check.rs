@@ -199,11 +199,16 @@ fn check_one(s: &Stored) -> Result<bool> {
         let diff = (now - stored).abs();
         let pass = diff <= tolerance;
         ok &= pass;
+        // A non-finite figure (a damaged or hand-edited best.toml) prints as `-` and fails.
+        let shown = |x: f64| if x.is_finite() { format!("{x}") } else { "-".into() };
         crate::outln!(
-            "{}: {} {} = {now} (stored {stored}, |diff| {diff:.3e}, tolerance {tolerance:e})",
+            "{}: {} {} = {} (stored {}, |diff| {}, tolerance {tolerance:e})",
             path.display(),
             if pass { "ok" } else { "FAIL" },
-            o.name
+            o.name,
+            shown(*now),
+            shown(*stored),
+            if diff.is_finite() { format!("{diff:.3e}") } else { "-".into() },
         );
     }
     Ok(ok)

@@ -163,6 +163,22 @@ pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
     }
 }
 
+/// Refuse `--shard K/N` of a sampling study whose plan holds fewer than N points: shards past
+/// the plan would run nothing (a solver study's shards are restarts: any N).
+fn check_shards(study: &Study, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
+    let Some((k, n)) = shard else { return Ok(()) };
+    if !study.is_sampling() {
+        return Ok(());
+    }
+    let points = crate::tune::solver::planned(study, None);
+    if u64::from(n) > points {
+        return Err(UsageError(format!(
+            "--shard {k}/{n}: the study's plan holds {points} point(s), so N must be in              1..={points} (a shard past the plan would run nothing)"
+        )));
+    }
+    Ok(())
+}
+
 /// Refuse `--polish N` where it cannot run: with `--shard`, for two objectives, or a budget
 /// outside [parameters + 1, the study limit].
 fn check_polish(study: &Study, n: u64, shard: Option<(u32, u32)>) -> Result<(), UsageError> {
@@ -225,6 +241,7 @@ pub fn run(a: StudyArgs) -> Result<i32> {
 pub fn run_with(a: StudyArgs, study: Study, hooks: Hooks) -> Result<Outcome> {
     let t0 = std::time::Instant::now();
     let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    check_shards(&study, shard)?;
     if let Some(n) = a.polish {
         check_polish(&study, n, shard)?;
     }

@@ -564,7 +564,8 @@ fn cell(v: Option<f64>) -> String {
 }
 
 fn seconds(v: Option<f64>) -> String {
-    v.map_or("—".to_string(), |v| format!("{v:.2}"))
+    v.filter(|v| v.is_finite())
+        .map_or("—".to_string(), |v| format!("{v:.2}"))
 }
 
 /// `race.md`: the study, the budget and the race's best, the solver table and the run table.

@@ -71,6 +71,17 @@ fn submit_checks_the_study_before_anything_is_queued() {
     );
     assert!(!dir.join("sbatch.log").exists());
     assert!(!out.join("slurm").exists());
+    // More shards than the sampling plan has points (2 x 2 = 4): refused, nothing queued.
+    let out5 = dir.join("out5");
+    let o = submit(&dir, &good, "5", &out5);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--shard 1/5") && err.contains("1..=4") && err.contains("nothing submitted"),
+        "{err}"
+    );
+    assert!(!dir.join("sbatch.log").exists());
+    assert!(!out5.exists(), "OUT was created");
     // A valid study is submitted: the array and the merge.
     std::fs::remove_dir_all(&out).unwrap();
     let o = submit(&dir, &good, "2", &out);

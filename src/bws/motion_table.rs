@@ -20,18 +20,40 @@ use super::scenario::{Motion, PatientSample, Scenario};
 
 /// The most plant steps a table is built for (≈ 48 MB).
 pub const MAX_STEPS: usize = 500_000;
-/// The tables the process keeps.
-pub const KEPT: usize = 2;
+/// The tables the process keeps (≈ 12 MB each for walking's 25 s).
+pub const KEPT: usize = 4;
+/// The scenarios asked for once, without a table, that the process remembers
+/// ([`MotionTable::reused`]).
+pub const SEEN: usize = 16;
 
 /// The process's tables ([`MotionTable::shared`]).
 static TABLES: TableCache = TableCache::new();
 
-/// Up to [`KEPT`] tables, newest last.
-struct TableCache(Mutex<Vec<Arc<MotionTable>>>);
+/// Up to [`KEPT`] tables, newest last, and up to [`SEEN`] (scenario, dt bits, steps) asked
+/// for once without one, newest last.
+struct TableCache(Mutex<Vec<Arc<MotionTable>>>, Mutex<Vec<(Scenario, u64, usize)>>);
 
 impl TableCache {
     const fn new() -> Self {
-        TableCache(Mutex::new(Vec::new()))
+        TableCache(Mutex::new(Vec::new()), Mutex::new(Vec::new()))
+    }
+
+    /// Whether `scenario`, `dt`, `n_steps` was asked for before; remembered now if not.
+    fn seen_before(&self, scenario: &Scenario, dt: f64, n_steps: usize) -> bool {
+        let mut seen = self.1.lock().unwrap_or_else(|e| e.into_inner());
+        let key = (dt.to_bits(), n_steps);
+        if let Some(i) = seen
+            .iter()
+            .position(|(s, d, n)| (*d, *n) == key && s == scenario)
+        {
+            seen.remove(i);
+            return true;
+        }
+        if seen.len() >= SEEN {
+            seen.remove(0);
+        }
+        seen.push((scenario.clone(), key.0, key.1));
+        false
     }
 
     /// The kept table of `scenario`, `dt`, `n_steps`, if there is one.
@@ -54,6 +76,15 @@ impl TableCache {
             .iter()
             .find(|m| m.dt_bits == dt.to_bits() && m.n_steps == n_steps && m.scenario == *scenario)
             .cloned()
+    }
+
+    /// The kept table of `scenario`, `dt`, `n_steps`, or one built (and kept) if it was asked
+    /// for before ([`MotionTable::reused`]).
+    fn reused(&self, scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
+        self.find(scenario, dt, n_steps).or_else(|| {
+            self.seen_before(scenario, dt, n_steps)
+                .then(|| self.get(scenario, dt, n_steps))
+        })
     }
 
     /// The table of `scenario`, `dt`, `n_steps`: a kept one, or built and kept.
@@ -97,15 +128,17 @@ impl MotionTable {
         tabulated.then(|| TABLES.get(scenario, dt, n_steps))
     }
 
-    /// The process's table of `scenario` for `n_steps` of `dt` if it keeps one, never built
-    /// here: a lane among lanes of other scenarios reads a table a shared batch built (a study's
-    /// walking case), but a batch of many scenarios (a population's patients) would build a
-    /// table per lane and push the kept ones out, costing more than it saves.
-    pub fn kept(scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
+    /// The process's table of `scenario` for `n_steps` of `dt` if it keeps one, or built (and
+    /// kept) the second time a run asks for it: a lane among lanes of other scenarios (a
+    /// study's walking case beside its squat, one point at a time) builds its table once it
+    /// recurs, while a batch of many scenarios each run once (a population's patients) builds
+    /// none and pushes no kept table out.
+    pub fn reused(scenario: &Scenario, dt: f64, n_steps: usize) -> Option<Arc<MotionTable>> {
         let tabulated = matches!(scenario.motion, Motion::Walk(_)) && n_steps <= MAX_STEPS;
-        tabulated
-            .then(|| TABLES.find(scenario, dt, n_steps))
-            .flatten()
+        if !tabulated {
+            return None;
+        }
+        TABLES.reused(scenario, dt, n_steps)
     }
 
     /// Tabulate `scenario` at the times [`crate::core::stream_lanes`] reads from t0 = 0: the step
@@ -213,10 +246,17 @@ mod tests {
         let c2 = cache.get(&sc, 2.0 * dt, 1000);
         assert!(!Arc::ptr_eq(&a, &b) && !Arc::ptr_eq(&b, &c2));
         assert!(Arc::ptr_eq(&b, &cache.get(&sc, dt, 1001)), "b is kept");
-        assert!(
-            !Arc::ptr_eq(&a, &cache.get(&sc, dt, 1000)),
-            "a, the oldest, was let go"
-        );
+        // KEPT tables in all: one more lets the oldest, a, go.
+        for k in 0..KEPT - 3 {
+            cache.get(&sc, dt, 2000 + k);
+        }
+        assert!(Arc::ptr_eq(&a, &cache.find(&sc, dt, 1000).unwrap()), "a is still kept");
+        cache.get(&sc, dt, 3000);
+        assert!(cache.find(&sc, dt, 1000).is_none(), "a, the oldest, was let go");
+        // A lane among other scenarios: no table the first time, built the second.
+        assert!(cache.reused(&sc, dt, 4000).is_none());
+        let r = cache.reused(&sc, dt, 4000).expect("built when asked again");
+        assert!(Arc::ptr_eq(&r, &cache.reused(&sc, dt, 4000).unwrap()), "and kept");
         // A lookup that never builds: nothing before the table is built, the table after.
         assert!(cache.find(&sc, dt, 1002).is_none());
         let d = cache.get(&sc, dt, 1002);
@@ -227,6 +267,7 @@ mod tests {
         squat.scenario.kind = ScenarioKind::Squat;
         let sq = Scenario::new(&squat).unwrap();
         assert!(MotionTable::shared(&sq, dt, 1000).is_none());
-        assert!(MotionTable::kept(&sq, dt, 1000).is_none());
+        assert!(MotionTable::reused(&sq, dt, 1000).is_none());
+        assert!(MotionTable::reused(&sq, dt, 1000).is_none(), "never for a squat");
     }
 }

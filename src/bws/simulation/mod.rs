@@ -249,7 +249,7 @@ impl<'a> BatchModel<N> for BwsBatch<'a> {
 
 /// Stream `runs` through lanes of up to `width`; a walking scenario that two or more runs
 /// share reads its motion from a table ([`MotionTable::shared`]), another one the table the
-/// process keeps, if any ([`MotionTable::kept`]).
+/// process keeps or builds once it recurs ([`MotionTable::reused`]).
 fn run_jobs<'a>(runs: &[Run<'a>], width: usize, record: bool) -> Vec<BwsRun> {
     // Each run's scenario number: the first run's index with an equal scenario.
     let ids: Vec<usize> = (0..runs.len())
@@ -273,7 +273,7 @@ fn run_jobs<'a>(runs: &[Run<'a>], width: usize, record: bool) -> Vec<BwsRun> {
                     if ids.iter().filter(|&&j| j == id).count() >= 2 || runs.len() == 1 {
                         MotionTable::shared(scenario, dt, steps)
                     } else {
-                        MotionTable::kept(scenario, dt, steps)
+                        MotionTable::reused(scenario, dt, steps)
                     }
                 })
                 .clone();

@@ -137,6 +137,13 @@ pub struct Record {
     /// A capped evaluation: its bound and where it stopped; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cap: Option<CapInfo>,
+    /// The patient (0-based) whose run decided the first objective of a `worst` population:
+    /// its largest value, or the capped run whose bound is the largest; absent otherwise (one
+    /// patient, another aggregate, or no run decided it). The evaluator runs the patients that
+    /// decided most often first, so that capping stops an item at its first run (a function
+    /// of the finished records only: the same at any threads and lanes, and on resume).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decided_by: Option<u32>,
 }
 
 /// Where a capped evaluation stopped ([`EvalStatus::Capped`]).
@@ -181,6 +188,7 @@ impl Record {
             && bits(&self.params) == bits(&other.params)
             && self.status == other.status
             && self.message == other.message
+            && self.decided_by == other.decided_by
             && bits(&self.objectives) == bits(&other.objectives)
             && self.metrics.len() == other.metrics.len()
             && self

@@ -23,6 +23,10 @@ pub fn score(
     let mut status = EvalStatus::Ok;
     let mut message: Option<String> = None;
     let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
+    // The patient of each value (or bound) of the first objective, and the one found
+    // infeasible for sure: which patient decided the aggregate.
+    let mut first_of: Vec<usize> = Vec::new();
+    let mut infeasible_by: Option<usize> = None;
     let mut sums: BTreeMap<String, (f64, usize, bool)> = BTreeMap::new();
     // Capped runs: any, infeasible for sure, simulated seconds (run, full).
     let (mut capped, mut decided, mut at, mut of) = (false, false, 0.0, 0.0);
@@ -57,10 +61,20 @@ pub fn score(
             at += num("capped_at").unwrap_or(0.0);
             of += num("duration").unwrap_or(0.0);
             match run_bound(&schema, &study.objectives, &study.constraints, &metrics) {
-                RunBound::Infeasible => decided = true,
-                RunBound::AtLeast(b) => per_obj[0].push(b),
-                // Never stopped so (the rule stops only what it bounds): no claim.
-                RunBound::Unknown => per_obj[0].push(f64::MIN),
+                RunBound::Infeasible => {
+                    decided = true;
+                    infeasible_by.get_or_insert(pi);
+                }
+                RunBound::AtLeast(b) => {
+                    per_obj[0].push(b);
+                    first_of.push(pi);
+                }
+                // Never stopped so (the rule stops only what it bounds), or not run (an
+                // earlier patient decided the item): no claim.
+                RunBound::Unknown => {
+                    per_obj[0].push(f64::MIN);
+                    first_of.push(pi);
+                }
             }
             continue;
         }
@@ -95,9 +109,14 @@ pub fn score(
                 continue;
             }
         }
-        for (o, acc) in study.objectives.iter().zip(per_obj.iter_mut()) {
+        for (oi, (o, acc)) in study.objectives.iter().zip(per_obj.iter_mut()).enumerate() {
             match o.eval(&metrics) {
-                Ok(v) if v.is_finite() => acc.push(v),
+                Ok(v) if v.is_finite() => {
+                    acc.push(v);
+                    if oi == 0 {
+                        first_of.push(pi);
+                    }
+                }
                 Ok(v) => worsen(
                     EvalStatus::Failed,
                     format!("{who}objective {} = {v}", o.name),
@@ -134,6 +153,28 @@ pub fn score(
         Some(p) => p.aggregate(v),
         None => v[0],
     };
+    // The deciding patient of a `worst` population: the infeasible one, else the largest
+    // value or bound of the first objective (the first such patient).
+    let worst = study.patients.len() >= 2
+        && study
+            .population
+            .as_ref()
+            .is_some_and(|p| p.aggregate == super::population::Aggregate::Worst);
+    let decided_by = worst
+        .then(|| {
+            infeasible_by.or_else(|| {
+                let v = &per_obj[0];
+                (0..v.len())
+                    .filter(|&i| v[i] > f64::MIN)
+                    .fold(None, |m: Option<usize>, i| match m {
+                        Some(j) if v[j] >= v[i] => Some(j),
+                        _ => Some(i),
+                    })
+                    .map(|i| first_of[i])
+            })
+        })
+        .flatten()
+        .map(|p| p as u32);
     if capped {
         // Infeasible for sure, or another patient's run ended otherwise than ok: the penalty,
         // exactly. Else the aggregate of the patients' bounds and values (monotone in each).
@@ -154,6 +195,7 @@ pub fn score(
             metrics: BTreeMap::new(),
             wall_time,
             cap: Some(cap),
+            decided_by,
         };
     }
     let objectives = if status == EvalStatus::Ok {
@@ -176,6 +218,7 @@ pub fn score(
         metrics,
         wall_time,
         cap: None,
+        decided_by,
     }
 }
 

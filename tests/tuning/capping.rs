@@ -190,6 +190,21 @@ fn a_robust_population_study_takes_the_same_path_with_and_without_capping() {
         if aggregate == "worst" {
             assert!(n > 0, "{aggregate}: nothing capped of {total}");
         }
+        // A `worst` population notes the deciding patient of each evaluation (the evaluator
+        // runs the most decisive patient first); another aggregate notes none.
+        let log = records(&dir.join(format!("pop-{i}-{aggregate}-cap")));
+        let noted = log.iter().filter(|r| r.get("decided_by").is_some()).count();
+        let ok = log.iter().filter(|r| r["status"] == "ok").count();
+        if aggregate == "worst" {
+            assert!(noted >= ok && ok > 0, "{aggregate}: {noted} noted of {ok} ok");
+            for r in &log {
+                if let Some(p) = r.get("decided_by") {
+                    assert!(p.as_u64().unwrap() < 3, "{r}");
+                }
+            }
+        } else {
+            assert_eq!(noted, 0, "{aggregate}");
+        }
     }
 }
 

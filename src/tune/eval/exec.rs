@@ -131,15 +131,18 @@ impl Evaluator<'_> {
         // whose earlier patients was capped is decided (its aggregate is at least that bound,
         // or the penalty), and its later patients do not run; as that depends only on the
         // earlier patients' results, it does not depend on the threads.
+        // The patients run in [`Evaluator::patient_order`]: the one that usually decides first.
         let threads = rayon::current_num_threads().max(1);
         let slices = if threads == 1 { 1 } else { 2 * threads };
-        for p in 0..patients.len() {
+        let order = self.patient_order(patients.len());
+        for (k, &p) in order.iter().enumerate() {
+            let earlier = &order[..k];
             let mut group: Vec<&Job> = Vec::new();
             for job in jobs.iter().filter(|j| j.1 == p) {
                 let decided = self.capping
                     && {
                         let slots = slots.lock().unwrap();
-                        slots[job.0].runs[..p].iter().any(|r| {
+                        earlier.iter().map(|&q| &slots[job.0].runs[q]).any(|r| {
                         matches!(r, Some(Ok(m)) if m.get("status").and_then(Value::as_str) == Some("capped"))
                     })
                     };

@@ -41,6 +41,8 @@ struct State {
     phase_spent: bool,
     /// The best points the later phases start from (0: none follows).
     keep: usize,
+    /// How many finished records each patient decided ([`Record::decided_by`]).
+    decisive: Vec<u64>,
 }
 
 /// Evaluates points of a study.
@@ -111,6 +113,18 @@ impl<'s> Evaluator<'s> {
             Progress::new(false, 0),
         )
         .with_capping(false)
+    }
+
+    /// The order in which an item's `n` patients run: those that decided the most finished
+    /// records first ([`Record::decided_by`]), ties in patient order. Capping stops an item at
+    /// the first run that decides it, and the later ones do not run, so the patient that is
+    /// usually the worst goes first. It depends on the finished batches only.
+    pub(super) fn patient_order(&self, n: usize) -> Vec<usize> {
+        let s = self.state.lock().unwrap();
+        let count = |p: usize| s.decisive.get(p).copied().unwrap_or(0);
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&p| std::cmp::Reverse(count(p)));
+        order
     }
 
     /// The study.
@@ -293,6 +307,13 @@ impl<'s> Evaluator<'s> {
                 };
             if better {
                 s.best = Some((r.objectives[0], r.id));
+            }
+            if let Some(p) = r.decided_by {
+                let p = p as usize;
+                if s.decisive.len() <= p {
+                    s.decisive.resize(p + 1, 0);
+                }
+                s.decisive[p] += 1;
             }
             s.records.insert(r.id, r.clone());
         }

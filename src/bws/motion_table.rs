@@ -31,7 +31,10 @@ static TABLES: TableCache = TableCache::new();
 
 /// Up to [`KEPT`] tables, newest last, and up to [`SEEN`] (scenario, dt bits, steps) asked
 /// for once without one, newest last.
-struct TableCache(Mutex<Vec<Arc<MotionTable>>>, Mutex<Vec<(Scenario, u64, usize)>>);
+struct TableCache(
+    Mutex<Vec<Arc<MotionTable>>>,
+    Mutex<Vec<(Scenario, u64, usize)>>,
+);
 
 impl TableCache {
     const fn new() -> Self {
@@ -250,13 +253,22 @@ mod tests {
         for k in 0..KEPT - 3 {
             cache.get(&sc, dt, 2000 + k);
         }
-        assert!(Arc::ptr_eq(&a, &cache.find(&sc, dt, 1000).unwrap()), "a is still kept");
+        assert!(
+            Arc::ptr_eq(&a, &cache.find(&sc, dt, 1000).unwrap()),
+            "a is still kept"
+        );
         cache.get(&sc, dt, 3000);
-        assert!(cache.find(&sc, dt, 1000).is_none(), "a, the oldest, was let go");
+        assert!(
+            cache.find(&sc, dt, 1000).is_none(),
+            "a, the oldest, was let go"
+        );
         // A lane among other scenarios: no table the first time, built the second.
         assert!(cache.reused(&sc, dt, 4000).is_none());
         let r = cache.reused(&sc, dt, 4000).expect("built when asked again");
-        assert!(Arc::ptr_eq(&r, &cache.reused(&sc, dt, 4000).unwrap()), "and kept");
+        assert!(
+            Arc::ptr_eq(&r, &cache.reused(&sc, dt, 4000).unwrap()),
+            "and kept"
+        );
         // A lookup that never builds: nothing before the table is built, the table after.
         assert!(cache.find(&sc, dt, 1002).is_none());
         let d = cache.get(&sc, dt, 1002);
@@ -268,6 +280,9 @@ mod tests {
         let sq = Scenario::new(&squat).unwrap();
         assert!(MotionTable::shared(&sq, dt, 1000).is_none());
         assert!(MotionTable::reused(&sq, dt, 1000).is_none());
-        assert!(MotionTable::reused(&sq, dt, 1000).is_none(), "never for a squat");
+        assert!(
+            MotionTable::reused(&sq, dt, 1000).is_none(),
+            "never for a squat"
+        );
     }
 }

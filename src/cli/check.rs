@@ -200,7 +200,13 @@ fn check_one(s: &Stored) -> Result<bool> {
         let pass = diff <= tolerance;
         ok &= pass;
         // A non-finite figure (a damaged or hand-edited best.toml) prints as `-` and fails.
-        let shown = |x: f64| if x.is_finite() { format!("{x}") } else { "-".into() };
+        let shown = |x: f64| {
+            if x.is_finite() {
+                format!("{x}")
+            } else {
+                "-".into()
+            }
+        };
         crate::outln!(
             "{}: {} {} = {} (stored {}, |diff| {}, tolerance {tolerance:e})",
             path.display(),
@@ -208,7 +214,11 @@ fn check_one(s: &Stored) -> Result<bool> {
             o.name,
             shown(*now),
             shown(*stored),
-            if diff.is_finite() { format!("{diff:.3e}") } else { "-".into() },
+            if diff.is_finite() {
+                format!("{diff:.3e}")
+            } else {
+                "-".into()
+            },
         );
     }
     Ok(ok)

@@ -1,10 +1,10 @@
 //! The command line as a user meets it: bad input refused before any output (one table per
 //! interface), hostile inputs and the failure classes, figures and reports. One test crate.
 
-#[path = "../tune_common/mod.rs"]
-mod tune_common;
 #[path = "../plot_support/mod.rs"]
 mod plot_support;
+#[path = "../tune_common/mod.rs"]
+mod tune_common;
 
 mod bad_input;
 mod config_errors;

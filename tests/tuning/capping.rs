@@ -196,7 +196,10 @@ fn a_robust_population_study_takes_the_same_path_with_and_without_capping() {
         let noted = log.iter().filter(|r| r.get("decided_by").is_some()).count();
         let ok = log.iter().filter(|r| r["status"] == "ok").count();
         if aggregate == "worst" {
-            assert!(noted >= ok && ok > 0, "{aggregate}: {noted} noted of {ok} ok");
+            assert!(
+                noted >= ok && ok > 0,
+                "{aggregate}: {noted} noted of {ok} ok"
+            );
             for r in &log {
                 if let Some(p) = r.get("decided_by") {
                     assert!(p.as_u64().unwrap() < 3, "{r}");

@@ -2,7 +2,6 @@
 //! reaches an objective at least as good as the best point of a 5×5 grid; every shipped study
 //! validates and its start point evaluates `ok`.
 
-
 use std::path::Path;
 
 use rehabtune::tune::eval::Evaluator;

@@ -377,4 +377,3 @@ fn csv_motions() {
         0,
     );
 }
-

@@ -19,8 +19,8 @@ mod study_files;
 
 use std::path::{Path, PathBuf};
 
-use rehabtune::tune::schema::{Schema, Shape};
 use crate::tune_common;
+use rehabtune::tune::schema::{Schema, Shape};
 use tune_common::*;
 
 /// One row of a table: a name, the input, the expected exit status and message fragments.

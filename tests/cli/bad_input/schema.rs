@@ -41,4 +41,3 @@ fn the_schemas_are_what_the_systems_produce() {
         assert_schema(name, &system.schema(), &metrics);
     }
 }
-

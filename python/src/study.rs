@@ -20,6 +20,31 @@ use crate::work::{lanes, pool, watch, Counts};
 
 type Inner = rehabtune::tune::Study;
 
+/// An interrupt flag for a study run's budget, taken from a process-wide free list (cleared)
+/// and put back when dropped.
+struct InterruptFlag(&'static AtomicBool);
+
+/// The flags no running study holds.
+static FREE_FLAGS: Mutex<Vec<&'static AtomicBool>> = Mutex::new(Vec::new());
+
+impl InterruptFlag {
+    fn take() -> Self {
+        let free = FREE_FLAGS.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let flag = free.unwrap_or_else(|| Box::leak(Box::new(AtomicBool::new(false))));
+        flag.store(false, Ordering::Relaxed);
+        InterruptFlag(flag)
+    }
+}
+
+impl Drop for InterruptFlag {
+    fn drop(&mut self) {
+        FREE_FLAGS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(self.0);
+    }
+}
+
 /// A validated study (the Python `rehabtune.Study` wraps it).
 #[pyclass(module = "rehabtune._rehabtune", name = "Study", frozen)]
 pub struct Study {
@@ -278,8 +303,11 @@ impl Study {
             // The notebook's progress comes through the hook; no plain lines.
             progress_every: rehabtune::tune::progress::DEFAULT_LINES_EVERY,
         };
-        // The flag lives as long as the process: the budget holds a 'static reference.
-        let flag: &'static AtomicBool = Box::leak(Box::new(AtomicBool::new(false)));
+        // The budget holds a 'static reference: a flag from the process's free list, back on
+        // it when the run ends (as many flags as runs were ever at once, not one per run).
+        // (`watch` joins the run before this returns, so the guard outlives every use.)
+        let guard = InterruptFlag::take();
+        let flag: &'static AtomicBool = guard.0;
         let seen: Arc<Mutex<Option<Progress>>> = Arc::new(Mutex::new(None));
         let seen2 = seen.clone();
         let job = move || {

@@ -16,7 +16,12 @@ fn cut_log(log: &Path, keep: usize) {
     assert!(lines.len() > keep + 2);
     let mut cut: String = lines[..=keep].concat();
     let next = lines[keep + 1];
-    cut.push_str(&next[..next.len() / 2]);
+    // Half of it, cut at a character boundary (a capped record's message holds "≥").
+    let mut half = next.len() / 2;
+    while !next.is_char_boundary(half) {
+        half -= 1;
+    }
+    cut.push_str(&next[..half]);
     std::fs::write(log, cut).unwrap();
 }
 

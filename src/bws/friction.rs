@@ -61,12 +61,12 @@ impl<F: Real> Friction<F> {
         let q = v * v * self.inv_l2;
         // exp(−60) ≈ 1e-26: beyond q = 60 the Stribeck term is gone and d_a = d. The early return
         // (every lane gone: a single sliding body) skips exp; otherwise it runs in every lane
-        // (in SIMD, [`Real::exp`]), on 0 in the lanes that are gone.
+        // (in SIMD, [`Real::exp_glibc`]), on 0 in the lanes that are gone.
         let gone = q.gt(F::splat(60.0));
         if gone.all() {
             return d;
         }
-        let e = F::select(gone, zero, -q).exp();
+        let e = F::select(gone, zero, -q).exp_glibc();
         // sat(T, F_st), written as comparisons so that it compiles to a bare max/min (the NaN
         // handling of f64::max/min would sit on the critical path; NaN is caught as divergence).
         let s = self.stiction;

@@ -210,29 +210,29 @@ impl<F: Real> Accumulator<F> {
         let f_v = f_r * cos;
         let e = f_v - self.f_d; // e = F_r cos θ − F_d
         let ea = e.abs();
-        self.f_r_min = F::select(on, self.f_r_min.min(f_r), self.f_r_min);
+        self.f_r_min = F::select(on, self.f_r_min.min_num(f_r), self.f_r_min);
         let pre = tt.le(self.pretension + 1e-12);
-        let in_pre = on.and(pre);
+        let in_pre = on & pre;
         if in_pre.any() {
             // The pretension step, from t = 0.
-            let m = in_pre.and(self.t10.is_nan()).and(f_v.ge(self.f_d * 0.1));
+            let m = in_pre & self.t10.is_nan() & f_v.ge(self.f_d * 0.1);
             self.t10 = F::select(m, tt, self.t10);
-            let m = in_pre.and(self.t90.is_nan()).and(f_v.ge(self.f_d * 0.9));
+            let m = in_pre & self.t90.is_nan() & f_v.ge(self.f_d * 0.9);
             self.t90 = F::select(m, tt, self.t90);
-            let m = in_pre.and(ea.gt(self.settle_band));
+            let m = in_pre & ea.gt(self.settle_band);
             self.settle = F::select(m, tt, self.settle);
-            let m = in_pre.and(tt.ge(self.steady_start));
-            self.steady_max = F::select(m, self.steady_max.max(ea), self.steady_max);
+            let m = in_pre & tt.ge(self.steady_start);
+            self.steady_max = F::select(m, self.steady_max.max_num(ea), self.steady_max);
             self.steady_n = F::select(m, self.steady_n + 1.0, self.steady_n);
         }
-        let post = on.and(pre.not());
+        let post = on & !pre;
         if post.any() {
             // After pretension: rope slack.
-            self.stretch_min = F::select(post, self.stretch_min.min(ds2), self.stretch_min);
-            let slack = post.and(ds2.le(F::splat(0.0)));
+            self.stretch_min = F::select(post, self.stretch_min.min_num(ds2), self.stretch_min);
+            let slack = post & ds2.le(F::splat(0.0));
             self.slack_time = F::select(slack, self.slack_time + dt, self.slack_time);
             // An event at the onset: latched until the rope is taut again.
-            let onset = slack.and(self.slack.not());
+            let onset = slack & !self.slack;
             if onset.any() {
                 for (i, events) in self.slack_events.iter_mut().enumerate() {
                     if onset.lane(i) {
@@ -243,21 +243,21 @@ impl<F: Real> Accumulator<F> {
                     }
                 }
             }
-            self.slack = slack.or(post.not().and(self.slack)); // slack ⊂ post
+            self.slack = slack | (!post & self.slack); // slack ⊂ post
         }
-        let m = on.and(tt.ge(self.force_start - 1e-12));
+        let m = on & tt.ge(self.force_start - 1e-12);
         if m.any() {
-            self.err_max = F::select(m, self.err_max.max(ea), self.err_max);
+            self.err_max = F::select(m, self.err_max.max_num(ea), self.err_max);
             self.err_sq = F::select(m, self.err_sq + e * e, self.err_sq);
             self.err_n = F::select(m, self.err_n + 1.0, self.err_n);
         }
-        let m = on.and(tt.ge(self.window_start - 1e-12));
+        let m = on & tt.ge(self.window_start - 1e-12);
         if m.any() {
-            self.tan_max = F::select(m, self.tan_max.max(tan.abs()), self.tan_max);
-            self.plate_ref = F::select(m.and(self.plate_ref.is_nan()), x_r, self.plate_ref);
+            self.tan_max = F::select(m, self.tan_max.max_num(tan.abs()), self.tan_max);
+            self.plate_ref = F::select(m & self.plate_ref.is_nan(), x_r, self.plate_ref);
             let d = x_r - self.plate_ref;
-            self.plate_min = F::select(m, self.plate_min.min(d), self.plate_min);
-            self.plate_max = F::select(m, self.plate_max.max(d), self.plate_max);
+            self.plate_min = F::select(m, self.plate_min.min_num(d), self.plate_min);
+            self.plate_max = F::select(m, self.plate_max.max_num(d), self.plate_max);
         }
     }
 
@@ -267,7 +267,7 @@ impl<F: Real> Accumulator<F> {
     pub fn tick(&mut self, on: F::Mask, saturated: [F::Mask; 3]) {
         self.ticks = F::select(on, self.ticks + 1.0, self.ticks);
         for (n, s) in self.sat.iter_mut().zip(saturated) {
-            *n = F::select(on.and(s), *n + 1.0, *n);
+            *n = F::select(on & s, *n + 1.0, *n);
         }
     }
 

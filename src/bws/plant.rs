@@ -305,9 +305,9 @@ impl<F: Real> Plant<F> {
         let sin = dx * inv;
         let cos = dz * inv;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]); // (5) Δs = s0 − (x_r − x_l)
-        let f_s = self.k_s1 * ds.max(zero); // (5) compression only
+        let f_s = self.k_s1 * ds.max_num(zero); // (5) compression only
         let ds2 = (s[ix::XR] - self.x_r0) * 2.0 + (hang - self.hang0) + self.k_r * s[ix::TH2]; // (6)
-        let f_r = self.k_s2 * ds2.max(zero); // (5) the rope pulls only
+        let f_r = self.k_s2 * ds2.max_num(zero); // (5) the rope pulls only
         Outputs {
             tan: dx / dz,
             sin,
@@ -331,10 +331,10 @@ impl<F: Real> Plant<F> {
         // on every body's path).
         let ds2_rest = (s[ix::XR] - self.x_r0) * 2.0 + self.k_r * s[ix::TH2] - self.hang0;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]);
-        let f_s = self.k_s1 * ds.max(zero); // (5)
+        let f_s = self.k_s1 * ds.max_num(zero); // (5)
         let hang = (dx * dx + dz * dz).sqrt(); // (1)
         let sin = dx / hang; // sin θ_x
-        let stretch = (hang + ds2_rest).max(zero); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
+        let stretch = (hang + ds2_rest).max_num(zero); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
         let f_r = self.k_s2 * stretch; // (5) F_r = K_s2 max(0, Δs2)
 
         let k = &self.k;

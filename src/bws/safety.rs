@@ -108,7 +108,7 @@ impl<F: Real> SafetyMonitor<F> {
     /// |tan θ| > tan θ_max for |θ| < 90°); returns the lanes where an event began.
     #[inline(always)]
     pub fn check(&mut self, on: F::Mask, t: F, tan_theta: F, force_error: F, x_r: F) -> F::Mask {
-        let on = on.and(t.ge(self.start));
+        let on = on & t.ge(self.start);
         if !on.any() {
             return on;
         }
@@ -126,9 +126,9 @@ impl<F: Real> SafetyMonitor<F> {
         ];
         let mut any = F::Mask::splat(false);
         for ((latch, v), kind) in self.latches.iter_mut().zip(violated).zip(kinds) {
-            let v = on.and(v);
-            let onset = v.and(latch.not());
-            *latch = v.or(on.not().and(*latch));
+            let v = on & v;
+            let onset = v & !*latch;
+            *latch = v | (!on & *latch);
             if onset.any() {
                 for (i, events) in self.events.iter_mut().enumerate() {
                     if onset.lane(i) {
@@ -138,7 +138,7 @@ impl<F: Real> SafetyMonitor<F> {
                         });
                     }
                 }
-                any = any.or(onset);
+                any = any | onset;
             }
         }
         any

@@ -132,7 +132,7 @@ fn exp_core(x: f64) -> f64 {
 }
 
 /// exp(x), glibc's bits on an FMA CPU (the module's doc). Scalar: one lane of
-/// [`crate::core::Real::exp`].
+/// [`crate::core::Real::exp_glibc`].
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
     let t = top(x);

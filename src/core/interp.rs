@@ -1,6 +1,6 @@
 //! Interpolation of sampled signals between steps.
 
-use super::lanes::Real;
+use super::real::Real;
 
 /// Cubic Hermite of samples v with time derivatives d, between samples i and i + 1 (spacing h),
 /// at u ∈ [0, 1]: the value and its time derivative. Exact for cubics.

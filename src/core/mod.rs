@@ -3,7 +3,8 @@
 //! or a batch of them in SIMD lanes.
 //!
 //! Both systems are written once as a [`LaneSystem`] over a lane type [`Real`] (`f64`: one
-//! configuration, the scalar run; [`Lanes<N>`]: N configurations in lockstep, [`lanes`]): a
+//! configuration, the scalar run; [`Lanes<N>`]: N configurations in lockstep, [`lanes`],
+//! [`real`]; run at a width by [`dispatch()`]): a
 //! continuous right-hand side that reads piecewise-constant discrete state (weights, Ω, held
 //! controller torques), and an [`LaneSystem::after_step`] hook that updates that discrete state
 //! between steps, lane by lane where an event is per lane. The driver [`stream_lanes`] detects a
@@ -11,25 +12,27 @@
 //! the other lanes go on.
 
 pub mod cap;
+pub mod dispatch;
 pub mod exp;
+mod fields;
 mod interp;
 pub mod lanes;
 pub mod memory;
+pub mod real;
 mod rk4;
 mod run;
 pub mod sincos;
 mod splice;
 pub mod stream;
 
+pub use dispatch::{dispatch, lane_width, lockstep_order, width_for, LaneKernel, LANE_WIDTHS};
 pub use interp::{hermite, hermite_lanes};
-pub use lanes::{
-    dispatch, lane_width, lockstep_order, width_for, LaneKernel, LaneMask, Lanes, Mask, Real,
-    LANE_WIDTHS,
-};
+pub use lanes::{LaneMask, Lanes};
+pub use real::{max_f64, min_f64, Mask, Real};
 
 pub use rk4::{rk4_step, State};
 pub use run::{LaneState, LaneSystem, Outcome};
-pub use splice::LaneSplice;
+pub use splice::{Gather, Keep, LaneSplice};
 pub use stream::{run_batch, stream_lanes, BatchModel, LaneModel, Start};
 
 /// A uniform value in [0, 1) from a small deterministic generator (SplitMix64): the inputs of

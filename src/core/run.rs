@@ -2,7 +2,7 @@
 //! lockstep, each lane at its own time t_lane0 + i·dt, and one RK4 step of it ([`rk4`]); how a
 //! run ended ([`Outcome`]).
 
-use super::lanes::Real;
+use super::real::Real;
 
 /// A lane-generic state: component `i` of every lane.
 pub type LaneState<F, const N: usize> = [F; N];

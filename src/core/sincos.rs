@@ -21,7 +21,7 @@
 //! bits are the same on every CPU. |x| < 2^-27 gives (x, 1) as glibc does; |x| ≥ 105414350, ±∞
 //! and NaN are handed to the platform's `sin_cos` (no model here reaches them).
 
-use super::lanes::{LaneMask, Lanes, Mask, Real};
+use super::lanes::{LaneMask, Lanes};
 
 /// π/2, high part.
 const HP0: f64 = f64::from_bits(0x3ff921fb54442d18);
@@ -332,7 +332,7 @@ fn sin_cos_core<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
 }
 
 /// (sin x, cos x), glibc's `sincos` bits on an FMA CPU (the module's doc). Scalar: one lane of
-/// [`crate::core::Real::sin_cos`].
+/// [`crate::core::Real::sin_cos_glibc`].
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     let k = high_word(x);

@@ -1,11 +1,13 @@
-//! Writing one lane of a batch value from another: how a lane is refilled with a new
-//! configuration (its parameters and discrete state) while the other lanes go on.
+//! A lane of a batch value, read, written or kept: how a batch is built from one-lane values
+//! ([`Gather`]), how a lane is refilled with a new configuration (its parameters and discrete
+//! state) while the other lanes go on ([`LaneSplice`]), and how the lanes outside a mask keep
+//! their old state ([`Keep`]).
 //!
-//! [`LaneSplice::splice`] copies lane `l` of `from` into `self`. It is defined for the lane
-//! values (`f64` and [`Lanes`], `bool` and [`LaneMask`]), for arrays of them, for per-lane
-//! vectors (element `l` is lane `l`) and, through [`lane_splice!`](crate::lane_splice), for a
-//! model's structs field by field (the fields a lockstep shares, such as a switching function,
-//! are left out of the list: they are equal in every lane).
+//! They are defined for the lane values (`f64` and [`Lanes`], `bool` and [`LaneMask`]), for
+//! arrays of them and, through [`lane_fields!`](crate::lane_fields), for a model's structs
+//! field by field (the fields a lockstep shares, such as a switching function, are left out of
+//! the per-lane lists: they are equal in every lane). [`LaneSplice`] is also defined for
+//! per-lane vectors (element `l` is lane `l`).
 
 use super::lanes::{LaneMask, Lanes};
 
@@ -15,10 +17,39 @@ pub trait LaneSplice {
     fn splice(&mut self, l: usize, from: &Self);
 }
 
+/// A batch value built from one-lane values.
+pub trait Gather {
+    /// The one-lane value (`f64` for a lane type, `S<f64>` for a model's struct `S<F>`).
+    type One;
+    /// Lane `i` is `lane(i)` (the shared parts lane 0's).
+    fn gather(lane: impl Fn(usize) -> Self::One) -> Self;
+}
+
+/// A batch value whose lanes outside a mask `M` can keep an old value.
+pub trait Keep<M> {
+    /// `old` in the lanes not in `m`, `self` in the others.
+    fn keep(&mut self, m: M, old: &Self);
+}
+
 impl LaneSplice for f64 {
     #[inline(always)]
     fn splice(&mut self, _: usize, from: &Self) {
         *self = *from;
+    }
+}
+
+impl Gather for f64 {
+    type One = f64;
+    #[inline(always)]
+    fn gather(lane: impl Fn(usize) -> f64) -> Self {
+        lane(0)
+    }
+}
+
+impl Keep<bool> for f64 {
+    #[inline(always)]
+    fn keep(&mut self, m: bool, old: &Self) {
+        *self = if m { *self } else { *old };
     }
 }
 
@@ -29,6 +60,21 @@ impl LaneSplice for bool {
     }
 }
 
+impl Gather for bool {
+    type One = bool;
+    #[inline(always)]
+    fn gather(lane: impl Fn(usize) -> bool) -> Self {
+        lane(0)
+    }
+}
+
+impl Keep<bool> for bool {
+    #[inline(always)]
+    fn keep(&mut self, m: bool, old: &Self) {
+        *self = (m & *self) | (!m & *old);
+    }
+}
+
 impl<const N: usize> LaneSplice for Lanes<N> {
     #[inline(always)]
     fn splice(&mut self, l: usize, from: &Self) {
@@ -36,10 +82,40 @@ impl<const N: usize> LaneSplice for Lanes<N> {
     }
 }
 
+impl<const N: usize> Gather for Lanes<N> {
+    type One = f64;
+    #[inline(always)]
+    fn gather(lane: impl Fn(usize) -> f64) -> Self {
+        Lanes(std::array::from_fn(lane))
+    }
+}
+
+impl<const N: usize> Keep<LaneMask<N>> for Lanes<N> {
+    #[inline(always)]
+    fn keep(&mut self, m: LaneMask<N>, old: &Self) {
+        *self = Lanes::select(m, *self, *old);
+    }
+}
+
 impl<const N: usize> LaneSplice for LaneMask<N> {
     #[inline(always)]
     fn splice(&mut self, l: usize, from: &Self) {
-        self.0[l] = from.0[l];
+        self.set_lane(l, from.lane(l));
+    }
+}
+
+impl<const N: usize> Gather for LaneMask<N> {
+    type One = bool;
+    #[inline(always)]
+    fn gather(lane: impl Fn(usize) -> bool) -> Self {
+        LaneMask::from_fn(lane)
+    }
+}
+
+impl<const N: usize> Keep<LaneMask<N>> for LaneMask<N> {
+    #[inline(always)]
+    fn keep(&mut self, m: LaneMask<N>, old: &Self) {
+        *self = (m & *self) | (!m & *old);
     }
 }
 
@@ -52,36 +128,27 @@ impl<T: LaneSplice, const K: usize> LaneSplice for [T; K] {
     }
 }
 
+impl<T: Gather<One: Copy>, const K: usize> Gather for [T; K] {
+    type One = [T::One; K];
+    #[inline(always)]
+    fn gather(lane: impl Fn(usize) -> Self::One) -> Self {
+        std::array::from_fn(|k| T::gather(|i| lane(i)[k]))
+    }
+}
+
+impl<M: Copy, T: Keep<M>, const K: usize> Keep<M> for [T; K] {
+    #[inline(always)]
+    fn keep(&mut self, m: M, old: &Self) {
+        for (a, b) in self.iter_mut().zip(old) {
+            a.keep(m, b);
+        }
+    }
+}
+
 /// A per-lane vector: element `l` is lane `l`'s.
 impl<T: Clone> LaneSplice for Vec<T> {
     #[inline(always)]
     fn splice(&mut self, l: usize, from: &Self) {
         self[l] = from[l].clone();
     }
-}
-
-/// [`LaneSplice`] for a struct generic over `F: Real`, field by field: the listed fields are
-/// per lane (each a [`LaneSplice`]), the others shared by the lockstep.
-///
-/// ```ignore
-/// lane_splice!(Torques { cylinder, winch, gantry });
-/// ```
-#[macro_export]
-macro_rules! lane_splice {
-    ($ty:ident<$lt:lifetime> { $($field:ident),* $(,)? }) => {
-        impl<F: $crate::core::Real> $crate::core::LaneSplice for $ty<$lt, F> {
-            #[inline(always)]
-            fn splice(&mut self, l: usize, from: &Self) {
-                $( $crate::core::LaneSplice::splice(&mut self.$field, l, &from.$field); )*
-            }
-        }
-    };
-    ($ty:ident { $($field:ident),* $(,)? }) => {
-        impl<F: $crate::core::Real> $crate::core::LaneSplice for $ty<F> {
-            #[inline(always)]
-            fn splice(&mut self, l: usize, from: &Self) {
-                $( $crate::core::LaneSplice::splice(&mut self.$field, l, &from.$field); )*
-            }
-        }
-    };
 }

@@ -18,7 +18,8 @@
 
 use std::cell::Cell;
 
-use super::lanes::{dispatch, lockstep_order, width_for, LaneKernel, Mask, Real};
+use super::dispatch::{dispatch, lockstep_order, width_for, LaneKernel};
+use super::real::{Mask, Real};
 use super::run::{rk4, LaneSystem, Outcome};
 
 /// How a configuration starts in a lane.
@@ -207,12 +208,12 @@ pub fn stream_lanes<F: Real, const N: usize, S: LaneModel<F, N>>(
             taken = j + 1;
             let mut finite = x1[0].is_finite();
             for v in &x1[1..] {
-                finite = finite.and(v.is_finite());
+                finite = finite & v.is_finite();
             }
-            let diverged = active.and(finite.not());
+            let diverged = active & !finite;
             let mut ended = F::Mask::splat(false);
             if diverged.any() {
-                active = active.and(finite);
+                active = active & finite;
                 ended = diverged;
             }
             // Lanes that ended keep their state (the last finite one for a diverged lane).
@@ -235,8 +236,8 @@ pub fn stream_lanes<F: Real, const N: usize, S: LaneModel<F, N>>(
                 std::mem::swap(&mut x, &mut x1);
             }
             u = u_next[j];
-            let stop = stop.and(active);
-            active = active.and(stop.not());
+            let stop = stop & active;
+            active = active & !stop;
             // The lanes that made their steps complete here (after the hook, so that a lane
             // the hook stops at its last step reports the stop, as its one-lane run does).
             let completing = g == next_end;
@@ -350,7 +351,7 @@ pub fn run_batch<const N: usize, M: BatchModel<N>, K: PartialEq, S: PartialEq>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::lanes::LANE_WIDTHS;
+    use crate::core::LANE_WIDTHS;
     use crate::core::{rk4_step, LaneState, State};
 
     /// ẍ = −ω² x + sin 3t per lane, each lane its own ω; a lane stops when x crosses `stop`,
@@ -380,7 +381,7 @@ mod tests {
             _: &F,
             active: F::Mask,
         ) -> F::Mask {
-            active.and(x1[0].gt(self.stop))
+            active & x1[0].gt(self.stop)
         }
     }
 

@@ -7,7 +7,7 @@
 
 use super::config::{AccelerationSource, OscillatorConfig, WaveformConfig, WaveformGains};
 use super::cycle_samples::{actual, reference, CycleSamples, SampleRow, OMEGA};
-use crate::core::{Mask, Real};
+use crate::core::Real;
 
 /// The phase deviation Δs of \[G\] eq. (12): the reference-minus-actual error, signed so that a
 /// leading reference is positive, where reference and actual move in the same direction.
@@ -20,8 +20,8 @@ pub fn phase_deviation(y_r: f64, yd_r: f64, q: f64, qd: f64) -> f64 {
 #[inline(always)]
 pub fn phase_deviation_lanes<F: Real>(y_r: F, yd_r: F, q: F, qd: F) -> F {
     let zero = F::splat(0.0);
-    let leading = yd_r.gt(zero).and(qd.gt(zero));
-    let lagging = yd_r.lt(zero).and(qd.lt(zero));
+    let leading = yd_r.gt(zero) & qd.gt(zero);
+    let lagging = yd_r.lt(zero) & qd.lt(zero);
     let e = y_r - q;
     F::select(leading, e, F::select(lagging, -e, zero))
 }

@@ -62,12 +62,12 @@ pub struct Trig<F: Real = f64> {
 }
 
 impl<F: Real> Trig<F> {
-    /// Of the joint angles q: one [`Real::sin_cos`] per angle (in SIMD for a batch, the same
+    /// Of the joint angles q: one [`Real::sin_cos_glibc`] per angle (in SIMD for a batch, the same
     /// code per value for the scalar run).
     #[inline(always)]
     pub fn new(q: [F; 2]) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
+        let (s1, c1) = q[0].sin_cos_glibc();
+        let (s2, c2) = q[1].sin_cos_glibc();
         Trig { s1, c1, s2, c2 }
     }
 }

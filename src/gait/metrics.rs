@@ -127,7 +127,7 @@ impl<F: Real> OpenWindows<F> {
         mut close: impl FnMut(usize, usize, Window),
     ) {
         let k = (step * dt / self.period + 1e-9).floor();
-        let enters = active.and(k.eq_lanes(self.k).not());
+        let enters = active & !k.eq_lanes(self.k);
         if enters.any() {
             let empty = Window::default();
             for l in (0..F::LANES).filter(|&l| enters.lane(l)) {
@@ -147,8 +147,8 @@ impl<F: Real> OpenWindows<F> {
         for j in 0..2 {
             let e = y_r[j] - y_d[j];
             self.sum_sq[j] = F::select(active, self.sum_sq[j] + e * e, self.sum_sq[j]);
-            self.min[j] = F::select(active, self.min[j].min(y_d[j]), self.min[j]);
-            self.max[j] = F::select(active, self.max[j].max(y_d[j]), self.max[j]);
+            self.min[j] = F::select(active, self.min[j].min_num(y_d[j]), self.min[j]);
+            self.max[j] = F::select(active, self.max[j].max_num(y_d[j]), self.max[j]);
         }
         self.last_step = F::select(active, step, self.last_step);
     }

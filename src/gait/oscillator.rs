@@ -232,7 +232,7 @@ impl ForcingTable {
         let grid = table(0);
         let mut u = phi * grid.inv_step;
         let p = grid.points as f64;
-        let inside = u.ge(F::splat(0.0)).and(u.lt(F::splat(p)));
+        let inside = u.ge(F::splat(0.0)) & u.lt(F::splat(p));
         if !inside.all() {
             u = F::select(inside, u, u - (u / p).floor() * p);
         }

@@ -353,14 +353,9 @@ fn import_cycles(layer: &str) -> Vec<Vec<String>> {
 
 /// Known import cycles, each the sorted files (modules) of one strongly connected component.
 /// This list must only shrink: a new cycle fails the test, and so does an entry that no longer
-/// exists (remove it). `tune` is being made acyclic (issue #28); the `core` and model entries
-/// are what issue #24 left (the lane values and the elementary functions, and the model files'
-/// shared types).
+/// exists (remove it). `tune` is being made acyclic (issue #28); the model entries are what
+/// issue #24 left (the model files' shared types).
 const KNOWN_CYCLES: &[&[&str]] = &[
-    // `Real`'s elementary functions call `sincos`, which computes on `Lanes`/`LaneMask` through
-    // the `Real`/`Mask` traits; `Real` and `Mask` require `LaneSplice`, whose macro names
-    // `crate::core::Real`.
-    &["core::lanes", "core::sincos", "core::splice"],
     // the model files share their run types (`mod.rs`) and the step reads the lanes' state
     &[
         "gait::simulation",

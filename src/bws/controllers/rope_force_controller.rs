@@ -200,7 +200,7 @@ impl<F: Real> RopeForceController<F> {
         self.integral = F::select(m, self.integral, old.integral);
         self.derivative = F::select(m, self.derivative, old.derivative);
         self.last_error = F::select(m, self.last_error, old.last_error);
-        self.started = m.and(self.started).or(m.not().and(old.started));
+        self.started = (m & self.started) | (!m & old.started);
     }
 
     /// The coefficient (2σ/m_r + 2α) of F_s in (A17).
@@ -239,7 +239,7 @@ impl<F: Real> RopeForceController<F> {
         let integral = (self.integral + e * dt).clamp(-lim, lim);
         self.integral = F::select(integrating, integral, self.integral);
         // Low-passed backward difference, from the second tick.
-        let a = (self.gains.derivative_cutoff * dt).min(F::splat(1.0));
+        let a = (self.gains.derivative_cutoff * dt).min_num(F::splat(1.0));
         let derivative = self.derivative + a * ((e - self.last_error) / dt - self.derivative);
         self.derivative = F::select(self.started, derivative, self.derivative);
         self.last_error = e;

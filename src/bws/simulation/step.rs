@@ -134,11 +134,9 @@ impl<F: Real> Loop<'_, F> {
     ) -> F::Mask {
         let out = self.plant.outputs(x1, u1.0, u1.1);
         // Runaway: forces or rope angle far beyond anything physical → diverged.
-        let runaway = out
-            .f_r
-            .gt(self.runaway_force)
-            .or(out.f_s.gt(self.runaway_force))
-            .or(out.tan.abs().gt(self.runaway_tan));
+        let runaway = out.f_r.gt(self.runaway_force)
+            | out.f_s.gt(self.runaway_force)
+            | out.tan.abs().gt(self.runaway_tan);
         let c = &mut self.control;
         c.metrics.observe(
             active,
@@ -150,16 +148,16 @@ impl<F: Real> Loop<'_, F> {
             x1[ix::XR],
             out.ds2,
         );
-        let mut stop = active.and(runaway);
+        let mut stop = active & runaway;
         c.runaway_at = F::select(stop, t1, c.runaway_at);
-        let live = active.and(stop.not());
+        let live = active & !stop;
         if live.any() {
             let p = self.patient_sample(t1);
-            stop = stop.or(self.tick(t1, &p, x1, &out, live));
+            stop = stop | self.tick(t1, &p, x1, &out, live);
         }
-        let due = self.cap.due::<F>().and(active).and(stop.not());
+        let due = self.cap.due::<F>() & active & !stop;
         if due.any() {
-            stop = stop.or(self.cap_check(t1, due));
+            stop = stop | self.cap_check(t1, due);
         }
         stop
     }
@@ -250,11 +248,10 @@ impl<F: Real> Loop<'_, F> {
         let lim = self.plant.limits;
         // A non-finite or absurd command means the discrete loop has gone unstable (e.g. the
         // reference filter at ω·T_c ≥ 0.83, or the sliding gains at too slow a rate): diverged.
-        let runaway = |v: F, l: F| v.is_finite().not().or(v.abs().gt(self.runaway_torque * l));
-        let runaway = runaway(tau1, lim.cylinder)
-            .or(runaway(tau2, lim.winch))
-            .or(runaway(tau3, lim.gantry));
-        let ok = live.and(runaway.not());
+        let runaway = |v: F, l: F| !v.is_finite() | v.abs().gt(self.runaway_torque * l);
+        let runaway =
+            runaway(tau1, lim.cylinder) | runaway(tau2, lim.winch) | runaway(tau3, lim.gantry);
+        let ok = live & !runaway;
         let sat = |v: F, l: F| (v.clamp(-l, l), v.abs().ge(l));
         let (c1, s1) = sat(tau1, lim.cylinder);
         let (c2, s2) = sat(tau2, lim.winch);
@@ -266,9 +263,9 @@ impl<F: Real> Loop<'_, F> {
         };
         let braked = F::Mask::splat(self.plant.winch_braked);
         let c = &mut self.control;
-        let runaway = live.and(runaway);
+        let runaway = live & runaway;
         c.runaway_at = F::select(runaway, t, c.runaway_at);
-        c.metrics.tick(ok, [s1, s2.and(braked.not()), s3]);
+        c.metrics.tick(ok, [s1, s2 & !braked, s3]);
         if c.series.iter().any(Option::is_some) {
             for (i, r) in c.series.iter_mut().enumerate() {
                 if let Some(r) = r.as_mut().filter(|_| ok.lane(i)) {
@@ -276,9 +273,9 @@ impl<F: Real> Loop<'_, F> {
                 }
             }
         }
-        let halted = ok.and(event).and(c.halt);
+        let halted = ok & event & c.halt;
         c.halted_at = F::select(halted, t, c.halted_at);
-        runaway.or(halted)
+        runaway | halted
     }
 }
 

@@ -288,8 +288,8 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         let (phi0, phi1) = (x0[0], x1[0]);
         let crossed = |spacing: F| (phi1 / spacing).floor().gt((phi0 / spacing).floor());
         let cycle_end = crossed(F::splat(TAU));
-        let window_end = self.period_on.and(crossed(self.window_spacing));
-        let events = active.and(cycle_end.or(window_end));
+        let window_end = self.period_on & crossed(self.window_spacing);
+        let events = active & (cycle_end | window_end);
         let mut capped = F::Mask::splat(false);
         if events.any() {
             for l in (0..F::LANES).filter(|&l| events.lane(l)) {
@@ -305,7 +305,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
             }
             // The lanes that changed nothing evaluate to the same values again.
             (dx, zdot) = self.eval(t1, x1, &mut s);
-            capped = self.cap_check(t1, active.and(cycle_end));
+            capped = self.cap_check(t1, active & cycle_end);
         }
         self.cache = Some((t1, *x1, dx));
         self.push_sample(x1, &s, zdot, active);
@@ -314,9 +314,9 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
         let bound = F::splat(4.0 * TAU);
         let mut runaway = self.omega.gt(F::splat(self.omega_max));
         for v in &x1[1..N - 2] {
-            runaway = runaway.or(v.abs().gt(bound));
+            runaway = runaway | v.abs().gt(bound);
         }
-        let stop = active.and(runaway);
+        let stop = active & runaway;
         if stop.any() {
             for (l, lane) in self.lanes.iter_mut().enumerate() {
                 if stop.lane(l) {
@@ -324,7 +324,7 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
                 }
             }
         }
-        stop.or(capped)
+        stop | capped
     }
 }
 

@@ -44,24 +44,6 @@ impl ReferenceFilter {
 }
 
 impl<F: Real> ReferenceFilter<F> {
-    /// Lane `i` of the batch is `lane(i)`.
-    pub fn gather(lane: impl Fn(usize) -> ReferenceFilter) -> Self {
-        ReferenceFilter {
-            omega: F::from_fn(|i| lane(i).omega),
-            y: F::from_fn(|i| lane(i).y),
-            v: F::from_fn(|i| lane(i).v),
-            a: F::from_fn(|i| lane(i).a),
-        }
-    }
-
-    /// `old`'s state in the lanes not in `m`.
-    #[inline(always)]
-    pub fn keep(&mut self, m: F::Mask, old: &Self) {
-        self.y = F::select(m, self.y, old.y);
-        self.v = F::select(m, self.v, old.v);
-        self.a = F::select(m, self.a, old.a);
-    }
-
     /// One step of length `dt` toward the input `u`; returns (y, ẏ, ÿ).
     #[inline(always)]
     pub fn update(&mut self, dt: f64, u: F) -> (F, F, F) {
@@ -73,7 +55,10 @@ impl<F: Real> ReferenceFilter<F> {
     }
 }
 
-crate::lane_splice!(ReferenceFilter { omega, y, v, a });
+crate::lane_fields!(ReferenceFilter {
+    lanes: [omega],
+    state: [y, v, a],
+});
 
 #[cfg(test)]
 mod tests {

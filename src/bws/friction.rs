@@ -36,16 +36,6 @@ impl Friction {
 }
 
 impl<F: Real> Friction<F> {
-    /// Lane `i` of the batch is `lane(i)`.
-    pub fn gather(lane: impl Fn(usize) -> Friction) -> Self {
-        Friction {
-            coulomb: F::from_fn(|i| lane(i).coulomb),
-            viscous: F::from_fn(|i| lane(i).viscous),
-            inv_l2: F::from_fn(|i| lane(i).inv_l2),
-            stiction: F::from_fn(|i| lane(i).stiction),
-        }
-    }
-
     /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
     /// acting on the body. \[B\] (B15) with the stiction clamp.
     #[inline(always)]
@@ -77,11 +67,8 @@ impl<F: Real> Friction<F> {
     }
 }
 
-crate::lane_splice!(Friction {
-    coulomb,
-    viscous,
-    inv_l2,
-    stiction
+crate::lane_fields!(Friction {
+    lanes: [coulomb, viscous, inv_l2, stiction],
 });
 
 #[cfg(test)]

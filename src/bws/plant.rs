@@ -244,55 +244,6 @@ impl Plant {
 }
 
 impl<F: Real> Plant<F> {
-    /// The plants of a batch: lane `i` is `lane(i)`; the winch brake is lane 0's (a batch
-    /// shares it).
-    pub fn gather(lane: impl Fn(usize) -> Plant) -> Self {
-        let g = |f: &dyn Fn(&Plant) -> f64| F::from_fn(|i| f(&lane(i)));
-        let p0 = lane(0);
-        Plant {
-            height: g(&|p| p.height),
-            hang0: g(&|p| p.hang0),
-            s0: g(&|p| p.s0),
-            x_r0: g(&|p| p.x_r0),
-            k_s1: g(&|p| p.k_s1),
-            k_s2: g(&|p| p.k_s2),
-            mass_gantry: g(&|p| p.mass_gantry),
-            radius: g(&|p| p.radius),
-            c_m3: g(&|p| p.c_m3),
-            epsilon: g(&|p| p.epsilon),
-            beta: g(&|p| p.beta),
-            alpha: g(&|p| p.alpha),
-            sigma: g(&|p| p.sigma),
-            c_m1: g(&|p| p.c_m1),
-            m_r: g(&|p| p.m_r),
-            j_m2: g(&|p| p.j_m2),
-            c_m2: g(&|p| p.c_m2),
-            k_r: g(&|p| p.k_r),
-            winch_gain: g(&|p| p.winch_gain),
-            limits: Torques {
-                cylinder: g(&|p| p.limits.cylinder),
-                winch: g(&|p| p.limits.winch),
-                gantry: g(&|p| p.limits.gantry),
-            },
-            f_h: Friction::gather(|i| lane(i).f_h),
-            f_l: Friction::gather(|i| lane(i).f_l),
-            f_r: Friction::gather(|i| lane(i).f_r),
-            f_v: Friction::gather(|i| lane(i).f_v),
-            winch_braked: p0.winch_braked,
-            k: Derived {
-                inv_radius: g(&|p| p.k.inv_radius),
-                c_m3_over_r: g(&|p| p.k.c_m3_over_r),
-                inv_epsilon: g(&|p| p.k.inv_epsilon),
-                c_m1_beta: g(&|p| p.k.c_m1_beta),
-                inv_alpha: g(&|p| p.k.inv_alpha),
-                inv_sigma: g(&|p| p.k.inv_sigma),
-                inv_m_r: g(&|p| p.k.inv_m_r),
-                inv_winch_gain: g(&|p| p.k.inv_winch_gain),
-                inv_j_m2: g(&|p| p.k.inv_j_m2),
-            },
-        }
-    }
-
     /// Rope geometry, springs and rope force for the state `s` and patient position (x_p, z_p),
     /// per lane.
     #[inline(always)]
@@ -374,46 +325,49 @@ impl<F: Real> Plant<F> {
     }
 }
 
-crate::lane_splice!(Torques {
-    cylinder,
-    winch,
-    gantry
+crate::lane_fields!(Torques {
+    lanes: [cylinder, winch, gantry],
 });
-crate::lane_splice!(Plant {
-    height,
-    hang0,
-    s0,
-    x_r0,
-    k_s1,
-    k_s2,
-    mass_gantry,
-    radius,
-    c_m3,
-    epsilon,
-    beta,
-    alpha,
-    sigma,
-    c_m1,
-    m_r,
-    j_m2,
-    c_m2,
-    k_r,
-    winch_gain,
-    limits,
-    f_h,
-    f_l,
-    f_r,
-    f_v,
-    k
+crate::lane_fields!(Plant {
+    lanes: [
+        height,
+        hang0,
+        s0,
+        x_r0,
+        k_s1,
+        k_s2,
+        mass_gantry,
+        radius,
+        c_m3,
+        epsilon,
+        beta,
+        alpha,
+        sigma,
+        c_m1,
+        m_r,
+        j_m2,
+        c_m2,
+        k_r,
+        winch_gain,
+        limits,
+        f_h,
+        f_l,
+        f_r,
+        f_v,
+        k
+    ],
+    shared: [winch_braked],
 });
-crate::lane_splice!(Derived {
-    inv_radius,
-    c_m3_over_r,
-    inv_epsilon,
-    c_m1_beta,
-    inv_alpha,
-    inv_sigma,
-    inv_m_r,
-    inv_winch_gain,
-    inv_j_m2
+crate::lane_fields!(Derived {
+    lanes: [
+        inv_radius,
+        c_m3_over_r,
+        inv_epsilon,
+        c_m1_beta,
+        inv_alpha,
+        inv_sigma,
+        inv_m_r,
+        inv_winch_gain,
+        inv_j_m2
+    ],
 });

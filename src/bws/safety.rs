@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use crate::core::{Mask, Real};
+use crate::core::{Gather, Mask, Real};
 
 /// What was violated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -39,6 +39,18 @@ pub struct Event {
 /// met again).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SafetyMonitor<F: Real = f64> {
+    /// The limits, per lane.
+    limits: SafetyLimits<F>,
+    /// Rope angle, force band, plate range, unloading ratio: violated at the last check.
+    latches: [F::Mask; 4],
+    /// Events so far, per lane.
+    events: Vec<Vec<Event>>,
+}
+
+/// The limits of one configuration (`F` = `f64`, before the lanes of a batch are gathered) or
+/// of each lane of a batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyLimits<F: Real = f64> {
     /// tan θ_max = F_latm / F_d (θ_max = atan(F_latm/F_d)).
     tan_max: F,
     /// Force band, N.
@@ -51,21 +63,6 @@ pub struct SafetyMonitor<F: Real = f64> {
     ratio_out_of_range: F::Mask,
     /// Checks begin at this time (end of pretension), s.
     start: F,
-    /// Rope angle, force band, plate range, unloading ratio: violated at the last check.
-    latches: [F::Mask; 4],
-    /// Events so far, per lane.
-    events: Vec<Vec<Event>>,
-}
-
-/// The limits of one configuration, before the lanes of a batch are gathered.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SafetyLimits {
-    tan_max: f64,
-    force_band: f64,
-    plate_range: f64,
-    plate_centre: f64,
-    ratio_out_of_range: bool,
-    start: f64,
 }
 
 impl SafetyLimits {
@@ -90,15 +87,8 @@ impl SafetyLimits {
 impl<F: Real> SafetyMonitor<F> {
     /// Lane `i` with the limits `lane(i)`.
     pub fn gather(lane: impl Fn(usize) -> SafetyLimits) -> Self {
-        let l: Vec<SafetyLimits> = (0..F::LANES).map(lane).collect();
-        let g = |f: &dyn Fn(&SafetyLimits) -> f64| F::from_fn(|i| f(&l[i]));
         SafetyMonitor {
-            tan_max: g(&|l| l.tan_max),
-            force_band: g(&|l| l.force_band),
-            plate_range: g(&|l| l.plate_range),
-            plate_centre: g(&|l| l.plate_centre),
-            ratio_out_of_range: F::Mask::from_fn(|i| l[i].ratio_out_of_range),
-            start: g(&|l| l.start),
+            limits: Gather::gather(lane),
             latches: [F::Mask::splat(false); 4],
             events: vec![Vec::new(); F::LANES],
         }
@@ -108,15 +98,17 @@ impl<F: Real> SafetyMonitor<F> {
     /// |tan θ| > tan θ_max for |θ| < 90°); returns the lanes where an event began.
     #[inline(always)]
     pub fn check(&mut self, on: F::Mask, t: F, tan_theta: F, force_error: F, x_r: F) -> F::Mask {
-        let on = on & t.ge(self.start);
+        let on = on & t.ge(self.limits.start);
         if !on.any() {
             return on;
         }
         let violated = [
-            tan_theta.abs().gt(self.tan_max),
-            force_error.abs().gt(self.force_band),
-            (x_r - self.plate_centre).abs().gt(self.plate_range),
-            self.ratio_out_of_range,
+            tan_theta.abs().gt(self.limits.tan_max),
+            force_error.abs().gt(self.limits.force_band),
+            (x_r - self.limits.plate_centre)
+                .abs()
+                .gt(self.limits.plate_range),
+            self.limits.ratio_out_of_range,
         ];
         let kinds = [
             EventKind::RopeAngle,
@@ -164,13 +156,18 @@ pub fn clamp_desired_force(cfg: &super::config::BwsConfig) -> (f64, bool) {
     (cfg.desired_force.min(cfg.safety.c_max * weight), out)
 }
 
+crate::lane_fields!(SafetyLimits {
+    lanes: [
+        tan_max,
+        force_band,
+        plate_range,
+        plate_centre,
+        ratio_out_of_range,
+        start
+    ],
+});
 crate::lane_splice!(SafetyMonitor {
-    tan_max,
-    force_band,
-    plate_range,
-    plate_centre,
-    ratio_out_of_range,
-    start,
+    limits,
     latches,
     events
 });

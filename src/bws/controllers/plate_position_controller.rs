@@ -131,43 +131,6 @@ pub struct PlatePositionMeasurement<F: Real = f64> {
 }
 
 impl<F: Real> PlatePositionController<F> {
-    /// The controllers of a batch: lane `i` is `lane(i)`; bounds and switching function are
-    /// lane 0's.
-    pub fn gather(lane: impl Fn(usize) -> PlatePositionController) -> Self {
-        let g = |f: &dyn Fn(&PlatePositionController) -> f64| F::from_fn(|i| f(&lane(i)));
-        let c0 = lane(0);
-        PlatePositionController {
-            setpoint: g(&|c| c.setpoint),
-            gains: PositionGains {
-                k_p: g(&|c| c.gains.k_p),
-                k_i: g(&|c| c.gains.k_i),
-                k_d: g(&|c| c.gains.k_d),
-                deadband: g(&|c| c.gains.deadband),
-                lambda: g(&|c| c.gains.lambda),
-                k_r: g(&|c| c.gains.k_r),
-                phi: g(&|c| c.gains.phi),
-                f_rmax: g(&|c| c.gains.f_rmax),
-                f_vmax: g(&|c| c.gains.f_vmax),
-            },
-            delta_f_rmax: g(&|c| c.delta_f_rmax),
-            rope_ratio: g(&|c| c.rope_ratio),
-            winch_gain: g(&|c| c.winch_gain),
-            j_m2: g(&|c| c.j_m2),
-            c_m2: g(&|c| c.c_m2),
-            bounds: c0.bounds,
-            switching: c0.switching,
-            filter: ReferenceFilter::gather(|i| lane(i).filter),
-            integral: g(&|c| c.integral),
-        }
-    }
-
-    /// `old`'s state in the lanes not in `m`.
-    #[inline(always)]
-    pub fn keep(&mut self, m: F::Mask, old: &Self) {
-        self.filter.keep(m, &old.filter);
-        self.integral = F::select(m, self.integral, old.integral);
-    }
-
     /// ρ2, N·m.
     #[inline(always)]
     pub fn rho(&self) -> F {
@@ -203,27 +166,21 @@ impl<F: Real> PlatePositionController<F> {
     }
 }
 
-crate::lane_splice!(PositionGains {
-    k_p,
-    k_i,
-    k_d,
-    deadband,
-    lambda,
-    k_r,
-    phi,
-    f_rmax,
-    f_vmax
+crate::lane_fields!(PositionGains {
+    lanes: [k_p, k_i, k_d, deadband, lambda, k_r, phi, f_rmax, f_vmax],
 });
-crate::lane_splice!(PlatePositionController {
-    setpoint,
-    gains,
-    delta_f_rmax,
-    rope_ratio,
-    winch_gain,
-    j_m2,
-    c_m2,
-    filter,
-    integral
+crate::lane_fields!(PlatePositionController {
+    lanes: [
+        setpoint,
+        gains,
+        delta_f_rmax,
+        rope_ratio,
+        winch_gain,
+        j_m2,
+        c_m2
+    ],
+    state: [filter, integral],
+    shared: [bounds, switching],
 });
 
 #[cfg(test)]

@@ -8,7 +8,7 @@
 use super::switching;
 use crate::bws::config::{ControlConfig, RopeAngleConfig, Switching};
 use crate::bws::plant::Plant;
-use crate::core::{Mask, Real};
+use crate::core::Real;
 
 /// The tuned gains of the rope-angle loop (the configuration section `bws.rope_angle`), per lane.
 #[derive(Debug, Clone, Copy)]
@@ -92,29 +92,6 @@ pub struct RopeAngleMeasurement<F: Real = f64> {
 }
 
 impl<F: Real> RopeAngleController<F> {
-    /// The controllers of a batch: lane `i` is `lane(i)`; the switching function is lane 0's.
-    pub fn gather(lane: impl Fn(usize) -> RopeAngleController) -> Self {
-        let g = |f: &dyn Fn(&RopeAngleController) -> f64| F::from_fn(|i| f(&lane(i)));
-        let mut feedforward = F::Mask::splat(false);
-        for i in 0..F::LANES {
-            feedforward.set_lane(i, lane(i).gains.feedforward);
-        }
-        RopeAngleController {
-            gains: RopeAngleGains {
-                lambda: g(&|c| c.gains.lambda),
-                k_r: g(&|c| c.gains.k_r),
-                f_hmax: g(&|c| c.gains.f_hmax),
-                phi: g(&|c| c.gains.phi),
-                feedforward,
-            },
-            delta_f_rmax: g(&|c| c.delta_f_rmax),
-            epsilon: g(&|c| c.epsilon),
-            radius: g(&|c| c.radius),
-            c_m3: g(&|c| c.c_m3),
-            switching: lane(0).switching,
-        }
-    }
-
     /// The loop has no internal state.
     pub fn reset(&mut self) {}
 
@@ -139,19 +116,12 @@ impl<F: Real> RopeAngleController<F> {
     }
 }
 
-crate::lane_splice!(RopeAngleGains {
-    lambda,
-    k_r,
-    f_hmax,
-    phi,
-    feedforward
+crate::lane_fields!(RopeAngleGains {
+    lanes: [lambda, k_r, f_hmax, phi, feedforward],
 });
-crate::lane_splice!(RopeAngleController {
-    gains,
-    delta_f_rmax,
-    epsilon,
-    radius,
-    c_m3
+crate::lane_fields!(RopeAngleController {
+    lanes: [gains, delta_f_rmax, epsilon, radius, c_m3],
+    shared: [switching],
 });
 
 #[cfg(test)]

@@ -153,56 +153,6 @@ pub struct RopeForceMeasurement<F: Real = f64> {
 }
 
 impl<F: Real> RopeForceController<F> {
-    /// The controllers of a batch: lane `i` is `lane(i)`; bounds and switching function are
-    /// lane 0's.
-    pub fn gather(lane: impl Fn(usize) -> RopeForceController) -> Self {
-        let g = |f: &dyn Fn(&RopeForceController) -> f64| F::from_fn(|i| f(&lane(i)));
-        let mut started = F::Mask::splat(false);
-        for i in 0..F::LANES {
-            started.set_lane(i, lane(i).started);
-        }
-        let c0 = lane(0);
-        RopeForceController {
-            gains: RopeForceGains {
-                k_p: g(&|c| c.gains.k_p),
-                k_i: g(&|c| c.gains.k_i),
-                k_d: g(&|c| c.gains.k_d),
-                integral_limit: g(&|c| c.gains.integral_limit),
-                derivative_cutoff: g(&|c| c.gains.derivative_cutoff),
-                lambda: g(&|c| c.gains.lambda),
-                k_r: g(&|c| c.gains.k_r),
-                phi: g(&|c| c.gains.phi),
-                f_smax: g(&|c| c.gains.f_smax),
-                f_rmax: g(&|c| c.gains.f_rmax),
-                f_lmax: g(&|c| c.gains.f_lmax),
-                spring_uncertainty: g(&|c| c.gains.spring_uncertainty),
-            },
-            k_s1: g(&|c| c.k_s1),
-            sigma: g(&|c| c.sigma),
-            alpha: g(&|c| c.alpha),
-            beta: g(&|c| c.beta),
-            m_r: g(&|c| c.m_r),
-            c_m1: g(&|c| c.c_m1),
-            bounds: c0.bounds,
-            switching: c0.switching,
-            filter: ReferenceFilter::gather(|i| lane(i).filter),
-            integral: g(&|c| c.integral),
-            derivative: g(&|c| c.derivative),
-            last_error: g(&|c| c.last_error),
-            started,
-        }
-    }
-
-    /// `old`'s state in the lanes not in `m`.
-    #[inline(always)]
-    pub fn keep(&mut self, m: F::Mask, old: &Self) {
-        self.filter.keep(m, &old.filter);
-        self.integral = F::select(m, self.integral, old.integral);
-        self.derivative = F::select(m, self.derivative, old.derivative);
-        self.last_error = F::select(m, self.last_error, old.last_error);
-        self.started = (m & self.started) | (!m & old.started);
-    }
-
     /// The coefficient (2σ/m_r + 2α) of F_s in (A17).
     #[inline(always)]
     fn spring_coefficient(&self) -> F {
@@ -268,33 +218,26 @@ impl<F: Real> RopeForceController<F> {
     }
 }
 
-crate::lane_splice!(RopeForceGains {
-    k_p,
-    k_i,
-    k_d,
-    integral_limit,
-    derivative_cutoff,
-    lambda,
-    k_r,
-    phi,
-    f_smax,
-    f_rmax,
-    f_lmax,
-    spring_uncertainty
+crate::lane_fields!(RopeForceGains {
+    lanes: [
+        k_p,
+        k_i,
+        k_d,
+        integral_limit,
+        derivative_cutoff,
+        lambda,
+        k_r,
+        phi,
+        f_smax,
+        f_rmax,
+        f_lmax,
+        spring_uncertainty
+    ],
 });
-crate::lane_splice!(RopeForceController {
-    gains,
-    k_s1,
-    sigma,
-    alpha,
-    beta,
-    m_r,
-    c_m1,
-    filter,
-    integral,
-    derivative,
-    last_error,
-    started
+crate::lane_fields!(RopeForceController {
+    lanes: [gains, k_s1, sigma, alpha, beta, m_r, c_m1],
+    state: [filter, integral, derivative, last_error, started],
+    shared: [bounds, switching],
 });
 
 #[cfg(test)]

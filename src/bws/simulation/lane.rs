@@ -14,7 +14,7 @@ use super::super::scenario::{PatientSample, Scenario};
 use super::inputs::LaneScenarios;
 use super::step::{Control, Loop};
 use super::{BwsJob, BwsRun, BwsSeries};
-use crate::core::{LaneModel, LaneSplice, Mask, Outcome, Real, Start};
+use crate::core::{Gather, LaneModel, LaneSplice, Mask, Outcome, Real, Start};
 
 impl<'a, F: Real> LaneModel<F, N> for Loop<'a, F> {
     type Job = BwsJob<'a>;

@@ -12,7 +12,7 @@ use super::super::safety::SafetyMonitor;
 use super::super::scenario::PatientLanes;
 use super::inputs::LaneScenarios;
 use super::{BwsJob, BwsSeries};
-use crate::core::{LaneSystem, Mask, Real};
+use crate::core::{Keep, LaneSystem, Mask, Real};
 
 /// The discrete state of the lanes' closed loops that is not the controllers': the safety
 /// monitor and its events, the metrics, the recorded series and how each run ended. Written

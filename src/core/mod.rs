@@ -11,6 +11,7 @@
 //! non-finite state per lane and reports that lane's divergence instead of propagating NaN;
 //! the other lanes go on.
 
+pub mod batch;
 pub mod cap;
 pub mod dispatch;
 pub mod exp;
@@ -22,6 +23,7 @@ pub mod real;
 mod rk4;
 mod run;
 pub mod sincos;
+mod sincos_table;
 mod splice;
 pub mod stream;
 
@@ -30,10 +32,11 @@ pub use interp::{hermite, hermite_lanes};
 pub use lanes::{LaneMask, Lanes};
 pub use real::{max_f64, min_f64, Mask, Real};
 
+pub use batch::{run_batch, BatchModel};
 pub use rk4::{rk4_step, State};
 pub use run::{LaneState, LaneSystem, Outcome};
 pub use splice::{Gather, Keep, LaneSplice};
-pub use stream::{run_batch, stream_lanes, BatchModel, LaneModel, Start};
+pub use stream::{stream_lanes, LaneModel, Start};
 
 /// A uniform value in [0, 1) from a small deterministic generator (SplitMix64): the inputs of
 /// the elementary functions' tests.

@@ -23,6 +23,7 @@ pub mod report;
 pub mod reproduce;
 pub mod study;
 pub mod study_checks;
+pub mod study_end;
 
 /// Simulate and tune a gait-adaptation exoskeleton and an active body-weight support.
 #[derive(Debug, Parser)]

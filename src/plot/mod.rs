@@ -2,7 +2,8 @@
 //! tables on disk, so that `rehabtune plot DIR` redraws them without simulating again.
 //!
 //! Building blocks, one concept per file: [`style`] (embedded font, sizes, palette, line
-//! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart),
+//! conventions), [`dash`] (patterned polylines), [`xy`] (the generic line/marker chart, its
+//! series in [`series`] and point shapes in [`marker`]),
 //! [`heatmap`], [`scatter`] (scatter and Pareto charts), [`figure`] (titled panel grids and
 //! file output) and [`raster`] (text rasterisation for PNG). The figures of each system live in [`gait`] and [`bws`], those of tuning studies in [`study`] and of solver races in [`race`]. Like [`crate::output`], this module
 //! only reads what the models wrote; the models never depend on it.
@@ -14,9 +15,11 @@ pub mod figure;
 pub mod full;
 pub mod gait;
 pub mod heatmap;
+pub mod marker;
 pub mod race;
 pub mod raster;
 pub mod scatter;
+pub mod series;
 pub mod study;
 pub mod style;
 pub mod xy;

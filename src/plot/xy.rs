@@ -3,114 +3,14 @@
 //! drawn beside the plot so it never hides data.
 
 use plotters::coord::Shift;
-use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::dash::PatternPath;
 use super::data::decimate;
+pub use super::marker::{marker, Marker, MarkerElement};
+pub use super::series::{Mark, Series};
 use super::style::{self, Dash, FONT};
-
-/// Marker shapes for point series.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Marker {
-    /// Filled circle.
-    Circle,
-    /// Filled square.
-    Square,
-    /// Filled triangle.
-    Triangle,
-    /// Open circle (for large point clouds).
-    Ring,
-    /// Diagonal cross.
-    Cross,
-}
-
-/// How a series is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mark {
-    /// A line only.
-    Line(Dash),
-    /// Markers only.
-    Points(Marker),
-    /// A line through markers.
-    LinePoints(Dash, Marker),
-}
-
-/// One data series.
-#[derive(Debug, Clone)]
-pub struct Series {
-    /// Legend entry; empty for none.
-    pub name: String,
-    /// (x, y) in data units; non-finite pairs are dropped when drawn.
-    pub points: Vec<(f64, f64)>,
-    /// Colour.
-    pub color: RGBColor,
-    /// Line and marker style.
-    pub mark: Mark,
-    /// Stroke width (px).
-    pub width: u32,
-    /// Marker radius (px).
-    pub size: u32,
-}
-
-impl Series {
-    /// A solid line in the first palette colour.
-    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Self {
-        Series {
-            name: name.to_string(),
-            points,
-            color: style::color(0),
-            mark: Mark::Line(Dash::Solid),
-            width: style::LINE_WIDTH,
-            size: 4,
-        }
-    }
-
-    /// Markers only.
-    pub fn points(name: &str, points: Vec<(f64, f64)>, marker: Marker) -> Self {
-        Series {
-            mark: Mark::Points(marker),
-            ..Series::line(name, points)
-        }
-    }
-
-    /// Set the colour.
-    pub fn color(mut self, c: RGBColor) -> Self {
-        self.color = c;
-        self
-    }
-
-    /// Set the line pattern (keeps markers if any).
-    pub fn dash(mut self, d: Dash) -> Self {
-        self.mark = match self.mark {
-            Mark::Line(_) => Mark::Line(d),
-            Mark::Points(m) | Mark::LinePoints(_, m) => Mark::LinePoints(d, m),
-        };
-        self
-    }
-
-    /// Add markers to a line.
-    pub fn marker(mut self, m: Marker) -> Self {
-        self.mark = match self.mark {
-            Mark::Line(d) | Mark::LinePoints(d, _) => Mark::LinePoints(d, m),
-            Mark::Points(_) => Mark::Points(m),
-        };
-        self
-    }
-
-    /// Set the stroke width.
-    pub fn width(mut self, w: u32) -> Self {
-        self.width = w;
-        self
-    }
-
-    /// Set the marker radius.
-    pub fn size(mut self, s: u32) -> Self {
-        self.size = s;
-        self
-    }
-}
 
 /// A reference line across the plot.
 #[derive(Debug, Clone)]
@@ -526,63 +426,6 @@ fn log_or(log: bool, v: f64) -> f64 {
         v.log10()
     } else {
         f64::NAN
-    }
-}
-
-/// A marker element at `p`.
-pub fn marker<C>(p: C, m: Marker, r: i32, color: RGBColor) -> MarkerElement<C> {
-    MarkerElement {
-        pos: p,
-        marker: m,
-        radius: r,
-        color,
-    }
-}
-
-/// A point marker of a chosen shape.
-pub struct MarkerElement<C> {
-    pos: C,
-    marker: Marker,
-    radius: i32,
-    color: RGBColor,
-}
-
-impl<'a, C> PointCollection<'a, C> for &'a MarkerElement<C> {
-    type Point = &'a C;
-    type IntoIter = std::iter::Once<&'a C>;
-    fn point_iter(self) -> Self::IntoIter {
-        std::iter::once(&self.pos)
-    }
-}
-
-impl<C, DB: DrawingBackend> Drawable<DB> for MarkerElement<C> {
-    fn draw<I: Iterator<Item = (i32, i32)>>(
-        &self,
-        mut pos: I,
-        backend: &mut DB,
-        _: (u32, u32),
-    ) -> Result<(), plotters_backend::DrawingErrorKind<DB::ErrorType>> {
-        let Some((x, y)) = pos.next() else {
-            return Ok(());
-        };
-        let r = self.radius;
-        let fill = self.color.filled();
-        match self.marker {
-            Marker::Circle => backend.draw_circle((x, y), r as u32, &fill, true),
-            Marker::Ring => {
-                backend.draw_circle((x, y), r as u32, &self.color.stroke_width(1), false)
-            }
-            Marker::Square => backend.draw_rect((x - r, y - r), (x + r, y + r), &fill, true),
-            Marker::Triangle => {
-                let h = r + 1;
-                backend.fill_polygon(vec![(x, y - h), (x - h, y + h), (x + h, y + h)], &fill)
-            }
-            Marker::Cross => {
-                let st = self.color.stroke_width(2);
-                backend.draw_line((x - r, y - r), (x + r, y + r), &st)?;
-                backend.draw_line((x - r, y + r), (x + r, y - r), &st)
-            }
-        }
     }
 }
 

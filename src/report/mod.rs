@@ -16,6 +16,7 @@ pub mod html;
 pub mod reproduce;
 pub mod run;
 pub mod study;
+mod study_ran;
 pub mod summary;
 
 use std::path::{Path, PathBuf};

@@ -12,7 +12,7 @@
 //! sit where glibc's x86-64 FMA build (`__exp_fma`, the one its resolver picks on a CPU with FMA)
 //! puts them, so [`exp`] returns glibc's bits on such a CPU for every input (the unit test
 //! compares them). `f64::mul_add` is a correctly rounded fused multiply-add on every platform
-//! (one instruction where the kernel is compiled with FMA, [`crate::core::dispatch`]; a libm call
+//! (one instruction where the kernel is compiled with FMA, [`crate::core::dispatch()`]; a libm call
 //! elsewhere), so the bits are the same on every CPU, with or without FMA. Inputs outside
 //! 2^-54 ≤ |x| < 512 take glibc's own special cases: |x| < 2^-54 gives 1 + x, and |x| ≥ 512, ±∞
 //! and NaN are handed to the platform's `exp` (no model here reaches them).

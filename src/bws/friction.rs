@@ -36,16 +36,6 @@ impl Friction {
 }
 
 impl<F: Real> Friction<F> {
-    /// Lane `i` of the batch is `lane(i)`.
-    pub fn gather(lane: impl Fn(usize) -> Friction) -> Self {
-        Friction {
-            coulomb: F::from_fn(|i| lane(i).coulomb),
-            viscous: F::from_fn(|i| lane(i).viscous),
-            inv_l2: F::from_fn(|i| lane(i).inv_l2),
-            stiction: F::from_fn(|i| lane(i).stiction),
-        }
-    }
-
     /// Friction force d_a(v) opposing the velocity `v`, given the net non-friction force `t`
     /// acting on the body. \[B\] (B15) with the stiction clamp.
     #[inline(always)]
@@ -61,12 +51,12 @@ impl<F: Real> Friction<F> {
         let q = v * v * self.inv_l2;
         // exp(−60) ≈ 1e-26: beyond q = 60 the Stribeck term is gone and d_a = d. The early return
         // (every lane gone: a single sliding body) skips exp; otherwise it runs in every lane
-        // (in SIMD, [`Real::exp`]), on 0 in the lanes that are gone.
+        // (in SIMD, [`Real::exp_glibc`]), on 0 in the lanes that are gone.
         let gone = q.gt(F::splat(60.0));
         if gone.all() {
             return d;
         }
-        let e = F::select(gone, zero, -q).exp();
+        let e = F::select(gone, zero, -q).exp_glibc();
         // sat(T, F_st), written as comparisons so that it compiles to a bare max/min (the NaN
         // handling of f64::max/min would sit on the critical path; NaN is caught as divergence).
         let s = self.stiction;
@@ -77,11 +67,8 @@ impl<F: Real> Friction<F> {
     }
 }
 
-crate::lane_splice!(Friction {
-    coulomb,
-    viscous,
-    inv_l2,
-    stiction
+crate::lane_fields!(Friction {
+    lanes: [coulomb, viscous, inv_l2, stiction],
 });
 
 #[cfg(test)]

@@ -244,55 +244,6 @@ impl Plant {
 }
 
 impl<F: Real> Plant<F> {
-    /// The plants of a batch: lane `i` is `lane(i)`; the winch brake is lane 0's (a batch
-    /// shares it).
-    pub fn gather(lane: impl Fn(usize) -> Plant) -> Self {
-        let g = |f: &dyn Fn(&Plant) -> f64| F::from_fn(|i| f(&lane(i)));
-        let p0 = lane(0);
-        Plant {
-            height: g(&|p| p.height),
-            hang0: g(&|p| p.hang0),
-            s0: g(&|p| p.s0),
-            x_r0: g(&|p| p.x_r0),
-            k_s1: g(&|p| p.k_s1),
-            k_s2: g(&|p| p.k_s2),
-            mass_gantry: g(&|p| p.mass_gantry),
-            radius: g(&|p| p.radius),
-            c_m3: g(&|p| p.c_m3),
-            epsilon: g(&|p| p.epsilon),
-            beta: g(&|p| p.beta),
-            alpha: g(&|p| p.alpha),
-            sigma: g(&|p| p.sigma),
-            c_m1: g(&|p| p.c_m1),
-            m_r: g(&|p| p.m_r),
-            j_m2: g(&|p| p.j_m2),
-            c_m2: g(&|p| p.c_m2),
-            k_r: g(&|p| p.k_r),
-            winch_gain: g(&|p| p.winch_gain),
-            limits: Torques {
-                cylinder: g(&|p| p.limits.cylinder),
-                winch: g(&|p| p.limits.winch),
-                gantry: g(&|p| p.limits.gantry),
-            },
-            f_h: Friction::gather(|i| lane(i).f_h),
-            f_l: Friction::gather(|i| lane(i).f_l),
-            f_r: Friction::gather(|i| lane(i).f_r),
-            f_v: Friction::gather(|i| lane(i).f_v),
-            winch_braked: p0.winch_braked,
-            k: Derived {
-                inv_radius: g(&|p| p.k.inv_radius),
-                c_m3_over_r: g(&|p| p.k.c_m3_over_r),
-                inv_epsilon: g(&|p| p.k.inv_epsilon),
-                c_m1_beta: g(&|p| p.k.c_m1_beta),
-                inv_alpha: g(&|p| p.k.inv_alpha),
-                inv_sigma: g(&|p| p.k.inv_sigma),
-                inv_m_r: g(&|p| p.k.inv_m_r),
-                inv_winch_gain: g(&|p| p.k.inv_winch_gain),
-                inv_j_m2: g(&|p| p.k.inv_j_m2),
-            },
-        }
-    }
-
     /// Rope geometry, springs and rope force for the state `s` and patient position (x_p, z_p),
     /// per lane.
     #[inline(always)]
@@ -305,9 +256,9 @@ impl<F: Real> Plant<F> {
         let sin = dx * inv;
         let cos = dz * inv;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]); // (5) Δs = s0 − (x_r − x_l)
-        let f_s = self.k_s1 * ds.max(zero); // (5) compression only
+        let f_s = self.k_s1 * ds.max_num(zero); // (5) compression only
         let ds2 = (s[ix::XR] - self.x_r0) * 2.0 + (hang - self.hang0) + self.k_r * s[ix::TH2]; // (6)
-        let f_r = self.k_s2 * ds2.max(zero); // (5) the rope pulls only
+        let f_r = self.k_s2 * ds2.max_num(zero); // (5) the rope pulls only
         Outputs {
             tan: dx / dz,
             sin,
@@ -331,10 +282,10 @@ impl<F: Real> Plant<F> {
         // on every body's path).
         let ds2_rest = (s[ix::XR] - self.x_r0) * 2.0 + self.k_r * s[ix::TH2] - self.hang0;
         let ds = self.s0 - (s[ix::XR] - s[ix::XL]);
-        let f_s = self.k_s1 * ds.max(zero); // (5)
+        let f_s = self.k_s1 * ds.max_num(zero); // (5)
         let hang = (dx * dx + dz * dz).sqrt(); // (1)
         let sin = dx / hang; // sin θ_x
-        let stretch = (hang + ds2_rest).max(zero); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
+        let stretch = (hang + ds2_rest).max_num(zero); // (6) Δs2 = 2(x_r − x_r0) + (L_h − L_h0) + k_r θ2
         let f_r = self.k_s2 * stretch; // (5) F_r = K_s2 max(0, Δs2)
 
         let k = &self.k;
@@ -374,46 +325,49 @@ impl<F: Real> Plant<F> {
     }
 }
 
-crate::lane_splice!(Torques {
-    cylinder,
-    winch,
-    gantry
+crate::lane_fields!(Torques {
+    lanes: [cylinder, winch, gantry],
 });
-crate::lane_splice!(Plant {
-    height,
-    hang0,
-    s0,
-    x_r0,
-    k_s1,
-    k_s2,
-    mass_gantry,
-    radius,
-    c_m3,
-    epsilon,
-    beta,
-    alpha,
-    sigma,
-    c_m1,
-    m_r,
-    j_m2,
-    c_m2,
-    k_r,
-    winch_gain,
-    limits,
-    f_h,
-    f_l,
-    f_r,
-    f_v,
-    k
+crate::lane_fields!(Plant {
+    lanes: [
+        height,
+        hang0,
+        s0,
+        x_r0,
+        k_s1,
+        k_s2,
+        mass_gantry,
+        radius,
+        c_m3,
+        epsilon,
+        beta,
+        alpha,
+        sigma,
+        c_m1,
+        m_r,
+        j_m2,
+        c_m2,
+        k_r,
+        winch_gain,
+        limits,
+        f_h,
+        f_l,
+        f_r,
+        f_v,
+        k
+    ],
+    shared: [winch_braked],
 });
-crate::lane_splice!(Derived {
-    inv_radius,
-    c_m3_over_r,
-    inv_epsilon,
-    c_m1_beta,
-    inv_alpha,
-    inv_sigma,
-    inv_m_r,
-    inv_winch_gain,
-    inv_j_m2
+crate::lane_fields!(Derived {
+    lanes: [
+        inv_radius,
+        c_m3_over_r,
+        inv_epsilon,
+        c_m1_beta,
+        inv_alpha,
+        inv_sigma,
+        inv_m_r,
+        inv_winch_gain,
+        inv_j_m2
+    ],
 });

@@ -201,3 +201,67 @@ fn gait_bounds_hold_at_every_cycle_end() {
     assert!(check_declared(&rehabtune::tune::schema::gait(), &runs) > 100);
     assert!(check_study(&period, &runs) > 20);
 }
+
+/// A capped lane takes the next run at once: 12 short BWS runs through 4 lanes, every third
+/// stopped by its rule at its third check (0.3 s): each capped run stops where it stops alone,
+/// and every other run, including those that start in a lane a capped run left, is bit for bit
+/// its uncapped run alone.
+#[test]
+fn a_capped_lane_is_refilled_and_the_other_runs_are_unchanged() {
+    let sys = system_by_name("bws").unwrap();
+    let configs: Vec<Config> = (0..12)
+        .map(|i| {
+            let mut c = Config::default();
+            let b = &mut c.bws;
+            b.scenario.kind = if i % 2 == 0 {
+                rehabtune::bws::ScenarioKind::Walk
+            } else {
+                rehabtune::bws::ScenarioKind::Squat
+            };
+            b.scenario.pretension = 0.5;
+            b.scenario.walk.duration = 1.0 + 0.1 * i as f64;
+            b.scenario.squat.hold_end = 0.1 * i as f64;
+            b.rope_force.k_p *= 1.0 + 0.01 * i as f64;
+            c
+        })
+        .collect();
+    let checks: Vec<Mutex<usize>> = configs.iter().map(|_| Mutex::new(0)).collect();
+    let rules: Vec<_> = checks
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            move |_: &Value| {
+                let mut n = n.lock().unwrap();
+                *n += 1;
+                i % 3 == 0 && *n == 3
+            }
+        })
+        .collect();
+    let caps: Vec<Option<&CapCheck>> = rules.iter().map(|r| Some(r as &CapCheck)).collect();
+    let refs: Vec<&Config> = configs.iter().collect();
+    let batch = sys.run_batch_capped(&refs, 4, &caps);
+    for (i, (c, got)) in configs.iter().zip(&batch).enumerate() {
+        let got = got.as_ref().unwrap();
+        if i % 3 == 0 {
+            // Alone, with the same rule (its own counter).
+            let n = Mutex::new(0);
+            let rule = |_: &Value| {
+                let mut n = n.lock().unwrap();
+                *n += 1;
+                *n == 3
+            };
+            let alone = sys.run_batch_capped(&[c], 1, &[Some(&rule as &CapCheck)]);
+            let alone = alone[0].as_ref().unwrap();
+            assert_eq!(got["status"], "capped", "run {i}: {got}");
+            assert_eq!(got, alone, "run {i}: capped in lanes and alone");
+            let at = got["capped_at"].as_f64().unwrap();
+            assert!((at - 0.3).abs() < 0.05, "run {i}: capped at {at}");
+        } else {
+            let alone = sys.run(c).unwrap();
+            assert_eq!(
+                got, &alone,
+                "run {i}: in lanes beside capped runs and alone"
+            );
+        }
+    }
+}

@@ -168,15 +168,26 @@ impl Study {
     ) -> PyResult<Bound<'py, PyAny>> {
         let mut point = assign(&self.inner, None, &sets).map_err(|e| error(e.into()))?;
         let study = self.for_point(&mut point).map_err(error)?;
-        let pool = pool(Some(threads))?;
         let lanes = self::lanes(lanes)?;
+        // One thread: on this thread, the GIL released (no hand-over to a worker and back);
+        // more: on the pool of that many threads. The same record either way.
+        let pool = if threads == 1 {
+            None
+        } else {
+            Some(pool(Some(threads))?)
+        };
         let out = py.detach(|| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                pool.install(|| {
+                let run = || {
                     let ev = Evaluator::unlogged(&study).with_lanes(lanes);
+                    let ev = if pool.is_none() { ev.inline() } else { ev };
                     let r = ev.evaluate(0, &point.values);
                     record_json(&study, &r, &point, threads)
-                })
+                };
+                match &pool {
+                    Some(p) => p.install(run),
+                    None => run(),
+                }
             }))
         });
         json_to_py(py, &out.map_err(panic_error)?)

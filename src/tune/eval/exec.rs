@@ -132,7 +132,11 @@ impl Evaluator<'_> {
         // or the penalty), and its later patients do not run; as that depends only on the
         // earlier patients' results, it does not depend on the threads.
         // The patients run in [`Evaluator::patient_order`]: the one that usually decides first.
-        let threads = rayon::current_num_threads().max(1);
+        let threads = if self.inline {
+            1
+        } else {
+            rayon::current_num_threads().max(1)
+        };
         let slices = if threads == 1 { 1 } else { 2 * threads };
         let order = self.patient_order(patients.len());
         for (k, &p) in order.iter().enumerate() {
@@ -169,41 +173,44 @@ impl Evaluator<'_> {
             } else {
                 1
             };
-            group
-                .par_chunks(chunk)
-                .map(|chunk| {
-                    let t = Instant::now();
-                    let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
-                    let rules: Vec<_> = chunk
-                        .iter()
-                        .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
-                        .collect();
-                    let caps: Vec<Option<&CapCheck>> = rules
-                        .iter()
-                        .map(|r| r.as_ref().map(|f| f as &CapCheck))
-                        .collect();
-                    let runs = self.run_chunk(&configs, &caps);
-                    let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
-                    let mut finished = Vec::new();
-                    {
-                        let mut slots = slots.lock().unwrap();
-                        for (&&(ii, pi, _, _), run) in chunk.iter().zip(runs) {
-                            let slot = &mut slots[ii];
-                            slot.runs[pi] = Some(run);
-                            slot.seconds += share;
-                            slot.left -= 1;
-                            if slot.left == 0 {
-                                finished.push((ii, std::mem::take(slot)));
-                            }
+            let work = |chunk: &[&Job]| {
+                let t = Instant::now();
+                let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
+                let rules: Vec<_> = chunk
+                    .iter()
+                    .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
+                    .collect();
+                let caps: Vec<Option<&CapCheck>> = rules
+                    .iter()
+                    .map(|r| r.as_ref().map(|f| f as &CapCheck))
+                    .collect();
+                let runs = self.run_chunk(&configs, &caps);
+                let share = t.elapsed().as_secs_f64() / chunk.len() as f64;
+                let mut finished = Vec::new();
+                {
+                    let mut slots = slots.lock().unwrap();
+                    for (&&(ii, pi, _, _), run) in chunk.iter().zip(runs) {
+                        let slot = &mut slots[ii];
+                        slot.runs[pi] = Some(run);
+                        slot.seconds += share;
+                        slot.left -= 1;
+                        if slot.left == 0 {
+                            finished.push((ii, std::mem::take(slot)));
                         }
                     }
-                    finished
-                        .into_iter()
-                        .try_for_each(|(ii, slot)| finish(ii, slot))
-                })
-                .collect::<Vec<anyhow::Result<()>>>()
-                .into_iter()
-                .collect::<anyhow::Result<()>>()?;
+                }
+                finished
+                    .into_iter()
+                    .try_for_each(|(ii, slot)| finish(ii, slot))
+            };
+            // On the calling thread (one thread, no pool to hand the work to), or a chunk per
+            // task of the current rayon pool; the records are the same.
+            let done: Vec<anyhow::Result<()>> = if self.inline {
+                group.chunks(chunk).map(work).collect()
+            } else {
+                group.par_chunks(chunk).map(work).collect()
+            };
+            done.into_iter().collect::<anyhow::Result<()>>()?;
         }
         Ok(())
     }

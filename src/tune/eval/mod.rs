@@ -57,6 +57,8 @@ pub struct Evaluator<'s> {
     lanes: usize,
     /// Stop runs once their answer is decided ([`super::bound`]; `--no-cap`: false).
     capping: bool,
+    /// Run on the calling thread, as one thread, without a rayon pool ([`Evaluator::inline`]).
+    inline: bool,
 }
 
 impl<'s> Evaluator<'s> {
@@ -80,6 +82,7 @@ impl<'s> Evaluator<'s> {
             progress,
             lanes: crate::core::lane_width(),
             capping: true,
+            inline: false,
         }
     }
 
@@ -99,6 +102,14 @@ impl<'s> Evaluator<'s> {
     /// CPU's [`crate::core::lane_width`]). The records do not depend on it.
     pub fn with_lanes(mut self, lanes: usize) -> Self {
         self.lanes = lanes.max(1);
+        self
+    }
+
+    /// Run every batch on the calling thread, as one thread would (no rayon pool, so no hand-over
+    /// to a worker and back: what one evaluation from Python costs beyond its runs). The
+    /// records do not depend on it.
+    pub fn inline(mut self) -> Self {
+        self.inline = true;
         self
     }
 

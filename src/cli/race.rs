@@ -1,6 +1,6 @@
-//! `rehabtune race STUDY --solvers LIST --budget B --seeds S [--out DIR] [--threads N]`: run a
-//! study with each solver and seed at the same evaluation budget and compare them
-//! ([`crate::tune::race`]).
+//! `rehabtune race STUDY --solvers LIST (--budget B | --wall-clock SECONDS) --seeds S [--out DIR]
+//! [--threads N]`: run a study with each solver and seed at the same evaluation budget or the
+//! same wall time and compare them ([`crate::tune::race`]).
 //!
 //! The runs go one after another, each a `rehabtune study` of its derived file in its own folder
 //! with every worker thread for its batches (and patients); so the tables do not depend on the
@@ -27,7 +27,12 @@ pub struct RaceArgs {
     pub solvers: String,
     /// Evaluations per run (`budget.max_evaluations`; random and lhs take it as `samples`).
     #[arg(long, value_name = "B")]
-    pub budget: u64,
+    pub budget: Option<u64>,
+    /// Wall-clock seconds per run (the run's `budget.wall_clock`; a chain's phases get shares
+    /// of it): solvers compared at equal time, as a night is measured. Give `--threads 1` so
+    /// runs compare; with `--budget` too, whichever ends first.
+    #[arg(long, value_name = "SECONDS")]
+    pub wall_clock: Option<f64>,
     /// `S` for the seeds 1..=S, or a list such as `1,2,5`.
     #[arg(long, value_name = "S|LIST")]
     pub seeds: String,
@@ -52,7 +57,7 @@ pub struct RaceArgs {
 pub fn run(a: RaceArgs) -> Result<i32> {
     let study = Study::load(&a.file)?;
     let solvers = race::parse_solvers(&a.solvers).map_err(UsageError)?;
-    race::check_budget(a.budget).map_err(UsageError)?;
+    let budget = race::RunBudget::new(a.budget, a.wall_clock).map_err(UsageError)?;
     let seeds = race::parse_seeds(&a.seeds).map_err(UsageError)?;
     let out = a.out.clone().unwrap_or_else(|| {
         let stem = a
@@ -66,7 +71,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
     study::pool(a.threads)?;
     study::check_progress_every(a.progress_every)?;
     // Every run is validated, and every run folder that exists is checked, before any output.
-    let runs = race::plan(&study, &solvers, &seeds, a.budget, &out).map_err(UsageError)?;
+    let runs = race::plan(&study, &solvers, &seeds, budget, &out).map_err(UsageError)?;
     let states = runs
         .iter()
         .map(race::RaceRun::state)
@@ -109,7 +114,7 @@ pub fn run(a: RaceArgs) -> Result<i32> {
         .iter()
         .map(race::read_run)
         .collect::<Result<Vec<_>>>()?;
-    let result = race::summarise(&study, a.budget, results);
+    let result = race::summarise(&study, budget, results);
     race::write(&study, &result, &seeds, &out)?;
     if !a.no_plots {
         if let Err(e) = crate::plot::race::draw(&out, &crate::plot::figures_dir(&out)) {

@@ -368,7 +368,8 @@ pub fn run_with(a: StudyArgs, study: Study, hooks: Hooks) -> Result<Outcome> {
     // The sensitivity points of the best before the polish (reused when it keeps the best).
     let mut before: Option<(u64, Vec<sensitivity::Point>)> = None;
     if let Some(n) = polish.filter(|_| !interrupted) {
-        if matches!(stop, StopReason::Target | StopReason::WallClock) {
+        let study_clock = stop == StopReason::WallClock && ev.budget().out_of_time();
+        if stop == StopReason::Target || study_clock {
             eprintln!("note: no polish: the study stopped on its {stop:?} budget");
         } else {
             let records = ev.records();

@@ -43,8 +43,8 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
         ),
     )
     .caption(&format!(
-        "median over {seeds} seeds, band: lowest to highest seed; {} evaluations per run",
-        meta["budget"]
+        "median over {seeds} seeds, band: lowest to highest seed; {} per run",
+        per_run(&meta)
     ));
     let order: Vec<String> = meta["solvers"]
         .as_array()
@@ -71,4 +71,14 @@ pub fn draw(dir: &Path, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Figure::new(&format!("Race {name}: best so far against evaluations"))
         .panel(c)
         .save(out, "race")
+}
+
+/// A race's budget per run from its `race.json`: "1000 evaluations", "15 s of wall time".
+fn per_run(meta: &serde_json::Value) -> String {
+    match (meta["budget"].as_u64(), meta["wall_clock"].as_f64()) {
+        (Some(b), None) => format!("{b} evaluations"),
+        (None, Some(w)) => format!("{w} s of wall time"),
+        (Some(b), Some(w)) => format!("{w} s of wall time or {b} evaluations"),
+        (None, None) => "no budget".into(),
+    }
 }

@@ -306,6 +306,19 @@ fn bad_input_is_exit_2_with_nothing_created() {
             vec![f, "--budget", "1000001"],
             &["--budget 1000001", "[1, 1000000]"],
         ),
+        (
+            vec![f, "--wall-clock", "0"],
+            &["--wall-clock 0", "(0, 1e9]"],
+        ),
+        (
+            vec![f, "--wall-clock", "1e10"],
+            &["--wall-clock", "(0, 1e9]"],
+        ),
+        // A hypercube's size is planned before it runs: at equal time it needs --budget.
+        (
+            vec![f, "--solvers", "lhs", "--wall-clock", "2"],
+            &["--wall-clock without --budget", "`lhs`"],
+        ),
         (vec![f, "--seeds", "0"], &["--seeds 0", "[1, 1000]"]),
         (vec![f, "--seeds", "1,x"], &["--seeds 1,x"]),
         (vec![f, "--threads", "0"], &["--threads 0", "[1, 256]"]),
@@ -322,7 +335,8 @@ fn bad_input_is_exit_2_with_nothing_created() {
         let mut full = vec!["race"];
         full.extend(args.iter().copied());
         for (flag, default) in [("--solvers", "lhs"), ("--budget", "10"), ("--seeds", "2")] {
-            if !args.contains(&flag) {
+            let timed = flag == "--budget" && args.contains(&"--wall-clock");
+            if !args.contains(&flag) && !timed {
                 full.extend([flag, default]);
             }
         }
@@ -373,4 +387,83 @@ fn bad_input_is_exit_2_with_nothing_created() {
     );
     assert_eq!(std::fs::read(&log).unwrap(), before);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each record's phase from a run's log, in id order.
+fn log_phases(dir: &Path) -> Vec<(u64, u64)> {
+    let text = std::fs::read_to_string(dir.join("evaluations.jsonl")).unwrap();
+    let mut rows: Vec<(u64, u64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            (v["id"].as_u64().unwrap(), v["phase"].as_u64().unwrap_or(0))
+        })
+        .collect();
+    rows.sort();
+    rows
+}
+
+/// `--wall-clock`: each run stops on its clock (a chain's first phase on its share, and the
+/// local phase runs after it); the tables count what the logs hold and say the clock; a chain
+/// resumed after its first phase ended on its clock is held to that phase's logged evaluations.
+#[test]
+fn a_wall_clock_race_runs_each_phase_on_its_share_of_the_time() {
+    let dir = tmp("race-clock");
+    let file = study(&dir);
+    let out = dir.join("race");
+    let args = [
+        "race",
+        file.to_str().unwrap(),
+        "--solvers",
+        "pso+nelder-mead,nelder-mead",
+        "--wall-clock",
+        "0.4",
+        "--seeds",
+        "1",
+        "--threads",
+        "1",
+        "--quiet",
+        "--no-plots",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    run_expect(&args, 0);
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("race.json")).unwrap()).unwrap();
+    assert_eq!(meta["wall_clock"].as_f64(), Some(0.4));
+    assert!(meta["budget"].is_null());
+    let md = std::fs::read_to_string(out.join("race.md")).unwrap();
+    assert!(md.contains("0.4 s of wall time per run"), "{md}");
+
+    let chain = out.join("pso+nelder-mead").join("seed-1");
+    let text = std::fs::read_to_string(chain.join("study.toml")).unwrap();
+    let derived: toml::Table = text.parse().unwrap();
+    let clocks: Vec<f64> = derived["phase"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["wall_clock"].as_float().unwrap())
+        .collect();
+    assert_eq!(clocks, [0.30000000000000004, 0.1]);
+    let phases = log_phases(&chain);
+    let first: Vec<u64> = phases.iter().filter(|p| p.1 == 0).map(|p| p.0).collect();
+    assert!(
+        !first.is_empty() && (first.len() as u64) < 500_000,
+        "the swarm stops on its clock, not its budget: {}",
+        first.len()
+    );
+    assert!(phases.iter().any(|p| p.1 == 1), "the polish ran after it");
+    let runs = parquet(&out.join("race_runs.parquet"));
+    let evals = f64_col(&runs, "evaluations");
+    assert_eq!(evals[0], Some(phases.len() as f64));
+
+    // Resume the chain (its summary gone): its first phase keeps exactly what it logged.
+    std::fs::remove_file(chain.join("summary.json")).unwrap();
+    run_expect(&args, 0);
+    let again = log_phases(&chain);
+    let first_again: Vec<u64> = again.iter().filter(|p| p.1 == 0).map(|p| p.0).collect();
+    assert_eq!(first_again, first);
+    assert!(again.len() >= phases.len());
+    assert!(again.iter().zip(&phases).all(|(a, b)| a == b));
 }

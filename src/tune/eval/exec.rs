@@ -63,6 +63,25 @@ impl Evaluator<'_> {
         }
     }
 
+    /// The simulated seconds of a full evaluation of `values`: its patients' full runs, where
+    /// the model knows them (0 where it does not, or the configuration is refused).
+    pub fn full_seconds(&self, values: &[f64]) -> f64 {
+        self.patients()
+            .iter()
+            .enumerate()
+            .filter_map(|(pi, p)| self.configure(pi, p, values).ok())
+            .filter_map(|c| self.study.system.duration(&c))
+            .sum()
+    }
+
+    /// The simulated seconds a record took: a capped one's part run
+    /// ([`super::super::log::CapInfo::at`]), else its full runs ([`Evaluator::full_seconds`]).
+    pub fn simulated_seconds(&self, record: &Record) -> f64 {
+        record
+            .cap
+            .map_or_else(|| self.full_seconds(&record.params), |c| c.at)
+    }
+
     /// The study's patients (one without overrides when it has none).
     pub(super) fn patients(&self) -> std::borrow::Cow<'_, [Patient]> {
         if self.study.patients.is_empty() {

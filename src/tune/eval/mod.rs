@@ -10,6 +10,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use super::budget::{Budget, StopReason, Stopped};
 use super::log::{EvalStatus, LogWriter, Record};
@@ -39,6 +40,8 @@ struct State {
     phase_limit: u64,
     /// The running phase's budget cut a batch.
     phase_spent: bool,
+    /// The running phase's own wall-clock deadline.
+    phase_deadline: Option<Instant>,
     /// The best points the later phases start from (0: none follows).
     keep: usize,
     /// How many finished records each patient decided ([`Record::decided_by`]).
@@ -148,17 +151,29 @@ impl<'s> Evaluator<'s> {
         &self.budget
     }
 
-    /// Start phase `phase` (0-based) with its own budget of `max` evaluations (`None`: only the
-    /// study's): its ids follow the last record's, its records carry its number.
-    pub fn begin_phase(&self, phase: u32, max: Option<u64>) {
+    /// Start phase `phase` (0-based) with its own budget of `max` evaluations and `wall_clock`
+    /// seconds (`None`: only the study's): its ids follow the last record's, its records carry
+    /// its number. A phase resumed from a log that holds a later phase's records is held to
+    /// the evaluations it logged, without a clock: it ended there (at its clock) when it ran.
+    pub fn begin_phase(&self, phase: u32, max: Option<u64>, wall_clock: Option<f64>) {
         let mut s = self.state.lock().unwrap();
         let first = s.records.keys().next_back().map_or(0, |k| k + 1);
         let done = s.records.len() as u64;
+        let ended = wall_clock.is_some() && self.cache.values().any(|r| r.phase > phase);
+        let (max, wall_clock) = if ended {
+            let logged = self.cache.values().filter(|r| r.phase == phase).count() as u64;
+            (Some(max.map_or(logged, |m| m.min(logged))), None)
+        } else {
+            (max, wall_clock)
+        };
         s.phase = phase;
         s.phase_first = first;
         s.next_id = first;
         s.phase_limit = max.map_or(u64::MAX, |m| done.saturating_add(m));
         s.phase_spent = false;
+        s.phase_deadline = wall_clock
+            .and_then(|w| Duration::try_from_secs_f64(w).ok())
+            .and_then(|d| Instant::now().checked_add(d));
     }
 
     /// How many of the best points so far a later phase starts from (0: none follows): a
@@ -348,7 +363,7 @@ impl<'s> Evaluator<'s> {
         if self.budget.interrupted() {
             return Some(StopReason::Interrupted);
         }
-        if self.budget.out_of_time() {
+        if self.budget.out_of_time() || s.phase_deadline.is_some_and(|d| Instant::now() >= d) {
             return Some(StopReason::WallClock);
         }
         None

@@ -14,8 +14,16 @@
 //! - a chain candidate `a+b` (e.g. `lhs+nelder-mead`) becomes `[[phase]]` tables: the last phase
 //!   gets ⌊budget/4⌋ evaluations, the earlier ones the rest ([`chain_budgets`]); a study that is
 //!   itself a chain, raced with a single solver, loses its phases;
-//! - `budget.wall_clock` is dropped (a race compares solvers at an equal number of evaluations,
-//!   which a clock would make depend on the machine); `budget.target` is kept;
+//! - the run's budget is the race's ([`RunBudget`]): `--budget B` evaluations, `--wall-clock S`
+//!   seconds, or both (whichever ends first). The study's own `budget.wall_clock` is dropped
+//!   unless the race gives one; `budget.target` is kept. At equal evaluations the tables are a
+//!   function of the study and the seeds; at equal wall time (`--wall-clock`, which a user's
+//!   night is measured in) a run's evaluations depend on the machine, and the table says how
+//!   many each run reached and how many simulated seconds they took;
+//! - at equal wall time a chain's phases get shares of the time as their own `wall_clock`
+//!   (the last ¼, the earlier ones equal shares of the rest, [`chain_shares`]) and, without
+//!   `--budget`, equal shares of [`MAX_EVALUATIONS`]; a Latin hypercube or random plan needs its size
+//!   before it runs, so `lhs` and `random` at equal wall time need `--budget` for `samples`;
 //! - a `[population]` without its own `seed` gets the study's seed, so every run of the race
 //!   minimises the same objective over the same patients (the race's seed seeds the solver).
 //!
@@ -31,7 +39,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use super::budget::MAX_EVALUATIONS;
+use super::budget::{MAX_EVALUATIONS, MAX_WALL_CLOCK};
 use super::log::{self, EvalStatus, LOG_FILE};
 use super::solver::{SAMPLING_SOLVERS, SOLVERS};
 use super::Study;
@@ -82,6 +90,71 @@ pub fn chain_budgets(phases: usize, budget: u64) -> Vec<u64> {
     v
 }
 
+/// The time shares of a chain's phases out of `seconds`: the last (local) phase ¼, the earlier
+/// ones equal shares of the rest.
+pub fn chain_shares(phases: usize, seconds: f64) -> Vec<f64> {
+    if phases <= 1 {
+        return vec![seconds];
+    }
+    let last = seconds / 4.0;
+    let each = (seconds - last) / (phases - 1) as f64;
+    let mut v = vec![each; phases - 1];
+    v.push(last);
+    v
+}
+
+/// What each run of a race gets: evaluations, wall-clock seconds, or both (whichever ends
+/// first); at least one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunBudget {
+    /// Evaluations per run (`--budget`).
+    pub evaluations: Option<u64>,
+    /// Wall-clock seconds per run (`--wall-clock`).
+    pub wall_clock: Option<f64>,
+}
+
+impl RunBudget {
+    /// Check `--budget` and `--wall-clock`: at least one; evaluations in [1,
+    /// [`MAX_EVALUATIONS`]], seconds in (0, [`MAX_WALL_CLOCK`]].
+    pub fn new(evaluations: Option<u64>, wall_clock: Option<f64>) -> Result<Self, String> {
+        if let Some(b) = evaluations {
+            check_budget(b)?;
+        }
+        if let Some(w) = wall_clock {
+            if !(w > 0.0 && w <= MAX_WALL_CLOCK) {
+                return Err(format!(
+                    "--wall-clock {w}: allowed: seconds in (0, {MAX_WALL_CLOCK:e}] per run"
+                ));
+            }
+        }
+        if evaluations.is_none() && wall_clock.is_none() {
+            return Err("give --budget B (evaluations per run), --wall-clock SECONDS (per run,                         on one thread so runs compare), or both"
+                .into());
+        }
+        Ok(RunBudget {
+            evaluations,
+            wall_clock,
+        })
+    }
+
+    /// The flags that gave it: `--budget 1000`, `--wall-clock 15`, or both.
+    pub fn flags(&self) -> String {
+        let b = self.evaluations.map(|b| format!("--budget {b}"));
+        let w = self.wall_clock.map(|w| format!("--wall-clock {w}"));
+        [b, w].into_iter().flatten().collect::<Vec<_>>().join(" ")
+    }
+
+    /// "1000 evaluations", "15 s of wall time", "15 s of wall time or 1000 evaluations".
+    pub fn describe(&self) -> String {
+        match (self.evaluations, self.wall_clock) {
+            (Some(b), None) => format!("{b} evaluations"),
+            (None, Some(w)) => format!("{w} s of wall time"),
+            (Some(b), Some(w)) => format!("{w} s of wall time or {b} evaluations"),
+            (None, None) => "no budget".into(),
+        }
+    }
+}
+
 /// Check `--budget`: an integer in [1, [`MAX_EVALUATIONS`]].
 pub fn check_budget(budget: u64) -> Result<(), String> {
     if (1..=MAX_EVALUATIONS).contains(&budget) {
@@ -123,9 +196,14 @@ pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
     Ok(seeds)
 }
 
-/// The text of the run of `study` with `solver`, `seed` and `budget` evaluations (the rules in
-/// the module's doc).
-pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Result<String, String> {
+/// The text of the run of `study` with `solver`, `seed` and `budget` (the rules in the module's
+/// doc).
+pub fn derive_text(
+    study: &Study,
+    solver: &str,
+    seed: u64,
+    budget: RunBudget,
+) -> Result<String, String> {
     use toml::Value;
     let mut doc: toml::Table = study
         .text
@@ -146,7 +224,16 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
         .collect();
     let names: Vec<&str> = solver.split('+').collect();
     let own_batch = own.iter().find_map(|t| t.get("batch")).cloned();
-    let budgets = chain_budgets(names.len(), budget);
+    let budgets = budget
+        .evaluations
+        .map(|b| {
+            chain_budgets(names.len(), b)
+                .into_iter()
+                .map(Some)
+                .collect()
+        })
+        .unwrap_or_else(|| vec![None; names.len()]);
+    let shares = budget.wall_clock.map(|w| chain_shares(names.len(), w));
     let mut tables = Vec::new();
     for (i, name) in names.iter().enumerate() {
         // The study's own candidate keeps its settings; another takes its solvers' defaults.
@@ -164,13 +251,25 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
             }
             t
         };
-        // The phase's budget: a sampling plan's size, or a chain phase's evaluations.
-        let n = Value::Integer(budgets[i] as i64);
+        // The phase's budget: a sampling plan's size, or a chain phase's evaluations (and, at
+        // equal wall time, its share of the time).
+        let n = budgets[i].unwrap_or(MAX_EVALUATIONS / names.len() as u64);
         if matches!(*name, "random" | "lhs") {
-            t.insert("samples".into(), n);
+            if budgets[i].is_none() {
+                return Err(format!(
+                    "--solvers {solver} --wall-clock without --budget: `{name}` plans its \
+                     samples before it runs; give --budget for their number"
+                ));
+            }
+            t.insert("samples".into(), Value::Integer(n as i64));
         } else if names.len() > 1 {
             t.remove("best");
-            t.insert("max_evaluations".into(), n);
+            if *name != "grid" || budgets[i].is_some() {
+                t.insert("max_evaluations".into(), Value::Integer(n as i64));
+            }
+        }
+        if let (Some(shares), true) = (&shares, names.len() > 1) {
+            t.insert("wall_clock".into(), Value::Float(shares[i]));
         }
         tables.push(t);
     }
@@ -191,19 +290,35 @@ pub fn derive_text(study: &Study, solver: &str, seed: u64, budget: u64) -> Resul
         .entry("budget")
         .or_insert_with(|| Value::Table(toml::Table::new()));
     if let Value::Table(b) = b {
-        // A chain's budget is the sum of its phases'.
-        if solver.contains('+') {
-            b.remove("max_evaluations");
-        } else {
-            b.insert("max_evaluations".into(), Value::Integer(budget as i64));
-        }
+        // A chain's budget is the sum of its phases' (its time, theirs).
+        b.remove("max_evaluations");
         b.remove("wall_clock");
+        if !solver.contains('+') {
+            if let Some(n) = budget.evaluations {
+                b.insert("max_evaluations".into(), Value::Integer(n as i64));
+            }
+            if let Some(w) = budget.wall_clock {
+                b.insert("wall_clock".into(), Value::Float(w));
+            }
+        }
+    }
+    if doc
+        .get("budget")
+        .and_then(Value::as_table)
+        .is_some_and(toml::Table::is_empty)
+    {
+        doc.remove("budget");
     }
     let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
+    let reproduces = if budget.wall_clock.is_some() {
+        "# `rehabtune study` of this file runs it again (at equal wall time, not the same \
+         evaluations: a clock depends on the machine); `--resume` in this folder continues it.\n"
+    } else {
+        "# `rehabtune study` of this file reproduces it (`--resume` in this folder continues it).\n"
+    };
     Ok(format!(
-        "# A run of `rehabtune race`: solver {solver}, seed {seed}, max_evaluations {budget}.\n\
-         # `rehabtune study` of this file reproduces it (`--resume` in this folder continues it).\n\
-         {body}"
+        "# A run of `rehabtune race`: solver {solver}, seed {seed}, {}.\n{reproduces}{body}",
+        budget.describe()
     ))
 }
 
@@ -245,7 +360,7 @@ pub fn plan(
     study: &Study,
     solvers: &[String],
     seeds: &[u64],
-    budget: u64,
+    budget: RunBudget,
     out: &Path,
 ) -> Result<Vec<RaceRun>, String> {
     let mut runs = Vec::new();
@@ -255,8 +370,8 @@ pub fn plan(
             let text = derive_text(study, solver, seed, budget)?;
             let run_study = Study::from_text(&dir.join(RUN_STUDY), &text).map_err(|e| {
                 format!(
-                    "--solvers {solver} --budget {budget} (seed {seed}): the derived study is \
-                     refused: {}",
+                    "--solvers {solver} {} (seed {seed}): the derived study is refused: {}",
+                    budget.flags(),
                     e.message
                 )
             })?;
@@ -326,6 +441,10 @@ pub use summary::*;
 mod tests {
     use super::*;
 
+    fn evals(n: u64) -> RunBudget {
+        RunBudget::new(Some(n), None).unwrap()
+    }
+
     #[test]
     fn seeds_are_a_count_or_a_list() {
         assert_eq!(parse_seeds("3").unwrap(), vec![1, 2, 3]);
@@ -361,7 +480,7 @@ mod tests {
         for f in files {
             let study = Study::load(&f).unwrap();
             for solver in SOLVERS {
-                let text = derive_text(&study, solver, 7, 600).unwrap();
+                let text = derive_text(&study, solver, 7, evals(600)).unwrap();
                 let grid_ok = study.space.grid_size().is_some();
                 match Study::from_text(&f, &text) {
                     Ok(run) => {
@@ -396,7 +515,7 @@ mod tests {
         assert!(parse_solvers("lhs+simplex").is_err());
         let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/bws_force.toml");
         let study = Study::load(&f).unwrap();
-        let text = derive_text(&study, "lhs+nelder-mead", 3, 600).unwrap();
+        let text = derive_text(&study, "lhs+nelder-mead", 3, evals(600)).unwrap();
         let run = Study::from_text(&f, &text).unwrap();
         let phases = run.phases();
         assert_eq!(phases.len(), 2);
@@ -404,10 +523,49 @@ mod tests {
         assert_eq!(phases[1].solver.name(), "nelder-mead");
         assert_eq!(run.budget.max_evaluations, Some(600));
         assert_eq!(run.seed, 3);
-        let single = derive_text(&run, "pso", 3, 600).unwrap();
+        let single = derive_text(&run, "pso", 3, evals(600)).unwrap();
         let back = Study::from_text(&f, &single).unwrap();
         assert!(back.chain.is_empty());
         assert_eq!(back.solver.name(), "pso");
+    }
+
+    /// At equal wall time a single solver gets the study's `wall_clock` (and no evaluation
+    /// limit without `--budget`), a chain's phases shares of it (the last a quarter) and the
+    /// study none; a hypercube needs `--budget` for its size; the flags are checked.
+    #[test]
+    fn a_wall_clock_race_gives_each_run_and_phase_its_time() {
+        let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/bws_force.toml");
+        let study = Study::load(&f).unwrap();
+        let clock = RunBudget::new(None, Some(12.0)).unwrap();
+        let run = Study::from_text(&f, &derive_text(&study, "pso", 1, clock).unwrap()).unwrap();
+        assert_eq!(run.budget.wall_clock, Some(12.0));
+        assert_eq!(run.budget.max_evaluations, None);
+        let text = derive_text(&study, "pso+nelder-mead", 1, clock).unwrap();
+        let run = Study::from_text(&f, &text).unwrap();
+        assert_eq!(run.budget.wall_clock, None);
+        let phases = run.phases();
+        let clocks: Vec<Option<f64>> = phases.iter().map(|p| p.wall_clock).collect();
+        assert_eq!(clocks, [Some(9.0), Some(3.0)]);
+        assert!(phases
+            .iter()
+            .all(|p| p.max_evaluations == Some(MAX_EVALUATIONS / 2)));
+        let e = derive_text(&study, "lhs+nelder-mead", 1, clock).unwrap_err();
+        assert!(e.contains("--budget") && e.contains("`lhs`"), "{e}");
+        let both = RunBudget::new(Some(800), Some(12.0)).unwrap();
+        let text = derive_text(&study, "lhs+nelder-mead", 1, both).unwrap();
+        let run = Study::from_text(&f, &text).unwrap();
+        assert_eq!(run.budget.max_evaluations, Some(800));
+        assert_eq!(run.phases()[1].wall_clock, Some(3.0));
+        assert_eq!(chain_shares(3, 12.0), vec![4.5, 4.5, 3.0]);
+        assert!(RunBudget::new(None, None)
+            .unwrap_err()
+            .contains("--wall-clock"));
+        for w in [0.0, -1.0, f64::NAN, 2e9] {
+            assert!(RunBudget::new(None, Some(w))
+                .unwrap_err()
+                .contains("(0, 1e9]"));
+        }
+        assert_eq!(both.describe(), "12 s of wall time or 800 evaluations");
     }
 
     #[test]

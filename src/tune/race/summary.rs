@@ -6,9 +6,10 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde_json::json;
 
+use super::super::eval::Evaluator;
 use super::super::log::{self, EvalStatus, LOG_FILE};
 use super::super::Study;
-use super::{RaceRun, WITHIN};
+use super::{RaceRun, RunBudget, WITHIN};
 use crate::output::{write_json, write_text, Column, Table};
 
 /// What a finished run contributes to the race, from its folder.
@@ -28,6 +29,9 @@ pub struct RunResult {
     pub to_within: Option<u64>,
     /// The wall time of the session that finished the run, s (`summary.json`).
     pub wall_time: Option<f64>,
+    /// The simulated seconds its evaluations took (a capped one's part run, every other's full
+    /// runs, over its patients): what capping saves, and what a night buys.
+    pub simulated: f64,
 }
 
 /// Read a run's log (and its summary's wall time); `to_within` is filled by [`summarise`].
@@ -45,6 +49,8 @@ pub fn read_run(run: &RaceRun) -> Result<RunResult> {
             cur
         })
         .collect();
+    let ev = Evaluator::unlogged(&run.study);
+    let simulated = records.iter().map(|r| ev.simulated_seconds(r)).sum();
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(run.dir.join("summary.json"))
             .with_context(|| format!("{}: no summary.json", run.dir.display()))?,
@@ -57,6 +63,7 @@ pub fn read_run(run: &RaceRun) -> Result<RunResult> {
         trace,
         to_within: None,
         wall_time: summary["run"]["wall_time"].as_f64(),
+        simulated,
     })
 }
 
@@ -85,6 +92,10 @@ pub struct SolverRow {
     pub to_within: Option<f64>,
     /// Median wall time of its runs, s.
     pub wall_time: Option<f64>,
+    /// Median evaluations of its runs (at equal wall time, what its runs reached).
+    pub evaluations: f64,
+    /// Median simulated seconds of its runs.
+    pub simulated: f64,
     /// Best so far over seeds (median, min, max) after each evaluation count, where every seed
     /// has a feasible evaluation (a run that ended holds its last value).
     pub history: Vec<(u64, [f64; 3])>,
@@ -95,8 +106,8 @@ pub struct SolverRow {
 pub struct Race {
     /// The first objective's name.
     pub objective: String,
-    /// Evaluations per run.
-    pub budget: u64,
+    /// What each run got.
+    pub budget: RunBudget,
     /// The best objective any run found (`None`: no run found a feasible point).
     pub best: Option<f64>,
     /// The level counted as reaching it: b* + 0.01·|b*|.
@@ -108,7 +119,7 @@ pub struct Race {
 }
 
 /// The race's tables from its runs' results (in the order the solvers were given).
-pub fn summarise(study: &Study, budget: u64, mut runs: Vec<RunResult>) -> Race {
+pub fn summarise(study: &Study, budget: RunBudget, mut runs: Vec<RunResult>) -> Race {
     let feasible = |r: &RunResult| r.trace.last().copied().flatten();
     let best = runs
         .iter()
@@ -136,6 +147,8 @@ pub fn summarise(study: &Study, budget: u64, mut runs: Vec<RunResult>) -> Race {
             let bests: Vec<f64> = of.iter().map(|r| r.best).collect();
             let to: Option<Vec<f64>> = of.iter().map(|r| r.to_within.map(|n| n as f64)).collect();
             let walls: Option<Vec<f64>> = of.iter().map(|r| r.wall_time).collect();
+            let evals: Vec<f64> = of.iter().map(|r| r.evaluations as f64).collect();
+            let sims: Vec<f64> = of.iter().map(|r| r.simulated).collect();
             let longest = of.iter().map(|r| r.trace.len()).max().unwrap_or(0);
             let history = (1..=longest)
                 .filter_map(|k| {
@@ -159,6 +172,8 @@ pub fn summarise(study: &Study, budget: u64, mut runs: Vec<RunResult>) -> Race {
                 ],
                 to_within: to.and_then(|v| median(&v)),
                 wall_time: walls.and_then(|v| median(&v)),
+                evaluations: median(&evals).unwrap_or(0.0),
+                simulated: median(&sims).unwrap_or(0.0),
                 history,
             }
         })
@@ -198,6 +213,14 @@ pub fn solver_table(race: &Race) -> Table {
             "wall_time_median",
             Column::OptF64(s.iter().map(|r| r.wall_time).collect()),
         )
+        .f64(
+            "evaluations_median",
+            s.iter().map(|r| r.evaluations).collect(),
+        )
+        .f64(
+            "simulated_s_median",
+            s.iter().map(|r| r.simulated).collect(),
+        )
 }
 
 /// The per-run table (`race_runs.parquet`).
@@ -225,6 +248,7 @@ pub fn run_table(race: &Race) -> Table {
             "wall_time",
             Column::OptF64(r.iter().map(|r| r.wall_time).collect()),
         )
+        .f64("simulated_s", r.iter().map(|r| r.simulated).collect())
 }
 
 /// The best-so-far band of every solver (`race_history.parquet`, the figure's data).
@@ -261,7 +285,7 @@ fn seconds(v: Option<f64>) -> String {
 /// `race.md`: the study, the budget and the race's best, the solver table and the run table.
 pub fn markdown(study: &Study, race: &Race) -> String {
     let mut md = format!(
-        "# Solver race: {}\n\nStudy `{}` (hash {}), objective `{}`, {} evaluations per run. ",
+        "# Solver race: {}\n\nStudy `{}` (hash {}), objective `{}`, {} per run. ",
         study
             .path
             .file_stem()
@@ -269,7 +293,7 @@ pub fn markdown(study: &Study, race: &Race) -> String {
         study.path.display(),
         study.hash,
         race.objective,
-        race.budget
+        race.budget.describe()
     );
     match (race.best, race.threshold) {
         (Some(b), Some(t)) => md.push_str(&format!(
@@ -280,38 +304,43 @@ pub fn markdown(study: &Study, race: &Race) -> String {
     }
     md.push_str(
         "| solver | seeds | median best | min best | max best | evaluations to 1 % (median) | \
-         median wall time (s) |\n|---|---|---|---|---|---|---|\n",
+         evaluations (median) | simulated s (median) | median wall time (s) |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for s in &race.solvers {
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {} |\n",
             s.solver,
             s.seeds,
             cell(Some(s.best[0])),
             cell(Some(s.best[1])),
             cell(Some(s.best[2])),
             cell(s.to_within),
+            s.evaluations,
+            s.simulated,
             seconds(s.wall_time)
         ));
     }
     md.push_str(
-        "\n## Runs\n\n| solver | seed | best | evaluations to 1 % | evaluations | wall time (s) |\n\
-         |---|---|---|---|---|---|\n",
+        "\n## Runs\n\n| solver | seed | best | evaluations to 1 % | evaluations | simulated s | \
+         wall time (s) |\n|---|---|---|---|---|---|---|\n",
     );
     for r in &race.runs {
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.0} | {} |\n",
             r.solver,
             r.seed,
             cell(Some(r.best)),
             r.to_within.map_or("—".to_string(), |n| n.to_string()),
             r.evaluations,
+            r.simulated,
             seconds(r.wall_time)
         ));
     }
     md.push_str(
         "\nEach run is a study folder `<solver>/seed-<k>/` with its `study.toml`; wall time is \
-         that of the session that finished the run.\n",
+         that of the session that finished the run; simulated seconds count a capped \
+         evaluation's part run and every other's full runs, over its patients.\n",
     );
     md
 }
@@ -330,7 +359,8 @@ pub fn write(study: &Study, race: &Race, seeds: &[u64], out: &Path) -> Result<()
             "study_hash": study.hash,
             "system": study.system.name(),
             "objective": race.objective,
-            "budget": race.budget,
+            "budget": race.budget.evaluations,
+            "wall_clock": race.budget.wall_clock,
             "seeds": seeds,
             "solvers": race.solvers.iter().map(|s| s.solver.clone()).collect::<Vec<_>>(),
             "best": race.best,

@@ -278,6 +278,8 @@ pub struct PhaseSpec {
     pub max_evaluations: Option<u64>,
     /// Start from this many of the best earlier points (1 unless a chain says otherwise).
     pub best: usize,
+    /// The phase's own wall-clock limit, s (`None`: only the study's).
+    pub wall_clock: Option<f64>,
 }
 
 impl PhaseSpec {
@@ -288,6 +290,7 @@ impl PhaseSpec {
             solver: SolverSpec::NelderMead(NelderMeadSettings::default()),
             max_evaluations: Some(n),
             best: 1,
+            wall_clock: None,
         }
     }
 }
@@ -346,7 +349,7 @@ pub fn run_phase(
     phase: &PhaseRun,
     shard: Option<Shard>,
 ) -> anyhow::Result<StopReason> {
-    ev.begin_phase(phase.index, phase.max_evaluations);
+    ev.begin_phase(phase.index, phase.max_evaluations, spec.wall_clock);
     if spec.solver.is_sampling() {
         sampling::run(ev, &spec.solver, phase, shard)
     } else {
@@ -357,7 +360,8 @@ pub fn run_phase(
 /// Run the study's phases on `ev` until the last finishes or the budget stops the study: slice
 /// `shard` of a single sampling plan, or restart `shard.0` of a solver study or phase chain.
 /// A later phase starts from the best `best` points of the earlier ones
-/// ([`Evaluator::best_units`]); a reached target or wall-clock limit ends the chain.
+/// ([`Evaluator::best_units`]); a reached target or the study's wall-clock limit ends the
+/// chain (a phase's own `wall_clock` ends that phase only).
 pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let restart = match shard {
@@ -377,10 +381,8 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
         };
         let phase = PhaseRun::new(study, restart, i as u32, spec.max_evaluations, starts);
         stop = run_phase(ev, spec, &phase, slice)?;
-        if matches!(
-            stop,
-            StopReason::Target | StopReason::WallClock | StopReason::Interrupted
-        ) {
+        let study_clock = stop == StopReason::WallClock && ev.budget().out_of_time();
+        if study_clock || matches!(stop, StopReason::Target | StopReason::Interrupted) {
             break;
         }
     }

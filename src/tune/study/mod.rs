@@ -209,6 +209,7 @@ impl Study {
                 solver: self.solver.clone(),
                 max_evaluations: self.budget.max_evaluations.map(|m| m.max(0) as u64),
                 best: 1,
+                wall_clock: None,
             }]
         } else {
             self.chain.clone()
@@ -275,6 +276,7 @@ impl Study {
                 solver: solver.clone(),
                 max_evaluations: file.budget.max_evaluations.map(|m| m.max(0) as u64),
                 best: 1,
+                wall_clock: None,
             }]
         } else {
             chain.clone()

@@ -12,13 +12,19 @@
 //!   others start at seeded uniform points); cmaes (mean at the best) and annealing (start at the
 //!   best) use one point, so `best` must be 1.
 //!
+//! - `wall_clock`: the phase's own wall-clock limit, s (in (0, 1e9]): it stops starting new
+//!   batches after this long and the next phase begins (by nature not reproducible; `rehabtune
+//!   race --wall-clock` gives each phase of a chain a share of the run's time). On `--resume`
+//!   a phase whose successor is in the log is held to its logged evaluations, so a resumed
+//!   chain is the chain that ran.
+//!
 //! A chain has at most [`MAX_PHASES`] phases.
 //!
 //! `[budget] max_evaluations` is refused beside phases (each phase has its own; the study's is
 //! their sum); `[budget] target` and `wall_clock` apply to the whole chain.
 
 use super::file::StudyFile;
-use crate::tune::budget::MAX_EVALUATIONS;
+use crate::tune::budget::{MAX_EVALUATIONS, MAX_WALL_CLOCK};
 use crate::tune::solver::{PhaseSpec, SolverSpec};
 
 /// The most `[[phase]]` tables a chain may have (a chain is a few global and local phases;
@@ -127,15 +133,32 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
     };
     let max = integer(t, i, "max_evaluations", 1, MAX_EVALUATIONS as i64)?;
     let best = integer(t, i, "best", 1, MAX_EVALUATIONS as i64)?;
+    let wall_clock =
+        match t.get("wall_clock") {
+            None => None,
+            Some(v) => match v.as_float().or(v.as_integer().map(|k| k as f64)) {
+                Some(w) if w > 0.0 && w <= MAX_WALL_CLOCK => Some(w),
+                _ => return Err(refuse(
+                    "wall_clock",
+                    format!(
+                        "wall_clock = {v}; allowed: a number of seconds in (0, {MAX_WALL_CLOCK:e}]"
+                    ),
+                )),
+            },
+        };
     let mut settings = t.clone();
     settings.remove("max_evaluations");
     settings.remove("best");
+    settings.remove("wall_clock");
     let solver = SolverSpec::from_table(&settings).map_err(|e| PhaseError {
         table: "phase",
         n: i,
         key: format!("phase[{i}].{}", e.key),
         field: e.key,
-        message: format!("{} (or `max_evaluations`, `best` of the phase)", e.message),
+        message: format!(
+            "{} (or `max_evaluations`, `best`, `wall_clock` of the phase)",
+            e.message
+        ),
     })?;
     let name = solver.name();
     if !solver.is_sampling() {
@@ -202,6 +225,7 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
         solver,
         max_evaluations: max,
         best: best.unwrap_or(1) as usize,
+        wall_clock,
     })
 }
 
@@ -254,5 +278,15 @@ mod tests {
         let e = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\nmax_evaluations = \"many\"\n")
             .unwrap_err();
         assert!(e.message.contains("allowed: an integer in [1, 1000000]"));
+        for bad in ["0", "-1.5", "\"long\"", "2e9"] {
+            let e = chain(&format!(
+                "[[phase]]\nname = \"lhs\"\nsamples = 8\nwall_clock = {bad}\n"
+            ))
+            .unwrap_err();
+            assert_eq!(e.key, "phase[0].wall_clock", "{bad}");
+            assert!(e.message.contains("(0, 1e9]"), "{}", e.message);
+        }
+        let (_, c) = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\nwall_clock = 3\n").unwrap();
+        assert_eq!(c[0].wall_clock, Some(3.0));
     }
 }

@@ -195,3 +195,32 @@ fn a_panicking_model_fails_one_evaluation_not_the_study() {
     assert!(failed[0].message.as_deref().unwrap().contains("panicked"));
     assert_eq!(best(&records).params[2], 4.0);
 }
+
+/// IPOP CMA-ES: with a loose `tol_x` the plain CMA-ES converges and ends its phase before the
+/// budget; with `ipop = true` the same first run (the same records) is followed by restarts that
+/// use the rest of the budget, the later ones with more offspring per generation, and the best
+/// is no worse.
+#[test]
+fn ipop_cmaes_restarts_a_converged_run_with_a_larger_population() {
+    let tail = |ipop: bool| {
+        format!(
+            "[solver]\nname = \"cmaes\"\ntol_x = 1e-3\nipop = {ipop}\n[budget]\nmax_evaluations = 600\n"
+        )
+    };
+    let (plain, stop) = run(&synthetic(XY, &tail(false)), 2);
+    assert_eq!(stop, StopReason::Completed, "converged at tol_x");
+    assert!(plain.len() < 300, "{}", plain.len());
+    let (ipop, stop) = run(&synthetic(XY, &tail(true)), 2);
+    assert_eq!(stop, StopReason::MaxEvaluations);
+    assert_eq!(ipop.len(), 600);
+    for (a, b) in plain.iter().zip(&ipop) {
+        assert_eq!(a.params, b.params, "the first run is the plain run");
+        assert_eq!(a.objectives, b.objectives);
+    }
+    assert!(best(&ipop).objectives[0] <= best(&plain).objectives[0]);
+    // The restarts start elsewhere: some point after the first run is far from its best.
+    let first = &best(&plain).params;
+    assert!(ipop[plain.len()..]
+        .iter()
+        .any(|r| (r.params[0] - first[0]).abs() > 0.2 || (r.params[1] - first[1]).abs() > 0.2));
+}

@@ -54,11 +54,21 @@ pub const MAX_SEEDS: u64 = 1000;
 pub const WITHIN: f64 = 0.01;
 
 /// Parse `--solvers`: comma-separated candidates, each once: a solver name, or a phase chain of
-/// names joined by `+` (`lhs+nelder-mead`: a Latin hypercube, then Nelder–Mead from its best).
+/// names joined by `+` (`lhs+nelder-mead`: a Latin hypercube, then Nelder–Mead from its best);
+/// `cmaes@ipop` is CMA-ES with IPOP restarts (`ipop = true`, its default tolerances).
 pub fn parse_solvers(list: &str) -> Result<Vec<String>, String> {
     let mut names: Vec<String> = Vec::new();
     for name in list.split(',').map(str::trim) {
         for part in name.split('+') {
+            if let Some((solver, variant)) = part.split_once('@') {
+                if (solver, variant) != ("cmaes", "ipop") {
+                    return Err(format!(
+                        "--solvers {list}: unknown variant `{part}`; allowed: cmaes@ipop \
+                         (CMA-ES with IPOP restarts)"
+                    ));
+                }
+                continue;
+            }
             if !SOLVERS.contains(&part) {
                 return Err(format!(
                     "--solvers {list}: unknown solver `{part}`; allowed: a comma-separated list \
@@ -222,7 +232,11 @@ pub fn derive_text(
         .iter()
         .map(|t| t.get("name").and_then(Value::as_str).unwrap_or(""))
         .collect();
-    let names: Vec<&str> = solver.split('+').collect();
+    let parts: Vec<&str> = solver.split('+').collect();
+    let names: Vec<&str> = parts
+        .iter()
+        .map(|p| p.split_once('@').map_or(*p, |(n, _)| n))
+        .collect();
     let own_batch = own.iter().find_map(|t| t.get("batch")).cloned();
     let budgets = budget
         .evaluations
@@ -237,7 +251,7 @@ pub fn derive_text(
     let mut tables = Vec::new();
     for (i, name) in names.iter().enumerate() {
         // The study's own candidate keeps its settings; another takes its solvers' defaults.
-        let mut t = if own_names == names {
+        let mut t = if own_names == parts {
             own[i].clone()
         } else {
             let mut t = toml::Table::new();
@@ -251,6 +265,9 @@ pub fn derive_text(
             }
             t
         };
+        if parts[i].ends_with("@ipop") {
+            t.insert("ipop".into(), Value::Boolean(true));
+        }
         // The phase's budget: a sampling plan's size, or a chain phase's evaluations (and, at
         // equal wall time, its share of the time).
         let n = budgets[i].unwrap_or(MAX_EVALUATIONS / names.len() as u64);
@@ -441,6 +458,13 @@ pub use summary::*;
 mod tests {
     use super::*;
 
+    use crate::tune::solver::SolverSpec;
+
+    fn study_of(name: &str) -> Study {
+        let f = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("studies/{name}.toml"));
+        Study::load(&f).unwrap()
+    }
+
     fn evals(n: u64) -> RunBudget {
         RunBudget::new(Some(n), None).unwrap()
     }
@@ -513,6 +537,15 @@ mod tests {
         assert_eq!(chain_budgets(3, 601), vec![226, 225, 150]);
         assert_eq!(parse_solvers("lhs+nelder-mead,pso").unwrap().len(), 2);
         assert!(parse_solvers("lhs+simplex").is_err());
+        assert!(parse_solvers("pso@ipop")
+            .unwrap_err()
+            .contains("cmaes@ipop"));
+        let text = derive_text(&study_of("bws_force"), "cmaes@ipop", 1, evals(600)).unwrap();
+        let run = Study::from_text(Path::new("x.toml"), &text).unwrap();
+        let SolverSpec::Cmaes(c) = &run.solver else {
+            panic!("not cmaes")
+        };
+        assert!(c.ipop && c.tol_x() == 1e-8 && c.tol_fun() == 1e-6);
         let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/bws_force.toml");
         let study = Study::load(&f).unwrap();
         let text = derive_text(&study, "lhs+nelder-mead", 3, evals(600)).unwrap();

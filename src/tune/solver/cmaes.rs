@@ -4,6 +4,13 @@
 //! with one `bulk_cost` (in parallel), and updates mean, evolution paths, covariance and step
 //! size with the standard default parameters (Hansen, "The CMA Evolution Strategy: A Tutorial",
 //! 2016, Table 1). Works in the unit cube; the problem clamps and penalises excursions.
+//!
+//! A run has converged when its step σ·√max(diag C) falls below `tol_x` or its generations' best
+//! costs over the last 10 + ⌈30 d/λ⌉ generations span less than `tol_fun` relative to the best
+//! (Hansen 2016, appendix B, TolX and TolFun). With `ipop = true` a converged run starts again
+//! (Auger & Hansen 2005, "A restart CMA evolution strategy with increasing population size"):
+//! from a uniform point of the cube, with twice the offspring, until the phase's budget or clock
+//! ends it ([`ipop_lambda`]); without it, the phase ends there.
 
 use argmin::core::{
     CostFunction, Error, IterState, Problem, Solver, TerminationReason, TerminationStatus, KV,
@@ -23,10 +30,19 @@ pub struct CmaesSettings {
     pub sigma: f64,
     /// Offspring per generation λ (default 4 + ⌊3 ln d⌋ for d parameters; at least 2).
     pub lambda: Option<u64>,
-    /// Maximum generations (default: unlimited; the budget decides).
+    /// Maximum generations (default: unlimited; the budget decides); with `ipop`, of each run.
     pub max_iters: Option<u64>,
     /// Weight of the penalty on stepping outside the unit cube (default 1e3).
     pub bounds_weight: f64,
+    /// IPOP restarts: a converged run starts again from a uniform point with twice the
+    /// offspring, until the budget ends the phase (default false: the phase ends).
+    pub ipop: bool,
+    /// Converged when σ·√max(diag C) < `tol_x` (default 1e-12, with `ipop` 1e-8; allowed:
+    /// (0, 1)).
+    pub tol_x: Option<f64>,
+    /// Converged when the generations' best costs over the last 10 + ⌈30 d/λ⌉ generations span
+    /// less than `tol_fun`·|best| (default 0: off, with `ipop` 1e-6; allowed: [0, 1)).
+    pub tol_fun: Option<f64>,
 }
 
 impl Default for CmaesSettings {
@@ -36,8 +52,19 @@ impl Default for CmaesSettings {
             lambda: None,
             max_iters: None,
             bounds_weight: BOUNDS_WEIGHT,
+            ipop: false,
+            tol_x: None,
+            tol_fun: None,
         }
     }
+}
+
+/// The offspring of IPOP's restart `r` (0: the first run) from `first`: doubled per restart, at
+/// most a tenth of the phase's budget (ten generations) and 1024 times `first`, never below it.
+pub fn ipop_lambda(first: usize, r: u32, max_evaluations: Option<u64>) -> usize {
+    let grown = first.saturating_mul(1usize << r.min(10));
+    let cap = max_evaluations.map_or(usize::MAX, |m| (m / 10) as usize);
+    grown.min(cap).max(first)
 }
 
 impl CmaesSettings {
@@ -48,10 +75,32 @@ impl CmaesSettings {
             self.lambda.and_then(|n| size("lambda", n)),
             self.max_iters.and_then(|n| count("max_iters", n)),
             positive("bounds_weight", self.bounds_weight),
+            self.tol_x.filter(|t| !(*t > 0.0 && *t < 1.0)).map(|t| {
+                (
+                    "tol_x",
+                    format!("tol_x = {t}; allowed: (0, 1) (a step in the unit cube)"),
+                )
+            }),
+            self.tol_fun.filter(|t| !(*t >= 0.0 && *t < 1.0)).map(|t| {
+                (
+                    "tol_fun",
+                    format!("tol_fun = {t}; allowed: [0, 1) (relative to the best)"),
+                )
+            }),
         ]
         .into_iter()
         .flatten()
         .collect()
+    }
+
+    /// The step below which a run has converged.
+    pub fn tol_x(&self) -> f64 {
+        self.tol_x.unwrap_or(if self.ipop { 1e-8 } else { 1e-12 })
+    }
+
+    /// The relative span of the best costs below which a run has converged (0: never).
+    pub fn tol_fun(&self) -> f64 {
+        self.tol_fun.unwrap_or(if self.ipop { 1e-6 } else { 0.0 })
     }
 }
 
@@ -75,6 +124,10 @@ pub struct CmaEs {
     generation: u64,
     rng: Xoshiro256PlusPlus,
     spare: Option<f64>,
+    tol_x: f64,
+    tol_fun: f64,
+    /// The best cost of each generation, the last 10 + ⌈30 d/λ⌉ (TolFun's window).
+    bests: std::collections::VecDeque<f64>,
 }
 
 impl CmaEs {
@@ -119,7 +172,23 @@ impl CmaEs {
             generation: 0,
             rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x000c_3ae5),
             spare: None,
+            tol_x: 1e-12,
+            tol_fun: 0.0,
+            bests: Default::default(),
         }
+    }
+
+    /// Converged at a step below `tol_x`, or at best costs spanning less than `tol_fun`
+    /// relative to the best over TolFun's window (0: off).
+    pub fn with_tolerances(mut self, tol_x: f64, tol_fun: f64) -> Self {
+        self.tol_x = tol_x;
+        self.tol_fun = tol_fun;
+        self
+    }
+
+    /// TolFun's window: 10 + ⌈30 d/λ⌉ generations.
+    fn window(&self) -> usize {
+        10 + (30 * self.mean.len()).div_ceil(self.lambda)
     }
 
     /// A standard normal deviate (Box–Muller, both halves used).
@@ -195,12 +264,25 @@ where
             + rank_mu * self.cmu;
         self.sigma *= ((self.cs / self.damps) * (ps_norm / self.chi_n - 1.0)).exp();
         let best = order[0];
+        self.bests.push_back(costs[best]);
+        if self.bests.len() > self.window() {
+            self.bests.pop_front();
+        }
         Ok((state.param(xs[best].clone()).cost(costs[best]), None))
     }
 
     fn terminate(&mut self, _state: &St) -> TerminationStatus {
         let max_c = self.c.diagonal().iter().copied().fold(0.0, f64::max);
-        if self.sigma * max_c.sqrt() < 1e-12 || !self.sigma.is_finite() {
+        let (lo, hi) = self
+            .bests
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &c| {
+                (l.min(c), h.max(c))
+            });
+        let flat = self.tol_fun > 0.0
+            && self.bests.len() >= self.window()
+            && hi - lo <= self.tol_fun * lo.abs().max(f64::MIN_POSITIVE);
+        if self.sigma * max_c.sqrt() < self.tol_x || !self.sigma.is_finite() || flat {
             TerminationStatus::Terminated(TerminationReason::SolverConverged)
         } else {
             TerminationStatus::NotTerminated

@@ -431,20 +431,38 @@ fn annealing(
     ended(ev, r)
 }
 
+/// CMA-ES from the phase's best start; with `ipop`, a converged run starts again from a
+/// seeded uniform point with twice the offspring ([`super::cmaes::ipop_lambda`]) until the
+/// budget or the clock ends the phase. Restart `r`'s seed mixes the phase's seed and `r`, so
+/// the runs depend on the seed only.
 fn cmaes(ev: &Evaluator, s: &CmaesSettings, phase: &PhaseRun) -> anyhow::Result<StopReason> {
     let study = ev.study();
     let base = s
         .lambda
         .map_or_else(|| CmaEs::default_lambda(study.space.dim()), |l| l as usize);
-    let solver = CmaEs::new(
-        phase.starts[0].clone(),
-        s.sigma,
-        Some(phase.restart.cmaes_lambda(base, phase.max_evaluations)),
-        phase.seed,
-    );
-    let problem = TuneProblem::new(ev, 0, s.bounds_weight);
-    let r = Executor::new(problem, solver)
-        .configure(|c| c.max_iters(iterations(s.max_iters)))
-        .run();
-    ended(ev, r)
+    let first = phase.restart.cmaes_lambda(base, phase.max_evaluations);
+    let mut start = phase.starts[0].clone();
+    for r in 0u32.. {
+        let seed = if r == 0 {
+            phase.seed
+        } else {
+            super::splitmix64(phase.seed ^ super::splitmix64(0x1909_0000 | u64::from(r)))
+        };
+        let lambda = super::cmaes::ipop_lambda(first, r, phase.max_evaluations);
+        let solver = CmaEs::new(start.clone(), s.sigma, Some(lambda), seed)
+            .with_tolerances(s.tol_x(), s.tol_fun());
+        let problem = TuneProblem::new(ev, 0, s.bounds_weight);
+        let result = Executor::new(problem, solver)
+            .configure(|c| c.max_iters(iterations(s.max_iters)))
+            .run();
+        let stop = ended(ev, result)?;
+        if !s.ipop || stop != StopReason::Completed {
+            return Ok(stop);
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x0019_0905);
+        start = (0..study.space.dim())
+            .map(|_| rng.random::<f64>())
+            .collect();
+    }
+    unreachable!("the restarts end when the budget does")
 }

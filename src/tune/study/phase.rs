@@ -133,19 +133,20 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
     };
     let max = integer(t, i, "max_evaluations", 1, MAX_EVALUATIONS as i64)?;
     let best = integer(t, i, "best", 1, MAX_EVALUATIONS as i64)?;
-    let wall_clock =
-        match t.get("wall_clock") {
-            None => None,
-            Some(v) => match v.as_float().or(v.as_integer().map(|k| k as f64)) {
-                Some(w) if w > 0.0 && w <= MAX_WALL_CLOCK => Some(w),
-                _ => return Err(refuse(
+    let wall_clock = match t.get("wall_clock") {
+        None => None,
+        Some(v) => match v.as_float().or(v.as_integer().map(|k| k as f64)) {
+            Some(w) if w > 0.0 && w <= MAX_WALL_CLOCK => Some(w),
+            _ => {
+                return Err(refuse(
                     "wall_clock",
                     format!(
                         "wall_clock = {v}; allowed: a number of seconds in (0, {MAX_WALL_CLOCK:e}]"
                     ),
-                )),
-            },
-        };
+                ))
+            }
+        },
+    };
     let mut settings = t.clone();
     settings.remove("max_evaluations");
     settings.remove("best");

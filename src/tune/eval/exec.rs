@@ -71,7 +71,7 @@ impl Evaluator<'_> {
             .enumerate()
             .filter_map(|(pi, p)| self.configure(pi, p, values).ok())
             .filter_map(|c| self.study.system.duration(&c))
-            .sum()
+            .fold(0.0, |a, b| a + b)
     }
 
     /// The simulated seconds a record took: a capped one's part run

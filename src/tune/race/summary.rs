@@ -50,7 +50,11 @@ pub fn read_run(run: &RaceRun) -> Result<RunResult> {
         })
         .collect();
     let ev = Evaluator::unlogged(&run.study);
-    let simulated = records.iter().map(|r| ev.simulated_seconds(r)).sum();
+    // A fold from +0 (an empty `sum` of f64 is −0).
+    let simulated = records
+        .iter()
+        .map(|r| ev.simulated_seconds(r))
+        .fold(0.0, |a, b| a + b);
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(run.dir.join("summary.json"))
             .with_context(|| format!("{}: no summary.json", run.dir.display()))?,

@@ -81,11 +81,11 @@ pub struct StudyArgs {
     /// Run every evaluation to its end. By default a run is stopped once its answer is decided
     /// (exact capping: the same points, best and best.toml): a run infeasible for sure (e.g. at
     /// its first e-stop under `estops` count <= 0), and, for grid/random/lhs (against the 10th
-    /// best of the batches before) and pso (against the particle's best), a run whose
-    /// objective's lower bound reaches that cap. Nelder-mead, annealing and cmaes (whose next
-    /// step reads the value itself: simplex order, acceptance draw, ranking), two objectives
-    /// (Pareto) and mean/cvar populations are capped only when infeasible for sure. Capped
-    /// evaluations are logged with status `capped` and their bound.
+    /// best of the batches before), pso (against the particle's best), nelder-mead (the value
+    /// its next comparison reads) and annealing (the cost its acceptance draw rejects), a run
+    /// whose objective's lower bound reaches that cap. Cmaes (whose ranking reads every value),
+    /// two objectives (Pareto) and mean/cvar populations are capped only when infeasible for
+    /// sure. Capped evaluations are logged with status `capped` and their bound.
     #[arg(long)]
     pub no_cap: bool,
 }

@@ -19,6 +19,11 @@ pub type CapCheck<'a> = dyn Fn(&Value) -> bool + Send + Sync + 'a;
 /// it (a check only stops a run whose answer is decided); the work saved does.
 pub const CHECK_INTERVAL: f64 = 0.1;
 
+/// The key of a run's metrics that lists the sections a finished stage of the run has fixed
+/// (the full system's `["gait", "coupling"]` while its BWS runs, and in its capped metrics): a
+/// metric below one of them has its final value, whatever the rest of the run does.
+pub const FINAL: &str = "final";
+
 /// Where a capped run stopped: the simulated time it reached and the time its full run would
 /// have taken, s.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -24,8 +24,9 @@ pub use config::{Config, FullConfig};
 pub use coupling::Coupling;
 
 use crate::bws::scenario::{Motion, Scenario};
-use crate::bws::simulation::{simulate_scenario, simulate_scenarios_batch};
+use crate::bws::simulation::{simulate_scenario, simulate_scenarios_batch_capped};
 use crate::bws::{BwsRun, Status};
+use crate::core::cap::CapCheck;
 use crate::gait::{self, GaitRun};
 
 /// The coupling's own figures (the `coupling` object of `metrics.json`).
@@ -203,10 +204,46 @@ pub fn simulate(cfg: &Config, record: bool) -> anyhow::Result<FullRun> {
 /// [`crate::core::lanes`]) in lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`.
 /// The gaits run through [`gait::simulate_models_batch`] (recording, for the coupling; grouped
 /// by their time step, each lane for its own duration), each is coupled and its series dropped,
-/// and the BWS runs on the coupled motions through [`simulate_scenarios_batch`] (a lane per
+/// and the BWS runs on the coupled motions through
+/// [`simulate_scenarios_batch`](crate::bws::simulation::simulate_scenarios_batch) (a lane per
 /// configuration with its own motion; grouped by the BWS lockstep key, each lane for its own
-/// duration, which a gait that diverges shortens). A configuration whose gait cannot be built or fitted is an error in its own slot.
+/// duration, which a gait that diverges shortens). A configuration whose gait cannot be built
+/// or fitted is an error in its own slot.
 pub fn simulate_batch(cfgs: &[&Config], width: usize) -> Vec<anyhow::Result<FullRun>> {
+    simulate_batch_capped(cfgs, width, &[])
+}
+
+/// The sections of the full system's metrics that are final while its BWS runs.
+pub const FINAL_SECTIONS: [&str; 2] = ["gait", "coupling"];
+
+/// The metrics a cap rule of the full system reads while the BWS runs: the finished gait's and
+/// coupling's (final, so listed under `final`: their values are exact, whatever their
+/// reduction) and the BWS's so far.
+fn joint_partial(
+    gait: &serde_json::Value,
+    coupling: &serde_json::Value,
+    bws: &serde_json::Value,
+) -> serde_json::Value {
+    let mut m = json!({
+        "status": bws.get("status").cloned().unwrap_or(serde_json::Value::Null),
+        "gait": gait,
+        "bws": bws,
+        "coupling": coupling,
+    });
+    m[crate::core::cap::FINAL] = json!(FINAL_SECTIONS);
+    m
+}
+
+/// [`simulate_batch`] with a cap rule per configuration (`caps[i]` for `cfgs[i]`; missing:
+/// none), checked while its BWS runs ([`crate::core::cap`]) on the joint metrics so far (the
+/// finished gait's and coupling's, final, and the BWS's so far): a capped run's BWS stops
+/// there, marked [`BwsRun::capped`]; every other run is bit for bit its uncapped run. The gaits
+/// always run to their end (the coupling needs the whole gait).
+pub fn simulate_batch_capped(
+    cfgs: &[&Config],
+    width: usize,
+    caps: &[Option<&CapCheck<'_>>],
+) -> Vec<anyhow::Result<FullRun>> {
     let models: Vec<anyhow::Result<gait::GaitModel>> =
         cfgs.iter().map(|c| gait::GaitModel::new(&c.gait)).collect();
     let gait_runs = {
@@ -228,13 +265,36 @@ pub fn simulate_batch(cfgs: &[&Config], width: usize) -> Vec<anyhow::Result<Full
             Ok((gait_run, coupling, metrics, sc))
         })
         .collect();
+    // Each capped run's rule on the joint metrics: its gait's and coupling's, then the BWS's.
+    let rules: Vec<Option<Box<CapCheck<'_>>>> = coupled
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let cap = caps.get(i).copied().flatten()?;
+            let (gait, _, metrics, _) = c.as_ref().ok()?;
+            let gait = gait.metrics_json();
+            let coupling = serde_json::to_value(metrics).expect("coupling metrics serialise");
+            let rule: Box<CapCheck<'_>> =
+                Box::new(move |bws: &serde_json::Value| cap(&joint_partial(&gait, &coupling, bws)));
+            Some(rule)
+        })
+        .collect();
     let bws_runs = {
-        let lanes: Vec<(&crate::bws::BwsConfig, &Scenario, &str)> = cfgs
+        let lanes: Vec<(
+            &crate::bws::BwsConfig,
+            &Scenario,
+            &str,
+            Option<&CapCheck<'_>>,
+        )> = cfgs
             .iter()
             .zip(&coupled)
-            .filter_map(|(cfg, c)| c.as_ref().ok().map(|c| (&cfg.bws, &c.3, "full")))
+            .zip(&rules)
+            .filter_map(|((cfg, c), rule)| {
+                let c = c.as_ref().ok()?;
+                Some((&cfg.bws, &c.3, "full", rule.as_deref()))
+            })
             .collect();
-        simulate_scenarios_batch(&lanes, width)
+        simulate_scenarios_batch_capped(&lanes, width)
     };
     let mut bws_runs = bws_runs.into_iter();
     coupled

@@ -12,11 +12,26 @@
 //!
 //! The objective of a run that ends in any other way than `ok` is the penalty, so the bound of
 //! an evaluation is min(objective's lower bound, penalty): it holds whatever happens later.
+//!
+//! A run of several stages (the full system: the gait, then the BWS on its motion) lists the
+//! sections of its metrics that a finished stage has fixed under `final` ([`FINAL`]): a term
+//! on them is exact, whatever its reduction.
 
 use serde_json::Value;
 
 use super::objective::{lookup, Constraint, Objective, Reduce, Term};
 use super::schema::{Partial, Schema};
+
+pub use crate::core::cap::FINAL;
+
+/// Is `metric` (`gait.rrmse_hip`) in a section of `m` that is final?
+fn is_final(m: &Value, metric: &str) -> bool {
+    let Some(sections) = m.get(FINAL).and_then(Value::as_array) else {
+        return false;
+    };
+    let section = metric.split('.').next().unwrap_or(metric);
+    metric.contains('.') && sections.iter().any(|s| s.as_str() == Some(section))
+}
 
 /// The numbers of an array metric (null as NaN), or None.
 fn numbers(v: &Value) -> Option<Vec<f64>> {
@@ -30,6 +45,13 @@ fn numbers(v: &Value) -> Option<Vec<f64>> {
 /// of a run so far; `None` for an end that is not known.
 pub fn term_interval(schema: &Schema, t: &Term, m: &Value) -> (Option<f64>, Option<f64>) {
     let none = (None, None);
+    if is_final(m, &t.metric) {
+        // A finished stage's metric: its term's value is known exactly.
+        return match t.eval(m) {
+            Ok(x) if x.is_finite() => (Some(x), Some(x)),
+            _ => none,
+        };
+    }
     let Some(kind) = schema.partial(&t.metric) else {
         return none;
     };

@@ -124,7 +124,7 @@ pub fn system_names() -> Vec<&'static str> {
 
 /// Adapters of the real models.
 mod adapters {
-    use super::{schema, CapCheck, Metrics, Schema, System};
+    use super::{mark_capped, schema, CapCheck, CappedAt, Metrics, Schema, System};
     use crate::tune::preset::{BwsPreset, GaitPreset};
     use crate::Config;
 
@@ -163,9 +163,38 @@ mod adapters {
         /// BWS runs on their coupled motions (one lane each) sharing the BWS lockstep key,
         /// `lanes` at a time, each lane for its own duration.
         fn run_batch(&self, configs: &[&Config], lanes: usize) -> Vec<anyhow::Result<Metrics>> {
-            crate::full::simulate_batch(configs, lanes)
+            self.run_batch_capped(configs, lanes, &[])
+        }
+
+        /// [`crate::full::simulate_batch_capped`]: checked every 0.1 s of the BWS's simulated
+        /// time, on the finished gait's metrics and the BWS's so far. A capped run stopped at
+        /// BWS time `at` of `of` is at `gait.duration + at` of `gait.duration + of`.
+        fn run_batch_capped(
+            &self,
+            configs: &[&Config],
+            lanes: usize,
+            caps: &[Option<&CapCheck<'_>>],
+        ) -> Vec<anyhow::Result<Metrics>> {
+            crate::full::simulate_batch_capped(configs, lanes, caps)
                 .into_iter()
-                .map(|r| r.map(|run| run.metrics_json()))
+                .zip(configs)
+                .map(|(r, c)| {
+                    r.map(|run| {
+                        let mut m = run.metrics_json();
+                        if let Some(at) = run.bws.capped {
+                            let gait = c.gait.duration;
+                            let at = CappedAt {
+                                at: gait + at.at,
+                                of: gait + at.of,
+                            };
+                            mark_capped(&mut m, at);
+                            // The bound of the record is the rule's: the gait's terms exact.
+                            m[crate::core::cap::FINAL] =
+                                serde_json::json!(crate::full::FINAL_SECTIONS);
+                        }
+                        m
+                    })
+                })
                 .collect()
         }
 
@@ -179,6 +208,12 @@ mod adapters {
 
         fn series_bound(&self, config: &Config, metric: &str) -> Option<(usize, String)> {
             super::gait_windows(config, metric.strip_prefix("gait.")?)
+        }
+
+        /// The gait's run and the BWS's run on its motion (pretension, then the gait's
+        /// duration): simulated seconds of both models.
+        fn duration(&self, config: &Config) -> Option<f64> {
+            Some(2.0 * config.gait.duration + config.bws.scenario.pretension)
         }
 
         fn preflight(&self, config: &Config) -> Result<(), String> {

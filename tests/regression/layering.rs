@@ -371,6 +371,7 @@ const KNOWN_CYCLES: &[&[&str]] = &[
     &[
         "tune::eval",
         "tune::solver",
+        "tune::solver::annealing",
         "tune::solver::cmaes",
         "tune::solver::local",
         "tune::solver::sampling",

@@ -132,7 +132,7 @@ fn every_solver_takes_the_same_path_with_and_without_capping() {
         (
             "annealing",
             "[solver]\nname = \"annealing\"\n[budget]\nmax_evaluations = 150\n",
-            false,
+            true,
         ),
         (
             "cmaes",
@@ -223,4 +223,19 @@ fn a_bws_study_takes_the_same_path_with_and_without_capping() {
     );
     assert!(pso.contains("\"pso\""));
     same_with_and_without_capping(&dir, "bws-pso", &pso);
+}
+
+#[test]
+fn a_full_system_study_takes_the_same_path_with_and_without_capping() {
+    let dir = tmp("capping-full");
+    // The shipped joint study (gait, coupling, BWS; no e-stop) on a short gait: capped while
+    // the BWS runs, its gait terms exact (final) and its force error a running maximum.
+    let (n, total) = same_with_and_without_capping(&dir, "full-lhs", &short_full_joint(64));
+    assert!(n > 0, "full lhs: nothing capped of {total}");
+    let pso = short_full_joint(8).replace(
+        "[solver]\nname = \"lhs\"\nsamples = 8\nbatch = 16\n",
+        "[solver]\nname = \"pso\"\nparticles = 8\n[budget]\nmax_evaluations = 40\n",
+    );
+    assert!(pso.contains("\"pso\""));
+    same_with_and_without_capping(&dir, "full-pso", &pso);
 }

@@ -202,6 +202,46 @@ fn gait_bounds_hold_at_every_cycle_end() {
     assert!(check_study(&period, &runs) > 20);
 }
 
+/// The full system's rule reads the finished gait and coupling (listed as final) and the BWS
+/// so far: every declared bound of the BWS holds at every check, the gait's metrics are their
+/// final values, and the joint study's bound (exact gait terms plus the force error's running
+/// maximum) is at most its final objective.
+#[test]
+fn full_bounds_hold_while_the_bws_runs() {
+    let load = |f: &str| Study::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(f)).unwrap();
+    let joint = load("studies/full_joint.toml");
+    let mut s = 5;
+    let configs: Vec<Config> = (0..6)
+        .map(|_| {
+            let mut c = joint.base_config.clone();
+            c.gait.duration = 4.0;
+            c.bws.scenario.pretension = 0.5;
+            let mut u = || uniform(&mut s);
+            c.gait.waveform.gains.hip.k_s = 0.05 + 0.95 * u();
+            c.gait.waveform.gains.knee.k_s = 0.05 + 0.95 * u();
+            c.bws.rope_force.k_i = 20.0 * (25.0f64).powf(u());
+            c.bws.rope_force.k_d = 0.006 + 0.034 * u();
+            c
+        })
+        .collect();
+    let runs = partials("full", &configs);
+    assert!(
+        runs.iter().all(|(p, _)| p.len() >= 10),
+        "checked every 0.1 s"
+    );
+    for (parts, fin) in &runs {
+        for p in parts {
+            assert_eq!(
+                p["gait"], fin["gait"],
+                "the gait is final while the BWS runs"
+            );
+            assert_eq!(p["final"], serde_json::json!(["gait", "coupling"]));
+        }
+    }
+    assert!(check_declared(&rehabtune::tune::schema::full(), &runs) > 500);
+    assert!(check_study(&joint, &runs) > 50);
+}
+
 /// A capped lane takes the next run at once: 12 short BWS runs through 4 lanes, every third
 /// stopped by its rule at its third check (0.3 s): each capped run stops where it stops alone,
 /// and every other run, including those that start in a lane a capped run left, is bit for bit

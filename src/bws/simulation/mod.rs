@@ -215,6 +215,21 @@ pub fn simulate_scenarios_batch(
     run_jobs(&runs, width, false)
 }
 
+/// [`simulate_scenarios_batch`] with a cap rule per run (the fourth entry; `None`: none), as
+/// [`simulate_batch_capped`]: a capped run is marked [`BwsRun::capped`], every other run is bit
+/// for bit its uncapped run.
+pub fn simulate_scenarios_batch_capped<'a>(
+    runs: &[(
+        &'a BwsConfig,
+        &'a Scenario,
+        &'a str,
+        Option<&'a CapCheck<'a>>,
+    )],
+    width: usize,
+) -> Vec<BwsRun> {
+    run_jobs(runs, width, false)
+}
+
 /// One run queued for a lane: its configuration, scenario (and the scenario's number in the
 /// batch: equal numbers, equal scenarios), scenario name, plant steps, motion table and cap
 /// rule.

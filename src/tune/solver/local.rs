@@ -1,5 +1,6 @@
-//! argmin's solvers over the evaluator: Nelder–Mead, particle swarm, simulated annealing and the
-//! CMA-ES of [`super::cmaes`], each run by argmin's own [`Executor`].
+//! argmin's solvers over the evaluator: Nelder–Mead, particle swarm, the simulated annealing of
+//! [`super::annealing`] and the CMA-ES of [`super::cmaes`], each run by argmin's own
+//! [`Executor`].
 //!
 //! [`TuneProblem`] is the argmin problem: its cost is the study's first objective at the point
 //! clamped into the unit cube (so no evaluation leaves the bounds) plus `bounds_weight` times the
@@ -14,11 +15,12 @@ use std::sync::Mutex;
 use argmin::core::{CostFunction, Error, Executor, SyncAlias};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
-use argmin::solver::simulatedannealing::{Anneal, SimulatedAnnealing};
+use argmin::solver::simulatedannealing::Anneal;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::Deserialize;
 
+use super::annealing::{Annealing, AnnealingSettings, CappedCost};
 use super::cmaes::{CmaEs, CmaesSettings};
 use super::mirror::Mirror;
 use super::{count, positive, size, unit_step, PhaseRun, SolverSpec, BOUNDS_WEIGHT};
@@ -101,48 +103,6 @@ impl PsoSettings {
     }
 }
 
-/// `[solver] name = "annealing"`: argmin's simulated annealing, cooling as T0/k.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AnnealingSettings {
-    /// The largest move per coordinate at the initial temperature, in the unit cube, shrinking
-    /// as √(T/T0) (default 0.25; allowed: (0, 1]).
-    pub initial_step: f64,
-    /// Initial temperature T0, in the objective's units (default: the objective at the start
-    /// point, so that acceptance does not depend on the objective's units).
-    pub temperature: Option<f64>,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<u64>,
-    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
-    pub bounds_weight: f64,
-}
-
-impl Default for AnnealingSettings {
-    fn default() -> Self {
-        AnnealingSettings {
-            initial_step: 0.25,
-            temperature: None,
-            max_iters: None,
-            bounds_weight: BOUNDS_WEIGHT,
-        }
-    }
-}
-
-impl AnnealingSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            unit_step("initial_step", self.initial_step),
-            self.temperature.and_then(|t| positive("temperature", t)),
-            self.max_iters.and_then(|n| count("max_iters", n)),
-            positive("bounds_weight", self.bounds_weight),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-}
-
 /// Annealing's moves: the largest step per coordinate at the initial temperature `t0`, and the
 /// moves' own random state.
 struct Moves {
@@ -183,19 +143,32 @@ impl<'a, 's> TuneProblem<'a, 's> {
     /// Cap the solver's points by `mirror` when the evaluator caps and no later phase starts
     /// from more than the best point (a capped point may rank anywhere after the cap).
     fn with_mirror(mut self, mirror: Mirror) -> Self {
-        if self.ev.capping() && self.ev.keep() <= 1 {
+        if self.caps_points() {
             self.mirror = Some(Mutex::new(mirror));
         }
         self
     }
 
-    /// The caps of `points` (clamped into the unit cube as `clamped`): the mirror's, where
-    /// the point is inside the cube (its cost is then its objective, with no bounds term).
-    fn caps(&self, points: &[&Vec<f64>], clamped: &[Vec<f64>]) -> Vec<Option<f64>> {
-        let Some(m) = &self.mirror else {
-            return Vec::new();
+    /// Does capping apply to this phase's points: the evaluator caps and no later phase starts
+    /// from more than the best point (a capped point may rank anywhere after its cap)?
+    fn caps_points(&self) -> bool {
+        self.ev.capping() && self.ev.keep() <= 1
+    }
+
+    /// The caps of `points` (clamped into the unit cube as `clamped`): `given`, else the
+    /// mirror's, where the point is inside the cube (its cost is then its objective, with no
+    /// bounds term).
+    fn caps(
+        &self,
+        points: &[&Vec<f64>],
+        clamped: &[Vec<f64>],
+        given: Option<&[Option<f64>]>,
+    ) -> Vec<Option<f64>> {
+        let caps = match (given, &self.mirror) {
+            (Some(g), _) if self.caps_points() => g.to_vec(),
+            (None, Some(m)) => m.lock().unwrap().caps(points.len()),
+            _ => return Vec::new(),
         };
-        let caps = m.lock().unwrap().caps(points.len());
         caps.into_iter()
             .zip(points.iter().zip(clamped))
             .map(|(cap, (p, c))| cap.filter(|_| **p == *c))
@@ -209,7 +182,11 @@ impl<'a, 's> TuneProblem<'a, 's> {
         }
     }
 
-    fn costs(&self, points: &[&Vec<f64>]) -> Result<Vec<f64>, Error> {
+    fn costs(
+        &self,
+        points: &[&Vec<f64>],
+        given: Option<&[Option<f64>]>,
+    ) -> Result<Vec<f64>, Error> {
         let force = {
             let mut g = self.grace.lock().unwrap();
             let f = *g > 0;
@@ -229,7 +206,7 @@ impl<'a, 's> TuneProblem<'a, 's> {
                     .collect()
             })
             .collect();
-        let caps = self.caps(points, &clamped);
+        let caps = self.caps(points, &clamped, given);
         let obj = match self.ev.solver_batch_capped(&clamped, &caps, force) {
             Ok(obj) => obj,
             // argmin's Nelder–Mead unwraps the costs of its initial simplex: an error there
@@ -260,7 +237,7 @@ impl CostFunction for TuneProblem<'_, '_> {
     type Output = f64;
 
     fn cost(&self, p: &Vec<f64>) -> Result<f64, Error> {
-        Ok(self.costs(&[p])?[0])
+        Ok(self.costs(&[p], None)?[0])
     }
 
     fn bulk_cost<P>(&self, params: &[P]) -> Result<Vec<f64>, Error>
@@ -270,7 +247,13 @@ impl CostFunction for TuneProblem<'_, '_> {
         Self: SyncAlias,
     {
         let refs: Vec<&Vec<f64>> = params.iter().map(|p| p.borrow()).collect();
-        self.costs(&refs)
+        self.costs(&refs, None)
+    }
+}
+
+impl CappedCost for TuneProblem<'_, '_> {
+    fn cost_capped(&self, p: &[f64], cap: Option<f64>) -> Result<f64, Error> {
+        Ok(self.costs(&[&p.to_vec()], Some(&[cap]))?[0])
     }
 }
 
@@ -281,7 +264,7 @@ impl Anneal for TuneProblem<'_, '_> {
 
     /// Move every coordinate uniformly by up to `step · √(T/T0)` at temperature `T` (`extent`),
     /// staying in the unit cube: the full step at the start, shrinking as thermal fluctuations
-    /// do (∝ √T) while the schedule T0/k cools.
+    /// do (∝ √T) while the schedule T0/(k + 1) cools.
     fn anneal(&self, p: &Vec<f64>, extent: f64) -> Result<Vec<f64>, Error> {
         let m = self
             .moves
@@ -418,7 +401,7 @@ fn annealing(
         t0,
         rng: Mutex::new(Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00a2_2ea1)),
     });
-    let solver = SimulatedAnnealing::new_with_rng(t0, Xoshiro256PlusPlus::seed_from_u64(seed))?;
+    let solver = Annealing::new(t0, seed)?.with_capping(problem.caps_points());
     let r = Executor::new(problem, solver)
         .configure(|c| {
             let c = c.param(x0).max_iters(iterations(s.max_iters));

@@ -1,8 +1,9 @@
 //! Solvers. Sampling solvers ([`sampling`]: grid, random, Latin hypercube) plan every point up
 //! front and evaluate them in parallel batches; the others run through argmin's
-//! [`argmin::core::Executor`] ([`local`]: Nelder–Mead, particle swarm, simulated annealing, and
-//! [`cmaes`], a CMA-ES written as an argmin [`argmin::core::Solver`]). All of them see the system
-//! only through the evaluator's cost function, in the unit cube of the parameter space.
+//! [`argmin::core::Executor`] ([`local`]: Nelder–Mead, particle swarm, and two solvers written as
+//! argmin [`argmin::core::Solver`]s: [`annealing`], argmin's simulated annealing with its
+//! acceptance draw made first so that its points can be capped, and [`cmaes`]). All of them see
+//! the system only through the evaluator's cost function, in the unit cube of the parameter space.
 //!
 //! The `[solver]` table of a study is a [`SolverSpec`]: an enum tagged by `name`, with one
 //! settings struct per solver beside the solver it configures (its defaults, its doc and its
@@ -18,6 +19,7 @@
 //! phase) with its own seed and start and the study's whole budget, so N restarts spread over a
 //! cluster and `merge` keeps the best.
 
+pub mod annealing;
 pub mod cmaes;
 pub mod local;
 pub mod mirror;
@@ -27,8 +29,9 @@ use serde::Deserialize;
 
 use super::budget::StopReason;
 use super::eval::Evaluator;
+pub use annealing::AnnealingSettings;
 pub use cmaes::CmaesSettings;
-pub use local::{AnnealingSettings, NelderMeadSettings, PsoSettings};
+pub use local::{NelderMeadSettings, PsoSettings};
 pub use sampling::{GridSettings, SamplingSettings};
 
 /// A shard: the `k`-th (1-based) of `n` slices of a sampling study, or restart `k` of `n` of a
@@ -63,7 +66,7 @@ pub enum SolverSpec {
     NelderMead(NelderMeadSettings),
     /// argmin's particle swarm.
     Pso(PsoSettings),
-    /// argmin's simulated annealing.
+    /// Simulated annealing ([`annealing::Annealing`], argmin's algorithm, capped).
     Annealing(AnnealingSettings),
     /// CMA-ES ([`cmaes::CmaEs`]).
     Cmaes(CmaesSettings),

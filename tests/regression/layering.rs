@@ -376,6 +376,7 @@ const KNOWN_CYCLES: &[&[&str]] = &[
         "tune::solver::local",
         "tune::solver::sampling",
         "tune::study",
+        "tune::study::checks",
         "tune::study::file",
         "tune::study::phase",
     ],

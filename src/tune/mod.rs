@@ -16,6 +16,8 @@
 //! - [`log`]: the durable append-only evaluation log behind `--resume` and `merge`.
 //! - [`eval`]: the evaluator — runs points (in parallel), logs them, enforces the budget;
 //!   [`progress`]: its progress bar on a terminal.
+//! - [`spec`]: what a study asks its solvers for, as data: the `[solver]` table, every solver's
+//!   settings with their defaults and checks, a chain's phases.
 //! - [`solver`]: grid / random / Latin hypercube, and argmin's Nelder–Mead, particle swarm,
 //!   simulated annealing and a CMA-ES written as an argmin [`argmin::core::Solver`].
 //! - [`study`]: the study TOML file and its validation.
@@ -40,6 +42,7 @@ pub mod score;
 pub mod sensitivity;
 pub mod solver;
 pub mod space;
+pub mod spec;
 pub mod study;
 pub mod system;
 pub mod tolerance;

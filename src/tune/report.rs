@@ -17,8 +17,8 @@ use serde_json::json;
 use super::budget::StopReason;
 use super::log::{EvalStatus, Record};
 use super::objective::pareto_front;
-use super::solver::SolverSpec;
 use super::space::Bound;
+use super::spec::SolverSpec;
 use super::Study;
 use crate::output::{write_json, Column, Table};
 

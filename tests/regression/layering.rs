@@ -353,8 +353,8 @@ fn import_cycles(layer: &str) -> Vec<Vec<String>> {
 
 /// Known import cycles, each the sorted files (modules) of one strongly connected component.
 /// This list must only shrink: a new cycle fails the test, and so does an entry that no longer
-/// exists (remove it). `tune` is being made acyclic (issue #28); the model entries are what
-/// issue #24 left (the model files' shared types).
+/// exists (remove it). The model entries are what issue #24 left (the model files' shared
+/// types).
 const KNOWN_CYCLES: &[&[&str]] = &[
     // the model files share their run types (`mod.rs`) and the step reads the lanes' state
     &[
@@ -366,19 +366,6 @@ const KNOWN_CYCLES: &[&[&str]] = &[
         "bws::simulation",
         "bws::simulation::inputs",
         "bws::simulation::step",
-    ],
-    // the evaluator, the solvers and the study (issue #28 makes `tune` acyclic)
-    &[
-        "tune::eval",
-        "tune::solver",
-        "tune::solver::annealing",
-        "tune::solver::cmaes",
-        "tune::solver::local",
-        "tune::solver::sampling",
-        "tune::study",
-        "tune::study::checks",
-        "tune::study::file",
-        "tune::study::phase",
     ],
 ];
 

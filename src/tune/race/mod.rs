@@ -41,7 +41,7 @@ use anyhow::Result;
 
 use super::budget::{MAX_EVALUATIONS, MAX_WALL_CLOCK};
 use super::log::{self, EvalStatus, LOG_FILE};
-use super::solver::{SAMPLING_SOLVERS, SOLVERS};
+use super::spec::{SAMPLING_SOLVERS, SOLVERS};
 use super::Study;
 
 /// The study file of a run, in its folder.

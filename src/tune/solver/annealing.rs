@@ -14,51 +14,6 @@ use argmin::core::{CostFunction, Error, IterState, Problem, Solver, TerminationS
 use argmin::solver::simulatedannealing::Anneal;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Deserialize;
-
-use super::{count, positive, unit_step, BOUNDS_WEIGHT};
-
-/// `[solver] name = "annealing"`: simulated annealing ([`Annealing`]), cooling as T0/(k + 1).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AnnealingSettings {
-    /// The largest move per coordinate at the initial temperature, in the unit cube, shrinking
-    /// as √(T/T0) (default 0.25; allowed: (0, 1]).
-    pub initial_step: f64,
-    /// Initial temperature T0, in the objective's units (default: the objective at the start
-    /// point, so that acceptance does not depend on the objective's units).
-    pub temperature: Option<f64>,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<u64>,
-    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
-    pub bounds_weight: f64,
-}
-
-impl Default for AnnealingSettings {
-    fn default() -> Self {
-        AnnealingSettings {
-            initial_step: 0.25,
-            temperature: None,
-            max_iters: None,
-            bounds_weight: BOUNDS_WEIGHT,
-        }
-    }
-}
-
-impl AnnealingSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            unit_step("initial_step", self.initial_step),
-            self.temperature.and_then(|t| positive("temperature", t)),
-            self.max_iters.and_then(|n| count("max_iters", n)),
-            positive("bounds_weight", self.bounds_weight),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-}
 
 type St = IterState<Vec<f64>, (), (), (), (), f64>;
 

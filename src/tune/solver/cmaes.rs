@@ -18,46 +18,6 @@ use argmin::core::{
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Deserialize;
-
-use super::{count, positive, size, unit_step, BOUNDS_WEIGHT};
-
-/// `[solver] name = "cmaes"`: the CMA-ES below, from the study's start point.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CmaesSettings {
-    /// Initial step size σ in the unit cube (default 0.2; allowed: (0, 1]).
-    pub sigma: f64,
-    /// Offspring per generation λ (default 4 + ⌊3 ln d⌋ for d parameters; at least 2).
-    pub lambda: Option<u64>,
-    /// Maximum generations (default: unlimited; the budget decides); with `ipop`, of each run.
-    pub max_iters: Option<u64>,
-    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
-    pub bounds_weight: f64,
-    /// IPOP restarts: a converged run starts again from a uniform point with twice the
-    /// offspring, until the budget ends the phase (default false: the phase ends).
-    pub ipop: bool,
-    /// Converged when σ·√max(diag C) < `tol_x` (default 1e-12, with `ipop` 1e-8; allowed:
-    /// (0, 1)).
-    pub tol_x: Option<f64>,
-    /// Converged when the generations' best costs over the last 10 + ⌈30 d/λ⌉ generations span
-    /// less than `tol_fun`·|best| (default 0: off, with `ipop` 1e-6; allowed: [0, 1)).
-    pub tol_fun: Option<f64>,
-}
-
-impl Default for CmaesSettings {
-    fn default() -> Self {
-        CmaesSettings {
-            sigma: 0.2,
-            lambda: None,
-            max_iters: None,
-            bounds_weight: BOUNDS_WEIGHT,
-            ipop: false,
-            tol_x: None,
-            tol_fun: None,
-        }
-    }
-}
 
 /// The offspring of IPOP's restart `r` (0: the first run) from `first`: doubled per restart, at
 /// most a tenth of the phase's budget (ten generations) and 1024 times `first`, never below it.
@@ -65,43 +25,6 @@ pub fn ipop_lambda(first: usize, r: u32, max_evaluations: Option<u64>) -> usize 
     let grown = first.saturating_mul(1usize << r.min(10));
     let cap = max_evaluations.map_or(usize::MAX, |m| (m / 10) as usize);
     grown.min(cap).max(first)
-}
-
-impl CmaesSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            unit_step("sigma", self.sigma),
-            self.lambda.and_then(|n| size("lambda", n)),
-            self.max_iters.and_then(|n| count("max_iters", n)),
-            positive("bounds_weight", self.bounds_weight),
-            self.tol_x.filter(|t| !(*t > 0.0 && *t < 1.0)).map(|t| {
-                (
-                    "tol_x",
-                    format!("tol_x = {t}; allowed: (0, 1) (a step in the unit cube)"),
-                )
-            }),
-            self.tol_fun.filter(|t| !(*t >= 0.0 && *t < 1.0)).map(|t| {
-                (
-                    "tol_fun",
-                    format!("tol_fun = {t}; allowed: [0, 1) (relative to the best)"),
-                )
-            }),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-
-    /// The step below which a run has converged.
-    pub fn tol_x(&self) -> f64 {
-        self.tol_x.unwrap_or(if self.ipop { 1e-8 } else { 1e-12 })
-    }
-
-    /// The relative span of the best costs below which a run has converged (0: never).
-    pub fn tol_fun(&self) -> f64 {
-        self.tol_fun.unwrap_or(if self.ipop { 1e-6 } else { 0.0 })
-    }
 }
 
 /// The CMA-ES solver.

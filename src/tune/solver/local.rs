@@ -18,90 +18,16 @@ use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use argmin::solver::simulatedannealing::Anneal;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Deserialize;
 
-use super::annealing::{Annealing, AnnealingSettings, CappedCost};
-use super::cmaes::{CmaEs, CmaesSettings};
+use super::annealing::{Annealing, CappedCost};
+use super::cmaes::CmaEs;
 use super::mirror::Mirror;
-use super::{count, positive, size, unit_step, PhaseRun, SolverSpec, BOUNDS_WEIGHT};
+use super::restart::PhaseRun;
 use crate::tune::budget::{StopReason, Stopped};
 use crate::tune::eval::Evaluator;
-
-/// `[solver] name = "nelder-mead"`: argmin's Nelder–Mead from the study's start point.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct NelderMeadSettings {
-    /// Edge of the initial simplex in the unit cube (default 0.1; allowed: (0, 1]).
-    pub initial_step: f64,
-    /// Stop when the standard deviation of the simplex's costs falls below (default 1e-10).
-    pub sd_tolerance: f64,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<u64>,
-    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
-    pub bounds_weight: f64,
-}
-
-impl Default for NelderMeadSettings {
-    fn default() -> Self {
-        NelderMeadSettings {
-            initial_step: 0.1,
-            sd_tolerance: 1e-10,
-            max_iters: None,
-            bounds_weight: BOUNDS_WEIGHT,
-        }
-    }
-}
-
-impl NelderMeadSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            unit_step("initial_step", self.initial_step),
-            positive("sd_tolerance", self.sd_tolerance),
-            self.max_iters.and_then(|n| count("max_iters", n)),
-            positive("bounds_weight", self.bounds_weight),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-}
-
-/// `[solver] name = "pso"`: argmin's particle swarm over the unit cube.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PsoSettings {
-    /// Particles (default 10 + 2·d for d parameters).
-    pub particles: Option<u64>,
-    /// Maximum solver iterations (default: unlimited; the budget decides).
-    pub max_iters: Option<u64>,
-    /// Weight of the penalty on stepping outside the unit cube (default 1e3).
-    pub bounds_weight: f64,
-}
-
-impl Default for PsoSettings {
-    fn default() -> Self {
-        PsoSettings {
-            particles: None,
-            max_iters: None,
-            bounds_weight: BOUNDS_WEIGHT,
-        }
-    }
-}
-
-impl PsoSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            self.particles.and_then(|n| size("particles", n)),
-            self.max_iters.and_then(|n| count("max_iters", n)),
-            positive("bounds_weight", self.bounds_weight),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-}
+use crate::tune::spec::{
+    AnnealingSettings, CmaesSettings, NelderMeadSettings, PsoSettings, SolverSpec,
+};
 
 /// Annealing's moves: the largest step per coordinate at the initial temperature `t0`, and the
 /// moves' own random state.
@@ -429,7 +355,9 @@ fn cmaes(ev: &Evaluator, s: &CmaesSettings, phase: &PhaseRun) -> anyhow::Result<
         let seed = if r == 0 {
             phase.seed
         } else {
-            super::splitmix64(phase.seed ^ super::splitmix64(0x1909_0000 | u64::from(r)))
+            super::restart::splitmix64(
+                phase.seed ^ super::restart::splitmix64(0x1909_0000 | u64::from(r)),
+            )
         };
         let lambda = super::cmaes::ipop_lambda(first, r, phase.max_evaluations);
         let solver = CmaEs::new(start.clone(), s.sigma, Some(lambda), seed)

@@ -7,72 +7,17 @@
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Deserialize;
 
-use super::{count, size, PhaseRun, Shard, SolverSpec};
+use super::restart::PhaseRun;
 use crate::tune::budget::StopReason;
 use crate::tune::eval::Evaluator;
+use crate::tune::spec::{SamplingSettings, Shard, SolverSpec};
 use crate::tune::Study;
 
 /// The best points of a sampling study that capping leaves exact (the best, and the ten best
 /// in the table, as uncapped): a batch's cap is the `KEPT`-th best `ok` objective of the
 /// batches before it.
 pub const KEPT: usize = 10;
-
-/// `[solver] name = "grid"`: the full factorial of every parameter's `points` or `values`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct GridSettings {
-    /// Points evaluated in parallel per batch (default 64). Part of the result's definition
-    /// when a target is set (the study stops after the batch that reaches it); never the
-    /// thread count.
-    pub batch: u64,
-}
-
-impl Default for GridSettings {
-    fn default() -> Self {
-        GridSettings { batch: 64 }
-    }
-}
-
-impl GridSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        size("batch", self.batch).into_iter().collect()
-    }
-}
-
-/// `[solver] name = "random"` or `"lhs"`: `samples` seeded points, uniform or Latin hypercube.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SamplingSettings {
-    /// Number of samples (default: `budget.max_evaluations`; one of the two is needed).
-    pub samples: Option<u64>,
-    /// Points evaluated in parallel per batch, as for the grid (default 64).
-    pub batch: u64,
-}
-
-impl Default for SamplingSettings {
-    fn default() -> Self {
-        SamplingSettings {
-            samples: None,
-            batch: GridSettings::default().batch,
-        }
-    }
-}
-
-impl SamplingSettings {
-    /// Problems, as (key, message).
-    pub fn check(&self) -> Vec<(&'static str, String)> {
-        [
-            self.samples.and_then(|n| count("samples", n)),
-            size("batch", self.batch),
-        ]
-        .into_iter()
-        .flatten()
-        .collect()
-    }
-}
 
 /// Every point of the study's sampling plan (a single `[solver]`'s), in value space.
 pub fn plan(study: &Study) -> anyhow::Result<Vec<Vec<f64>>> {

@@ -5,13 +5,13 @@
 
 use super::super::budget::{BudgetSpec, MAX_EVALUATIONS};
 use super::super::schema::check_study;
-use super::super::solver::{PhaseSpec, SamplingSettings, SolverSpec};
 use super::super::space::Space;
 use super::super::system::{reads_key, System};
 use super::error::{At, StudyError};
 use super::file::StudyFile;
 use super::series::SeriesBounds;
 use crate::config::{Layers, Origin};
+use crate::tune::spec::{PhaseSpec, SamplingSettings, SolverSpec};
 use crate::Config;
 
 /// The parameters: each well formed, given once, read by the system, and every value that can

@@ -52,6 +52,7 @@
 mod checks;
 mod error;
 mod file;
+mod outline;
 mod patients;
 mod phase;
 mod series;
@@ -61,15 +62,15 @@ use std::path::{Path, PathBuf};
 use super::budget::BudgetSpec;
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
-use super::solver::{PhaseSpec, SolverSpec};
 use super::space::Space;
+use super::spec::{PhaseSpec, SolverSpec};
 use super::system::{system_by_name, system_names, System};
 use crate::config::{Layers, Origin};
 use crate::Config;
 use error::{find_case_line, At};
 pub use error::{find_line, StudyError};
 use file::StudyFile;
-pub use file::StudyOutline;
+pub use outline::StudyOutline;
 use series::SeriesBounds;
 
 /// A validated study.

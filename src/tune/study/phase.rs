@@ -25,7 +25,7 @@
 
 use super::file::StudyFile;
 use crate::tune::budget::{MAX_EVALUATIONS, MAX_WALL_CLOCK};
-use crate::tune::solver::{PhaseSpec, SolverSpec};
+use crate::tune::spec::{PhaseSpec, SolverSpec};
 
 /// The most `[[phase]]` tables a chain may have (a chain is a few global and local phases;
 /// a longer one is refused before any is read).

@@ -22,7 +22,7 @@ def test_distributions(study):
     d = study.distributions()
     assert list(d) == study.parameters
     assert isinstance(d["bws.rope_force.phi"], optuna.distributions.FloatDistribution)
-    assert d["bws.rope_force.phi"].log and not d["bws.rope_force.lambda"].log
+    assert d["bws.rope_force.phi"].log and not d["bws.rope_force.k_r"].log
     period = rehabtune.Study.from_file(STUDIES / "gait_period.toml").distributions()
     assert period["gait.period.n_win"] == optuna.distributions.IntDistribution(1, 64)
 

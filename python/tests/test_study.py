@@ -86,7 +86,7 @@ def test_run_equals_cli_study(tmp_path):
 
 
 def test_interrupt_then_resume(tmp_path):
-    # 448 gait runs in batches of 64: Ctrl-C after a moment stops it at a batch's end.
+    # 512 gait runs, a swarm generation per batch: Ctrl-C after a moment stops it at a batch's end.
     study = rehabtune.Study.from_file(STUDIES / "gait_period.toml")
     out = tmp_path / "period"
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
@@ -98,9 +98,9 @@ def test_interrupt_then_resume(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stop_reason"] == "interrupted"
     done = pq.read_table(out / "evaluations.parquet").num_rows
-    assert 0 < done < 448
+    assert 0 < done < 512
     r = study.run(out, threads=2, resume=True, plots=False, sensitivity=False, progress=False)
-    assert r.evaluations.num_rows == 448
+    assert r.evaluations.num_rows == 512
     cli("study", str(STUDIES / "gait_period.toml"), "--out", str(tmp_path / "cli"), "--quiet",
         "--no-plots", "--no-sensitivity")
     theirs = pq.read_table(tmp_path / "cli" / "evaluations.parquet")

@@ -60,9 +60,8 @@ impl Restart {
     /// CMA-ES offspring per generation of this restart (IPOP): `base`·2^(k−1), at most
     /// `max_evaluations`/10 and 1024·`base`, never below `base`.
     pub fn cmaes_lambda(self, base: usize, max_evaluations: Option<u64>) -> usize {
-        let grown = base.saturating_mul(1usize << (self.k - 1).min(10));
-        let cap = max_evaluations.map_or(usize::MAX, |m| (m / 10) as usize);
-        grown.min(cap).max(base)
+        // The same doubling as IPOP's restarts within a phase, restart k being IPOP's k − 1.
+        super::cmaes::ipop_lambda(base, self.k - 1, max_evaluations)
     }
 }
 

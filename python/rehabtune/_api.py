@@ -25,6 +25,9 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 def _toml(value: Any) -> str:
     """A Python value as the TOML text of a ``--set`` value (floats exactly: ``repr``)."""
+    if type(value) is float and value - value == 0.0:
+        # The common case first (an optimiser's finite float): ``repr`` is exact.
+        return repr(value)
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, bool):

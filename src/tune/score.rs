@@ -19,7 +19,7 @@ pub fn score(
     runs: Vec<Result<Value, String>>,
     wall_time: f64,
 ) -> Record {
-    let schema = study.system.schema();
+    let schema = &study.schema;
     let mut status = EvalStatus::Ok;
     let mut message: Option<String> = None;
     let mut per_obj: Vec<Vec<f64>> = vec![Vec::new(); study.objectives.len()];
@@ -60,7 +60,7 @@ pub fn score(
             capped = true;
             at += num("capped_at").unwrap_or(0.0);
             of += num("duration").unwrap_or(0.0);
-            match run_bound(&schema, &study.objectives, &study.constraints, &metrics) {
+            match run_bound(schema, &study.objectives, &study.constraints, &metrics) {
                 RunBound::Infeasible => {
                     decided = true;
                     infeasible_by.get_or_insert(pi);

@@ -101,7 +101,7 @@ impl Evaluator<'_> {
         done: impl Fn(usize, Record) -> anyhow::Result<()> + Sync,
     ) -> anyhow::Result<()> {
         let patients = self.patients();
-        let schema = self.study.system.schema();
+        let schema = &self.study.schema;
         let t0 = Instant::now();
         // Every item's patients; the refused configurations fail at once.
         let mut slots: Vec<Slot> = Vec::with_capacity(items.len());
@@ -114,7 +114,7 @@ impl Evaluator<'_> {
             };
             for (pi, patient) in patients.iter().enumerate() {
                 match self.configure(pi, patient, values) {
-                    Ok(c) => jobs.push((ii, pi, c, self.cap_rule(&schema, cap))),
+                    Ok(c) => jobs.push((ii, pi, c, self.cap_rule(schema, cap))),
                     Err(e) => {
                         slot.runs[pi] = Some(Err(e));
                         slot.left -= 1;

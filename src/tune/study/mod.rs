@@ -62,6 +62,7 @@ use std::path::{Path, PathBuf};
 use super::budget::BudgetSpec;
 use super::objective::{Constraint, Objective};
 use super::population::{Patient, PopulationSpec};
+use super::schema::Schema;
 use super::space::Space;
 use super::spec::{PhaseSpec, SolverSpec};
 use super::system::{system_by_name, system_names, System};
@@ -83,6 +84,8 @@ pub struct Study {
     pub hash: String,
     /// The system.
     pub system: Box<dyn System>,
+    /// The system's metric schema, built once (scoring reads it at every evaluation).
+    pub schema: Schema,
     /// The base configuration as layers (preset + `[config]`).
     pub base: Layers<Config>,
     /// The base configuration, built.
@@ -220,6 +223,7 @@ impl Study {
             path: path.to_path_buf(),
             text: text.to_string(),
             hash: format!("{:016x}", super::fnv1a(text.as_bytes())),
+            schema: system.schema(),
             system,
             base,
             base_config: base_built,

@@ -353,21 +353,9 @@ fn import_cycles(layer: &str) -> Vec<Vec<String>> {
 
 /// Known import cycles, each the sorted files (modules) of one strongly connected component.
 /// This list must only shrink: a new cycle fails the test, and so does an entry that no longer
-/// exists (remove it). The model entries are what issue #24 left (the model files' shared
-/// types).
-const KNOWN_CYCLES: &[&[&str]] = &[
-    // the model files share their run types (`mod.rs`) and the step reads the lanes' state
-    &[
-        "gait::simulation",
-        "gait::simulation::lane",
-        "gait::simulation::step",
-    ],
-    &[
-        "bws::simulation",
-        "bws::simulation::inputs",
-        "bws::simulation::step",
-    ],
-];
+/// exists (remove it). It is empty: issue #24 removed the last ones, the model files' (their
+/// shared run types are in `simulation/run.rs`, which imports none of the files that use it).
+const KNOWN_CYCLES: &[&[&str]] = &[];
 
 #[test]
 fn no_import_cycle_within_a_layer_but_the_known_ones() {

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use super::super::motion_table::MotionTable;
 use super::super::scenario::{Motion, PatientLanes, PatientSample, Sampled, Scenario};
-use super::BwsJob;
+use super::run::BwsJob;
 use crate::core::{Mask, Real};
 
 /// One lane's patient motion: its scenario, read from the process's table of it where there is

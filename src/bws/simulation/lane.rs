@@ -12,8 +12,8 @@ use super::super::plant::{ix, Plant, PlantState, Torques, N};
 use super::super::safety::{clamp_desired_force, SafetyLimits, SafetyMonitor};
 use super::super::scenario::{PatientSample, Scenario};
 use super::inputs::LaneScenarios;
+use super::run::{BwsJob, BwsRun, BwsSeries};
 use super::step::{Control, Loop};
-use super::{BwsJob, BwsRun, BwsSeries};
 use crate::core::{Gather, LaneModel, LaneSplice, Mask, Outcome, Real, Start};
 
 impl<'a, F: Real> LaneModel<F, N> for Loop<'a, F> {

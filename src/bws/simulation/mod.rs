@@ -8,107 +8,27 @@
 //! batch on the next tick ([`crate::core::stream`]).
 
 //!
-//! The batch entry is here; the step loop (the plant, the control tick) is in `step`, a lane's
-//! setup, start and result in `lane`, the patient's motion per lane in `inputs`.
+//! The batch entry is here; what a run is made of (its series, result and job) in `run`, the
+//! step loop (the plant, the control tick) in `step`, a lane's setup, start and result in
+//! `lane`, the patient's motion per lane in `inputs`.
 
 use std::marker::PhantomData;
 use std::sync::Arc;
 
-use serde::Serialize;
-
 use super::config::{Bounds, BwsConfig, Switching};
-use super::metrics::BwsMetrics;
 use super::motion_table::MotionTable;
-use super::plant::{PlantState, Torques, N};
+use super::plant::N;
 use super::scenario::{CsvError, Scenario};
-use crate::core::cap::{CapCheck, CappedAt};
+use crate::core::cap::CapCheck;
 use crate::core::{run_batch, BatchModel, Real};
+pub(super) use run::BwsJob;
+pub use run::{BwsRun, BwsSeries};
 use step::Loop;
 
 mod inputs;
 mod lane;
+mod run;
 mod step;
-
-/// The recorded time series, one row per control tick (the metrics are sampled there too).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct BwsSeries {
-    /// t, s.
-    pub t: Vec<f64>,
-    /// x_p, m.
-    pub x_p: Vec<f64>,
-    /// z_p, m.
-    pub z_p: Vec<f64>,
-    /// Gantry x, m.
-    pub x: Vec<f64>,
-    /// Rope angle θ_x, rad.
-    pub theta: Vec<f64>,
-    /// Rope force F_r, N.
-    pub f_r: Vec<f64>,
-    /// Desired vertical force F_d, N.
-    pub f_d: Vec<f64>,
-    /// Spring force F_s (each spring), N.
-    pub f_s: Vec<f64>,
-    /// Plate 1 x_l, m.
-    pub x_l: Vec<f64>,
-    /// Plate 2 x_r, m.
-    pub x_r: Vec<f64>,
-    /// Winch θ2, rad.
-    pub theta2: Vec<f64>,
-    /// Cylinder torque τ_m1 (applied), N·m.
-    pub tau1: Vec<f64>,
-    /// Winch torque τ_m2 (applied), N·m.
-    pub tau2: Vec<f64>,
-    /// Gantry torque τ_m3 (applied), N·m.
-    pub tau3: Vec<f64>,
-}
-
-impl BwsSeries {
-    /// (column name, values) in output order.
-    pub fn columns(&self) -> Vec<(&'static str, &Vec<f64>)> {
-        vec![
-            ("t", &self.t),
-            ("x_p", &self.x_p),
-            ("z_p", &self.z_p),
-            ("x", &self.x),
-            ("theta", &self.theta),
-            ("F_r", &self.f_r),
-            ("F_d", &self.f_d),
-            ("F_s", &self.f_s),
-            ("x_l", &self.x_l),
-            ("x_r", &self.x_r),
-            ("theta2", &self.theta2),
-            ("tau1", &self.tau1),
-            ("tau2", &self.tau2),
-            ("tau3", &self.tau3),
-        ]
-    }
-}
-
-/// The result of one run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BwsRun {
-    /// The metrics (the `metrics.json` object).
-    pub metrics: BwsMetrics,
-    /// The time series, when recorded.
-    pub series: Option<BwsSeries>,
-    /// The final plant state.
-    pub final_state: PlantState,
-    /// The final applied torques.
-    pub final_torques: Torques,
-    /// Where the run was capped ([`crate::core::cap`]), if it was.
-    pub capped: Option<CappedAt>,
-}
-
-impl BwsRun {
-    /// The `metrics.json` object.
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut m = self.metrics.to_json();
-        if let Some(c) = self.capped {
-            crate::core::cap::mark_capped(&mut m, c);
-        }
-        m
-    }
-}
 
 /// Simulate the configured scenario; with `record` the time series is kept (one row per control
 /// tick). Divergence is reported in the metrics, never as a panic or NaN figures; the only error
@@ -228,20 +148,6 @@ pub fn simulate_scenarios_batch_capped<'a>(
     width: usize,
 ) -> Vec<BwsRun> {
     run_jobs(runs, width, false)
-}
-
-/// One run queued for a lane: its configuration, scenario (and the scenario's number in the
-/// batch: equal numbers, equal scenarios), scenario name, plant steps, motion table and cap
-/// rule.
-#[derive(Clone)]
-pub(super) struct BwsJob<'a> {
-    pub(super) cfg: &'a BwsConfig,
-    pub(super) scenario: &'a Scenario,
-    pub(super) name: &'a str,
-    pub(super) id: usize,
-    pub(super) steps: usize,
-    pub(super) table: Option<Arc<MotionTable>>,
-    pub(super) cap: Option<&'a CapCheck<'a>>,
 }
 
 /// The BWS as a [`BatchModel`].

@@ -11,7 +11,7 @@ use super::super::plant::{ix, Outputs, Plant, Torques, N};
 use super::super::safety::SafetyMonitor;
 use super::super::scenario::PatientLanes;
 use super::inputs::LaneScenarios;
-use super::{BwsJob, BwsSeries};
+use super::run::{BwsJob, BwsSeries};
 use crate::core::{Keep, LaneSystem, Mask, Real};
 
 /// The discrete state of the lanes' closed loops that is not the controllers': the safety

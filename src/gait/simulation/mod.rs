@@ -11,146 +11,32 @@
 //! end, a runaway) in lane arithmetic, each lane's discrete events (the cycle-end refit, the
 //! period update, the closing of a window) lane by lane, only at the steps where they occur.
 //!
-//! The batch entry is here; the step loop in `step`, a lane's discrete state, start and result
-//! in `lane`, the model and its fit in `model`, the desired signal in `desired`, the spasm in
-//! `spasm`, and the samples the waveform adaptation reads in [`super::cycle_samples`].
+//! The batch entry is here; what a run is made of (its signals, series, result and job) in
+//! `run`, the step loop in `step`, a lane's discrete state in `lane`, the lockstep's start and a
+//! lane's start and result in `lane_model`, the model and its fit in `model`, the desired signal
+//! in `desired`, the spasm in `spasm`, and the samples the waveform adaptation reads in
+//! [`super::cycle_samples`].
 
 mod desired;
 mod lane;
+mod lane_model;
 mod model;
+mod run;
 mod spasm;
 mod step;
 
 use std::marker::PhantomData;
 
-use crate::core::cap::{CapCheck, CappedAt};
+use crate::core::cap::CapCheck;
 use crate::core::{self, BatchModel, Real};
 
 use super::config::GaitConfig;
-use super::metrics::GaitMetrics;
 use lane::Lane;
 pub use model::GaitModel;
+use run::N;
+pub use run::{initial_weights, GaitRun, JointSeries, Signals, TimeSeries};
+pub(super) use run::{steps, GaitJob};
 use step::GaitSim;
-
-/// The state's dimension.
-const N: usize = 9;
-
-/// Everything of one step that is not state: the signals the adaptation and the output need
-/// (per lane in a batch).
-#[derive(Debug, Clone, Copy)]
-pub struct Signals<F: Real = f64> {
-    /// Desired y_d, rad, per joint.
-    pub y_d: [F; 2],
-    /// Desired ẏ_d, rad/s.
-    pub yd_d: [F; 2],
-    /// Reference velocity ẏ_r = Ω z, rad/s.
-    pub yd_r: [F; 2],
-    /// Reference acceleration ÿ_r = Ω ż, rad/s².
-    pub ydd_r: [F; 2],
-    /// Joint acceleration q̈, rad/s².
-    pub qdd: [F; 2],
-    /// Robot torque τ_r, N·m.
-    pub tau_r: [F; 2],
-    /// Human torque τ_h, N·m.
-    pub tau_h: [F; 2],
-}
-
-impl<F: Real> Default for Signals<F> {
-    #[inline(always)]
-    fn default() -> Self {
-        let z = [F::splat(0.0); 2];
-        Signals {
-            y_d: z,
-            yd_d: z,
-            yd_r: z,
-            ydd_r: z,
-            qdd: z,
-            tau_r: z,
-            tau_h: z,
-        }
-    }
-}
-
-/// A recorded time series, one row per step (t = 0 included).
-#[derive(Debug, Clone, Default)]
-pub struct TimeSeries {
-    /// s.
-    pub t: Vec<f64>,
-    /// Oscillator phase φ, rad (unwrapped).
-    pub phi: Vec<f64>,
-    /// Ω, rad/s.
-    pub omega: Vec<f64>,
-    /// Phase deviation Δs of the period adaptation's source, rad.
-    pub delta_s: Vec<f64>,
-    /// Per joint [hip, knee]: desired, reference, angle, velocity, robot and human torque.
-    pub joints: [JointSeries; 2],
-}
-
-impl TimeSeries {
-    /// Empty columns with room for `rows` rows (a run's steps + 1: no reallocation while
-    /// recording).
-    pub fn with_capacity(rows: usize) -> Self {
-        let v = || Vec::with_capacity(rows);
-        let joint = || JointSeries {
-            y_d: v(),
-            y_r: v(),
-            q: v(),
-            qd: v(),
-            tau_r: v(),
-            tau_h: v(),
-        };
-        TimeSeries {
-            t: v(),
-            phi: v(),
-            omega: v(),
-            delta_s: v(),
-            joints: [joint(), joint()],
-        }
-    }
-}
-
-/// One joint's columns.
-#[derive(Debug, Clone, Default)]
-pub struct JointSeries {
-    /// y_d, rad.
-    pub y_d: Vec<f64>,
-    /// y_r, rad.
-    pub y_r: Vec<f64>,
-    /// q, rad.
-    pub q: Vec<f64>,
-    /// q̇, rad/s.
-    pub qd: Vec<f64>,
-    /// τ_r, N·m.
-    pub tau_r: Vec<f64>,
-    /// τ_h, N·m.
-    pub tau_h: Vec<f64>,
-}
-
-/// The result of one gait run.
-#[derive(Debug, Clone)]
-pub struct GaitRun {
-    /// Per-window and per-cycle metrics.
-    pub metrics: GaitMetrics,
-    /// Time series, when recorded.
-    pub timeseries: Option<TimeSeries>,
-    /// Final weights [hip, knee].
-    pub weights: [Vec<f64>; 2],
-    /// The weights after every waveform adaptation, in cycle order.
-    pub weight_history: Vec<[Vec<f64>; 2]>,
-    /// Where the run was capped ([`crate::core::cap`]), if it was.
-    pub capped: Option<CappedAt>,
-}
-
-impl GaitRun {
-    /// The metrics as the `metrics.json` object.
-    pub fn metrics_json(&self) -> serde_json::Value {
-        let mut m = self.metrics.to_json();
-        if let Some(c) = self.capped {
-            crate::core::cap::mark_capped(&mut m, c);
-        }
-        m
-    }
-}
 
 /// Simulate one run of the gait system. Fails on input that cannot be simulated: a desired
 /// trajectory CSV that cannot be read, or limits that no reference can meet (a [`ConfigError`]).
@@ -159,22 +45,6 @@ impl GaitRun {
 pub fn simulate(cfg: &GaitConfig, record: bool) -> anyhow::Result<GaitRun> {
     let model = GaitModel::new(cfg)?;
     simulate_model(&model, record)
-}
-
-/// The weights of the initial references. An infeasible constrained fit here is a configuration
-/// error: no reference meets the limits.
-pub fn initial_weights(model: &GaitModel, omega: f64) -> anyhow::Result<[Vec<f64>; 2]> {
-    let mut out = [Vec::new(), Vec::new()];
-    for (j, slot) in out.iter_mut().enumerate() {
-        *slot = model
-            .fit_fourier(j, &model.initial[j], omega)
-            .map_err(|e| crate::config::ConfigError::Invalid {
-                origin: crate::config::Origin::Default,
-                key: format!("gait.constraints.limits.{}", super::config::JOINTS[j]),
-                message: format!("the initial reference cannot be fitted: {e}"),
-            })?;
-    }
-    Ok(out)
 }
 
 /// Simulate with a prebuilt model: the one-lane instance of the batch loop.
@@ -191,11 +61,6 @@ pub fn simulate_model(model: &GaitModel, record: bool) -> anyhow::Result<GaitRun
 /// trajectories, spasm, period source and window count — may differ lane by lane.
 fn lockstep_key(cfg: &GaitConfig) -> u64 {
     cfg.dt.to_bits()
-}
-
-/// The steps of a run: round(duration / dt).
-pub(super) fn steps(cfg: &GaitConfig) -> usize {
-    (cfg.duration / cfg.dt).round() as usize
 }
 
 /// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
@@ -264,9 +129,6 @@ fn simulate_models_capped<'m>(
     };
     core::run_batch(&batch, jobs, width)
 }
-
-/// A gait run queued for a lane: its model and cap rule.
-pub(super) type GaitJob<'m> = (&'m GaitModel, Option<&'m CapCheck<'m>>);
 
 /// The gait as a [`BatchModel`]: a job is a model and its cap rule.
 struct GaitBatch<'m> {

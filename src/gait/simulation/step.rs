@@ -12,7 +12,7 @@ use super::super::leg::{LegDynamics, Trig};
 use super::super::metrics::{GaitMetrics, OpenWindows};
 use super::super::oscillator::{ForcingTable, OscillatorConstants};
 use super::lane::Lane;
-use super::{Signals, N};
+use super::run::{Signals, N};
 
 /// (t, x, ẋ) of one evaluation.
 pub(super) type Evaluated<F> = (F, LaneState<F, N>, LaneState<F, N>);

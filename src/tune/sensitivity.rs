@@ -11,7 +11,6 @@
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use rayon::prelude::*;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -42,7 +41,7 @@ pub struct Point {
 }
 
 /// Evaluate the sensitivity points around `best` (parameter values). Points are evaluated in
-/// parallel and returned in plan order, so the result does not depend on the thread count.
+/// one batch (lanes over the current pool) and returned in plan order, so the result does not depend on the thread count.
 pub fn analyse(ev: &Evaluator, best: &[f64], delta: f64, samples: usize, seed: u64) -> Vec<Point> {
     let space = &ev.study().space;
     let u0 = space.to_unit(best);
@@ -63,13 +62,21 @@ pub fn analyse(ev: &Evaluator, best: &[f64], delta: f64, samples: usize, seed: u
             .collect();
         plan.push(("cloud", String::new(), 0.0, u));
     }
-    plan.into_par_iter()
+    // In one batch through the lanes (the points are independent, and a lane's record is its
+    // one-lane run's), not one scalar evaluation per point.
+    let items: Vec<(u64, Vec<f64>)> = plan
+        .iter()
         .enumerate()
-        .map(|(k, (kind, parameter, offset, u))| Point {
+        .map(|(k, (_, _, _, u))| (k as u64, space.to_values(u)))
+        .collect();
+    let records = ev.evaluate_many(&items);
+    plan.into_iter()
+        .zip(records)
+        .map(|((kind, parameter, offset, _), record)| Point {
             kind,
             parameter,
             offset,
-            record: ev.evaluate(k as u64, &space.to_values(&u)),
+            record,
         })
         .collect()
 }

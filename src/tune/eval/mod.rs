@@ -247,6 +247,25 @@ impl<'s> Evaluator<'s> {
         self.evaluate_capped(id, values, None)
     }
 
+    /// Run many points (`(id, values)`) and score them, through the lanes over the current
+    /// rayon pool; no logging. The records in input order, each bit for bit what
+    /// [`Evaluator::evaluate`] gives it (a lane's run is its one-lane run).
+    pub fn evaluate_many(&self, items: &[(u64, Vec<f64>)]) -> Vec<Record> {
+        let items: Vec<Item> = items
+            .iter()
+            .map(|(id, values)| (*id, values.as_slice(), None))
+            .collect();
+        let out: Vec<Mutex<Option<Record>>> = items.iter().map(|_| Mutex::new(None)).collect();
+        self.evaluate_items(&items, |k, r| {
+            *out[k].lock().unwrap() = Some(r);
+            Ok(())
+        })
+        .expect("no logging");
+        out.into_iter()
+            .map(|r| r.into_inner().unwrap().expect("one record per item"))
+            .collect()
+    }
+
     /// [`Evaluator::evaluate`], stopped once the first objective is known to be at least `cap`
     /// (or the run infeasible; with capping on): `eval --cap`.
     pub fn evaluate_capped(&self, id: u64, values: &[f64], cap: Option<f64>) -> Record {

@@ -58,7 +58,12 @@ fn every_shipped_study_derives_a_valid_run_for_every_solver() {
                     assert_eq!(run.patients, study.patients, "{}", f.display());
                     assert_eq!(run.objectives, study.objectives);
                     assert_eq!(run.space.params, study.space.params);
-                    if *solver == study.solver.name() && !study.solver.is_sampling() {
+                    // A one-solver study's own candidate keeps its settings (a chain's
+                    // one-solver candidates take the defaults: checked below).
+                    if study.chain.is_empty()
+                        && *solver == study.solver.name()
+                        && !study.solver.is_sampling()
+                    {
                         assert_eq!(run.solver, study.solver, "own settings kept");
                     }
                 }
@@ -68,6 +73,19 @@ fn every_shipped_study_derives_a_valid_run_for_every_solver() {
                     f.display()
                 ),
             }
+        }
+        // A chain study's own chain as a candidate keeps every phase's settings.
+        if !study.chain.is_empty() {
+            let own: Vec<&str> = study.chain.iter().map(|p| p.solver.name()).collect();
+            let text = derive_text(&study, &own.join("+"), 7, evals(600)).unwrap();
+            let run = Study::from_text(&f, &text).unwrap();
+            let solvers = |s: &Study| s.chain.iter().map(|p| p.solver.clone()).collect::<Vec<_>>();
+            assert_eq!(
+                solvers(&run),
+                solvers(&study),
+                "{}: own chain kept",
+                f.display()
+            );
         }
     }
 }

@@ -41,7 +41,8 @@ pub struct Point {
 }
 
 /// Evaluate the sensitivity points around `best` (parameter values). Points are evaluated in
-/// one batch (lanes over the current pool) and returned in plan order, so the result does not depend on the thread count.
+/// one batch (lanes over the current pool) and returned in plan order, so the result does not
+/// depend on the thread count or the lane width.
 pub fn analyse(ev: &Evaluator, best: &[f64], delta: f64, samples: usize, seed: u64) -> Vec<Point> {
     let space = &ev.study().space;
     let u0 = space.to_unit(best);

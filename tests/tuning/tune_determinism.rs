@@ -59,7 +59,8 @@ fn one_and_two_threads_give_identical_results() {
 
 #[test]
 fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
-    // The shipped population study (8 patients, CMA-ES), cut to two generations of 12 s runs.
+    // The shipped population study (8 patients, CMA-ES then Nelder-Mead), each phase cut to 16
+    // evaluations of 12 s runs.
     let dir = tmp("determinism-robust");
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -111,7 +112,7 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
         0,
     );
     let a = parquet_no_wall(&o1.join("evaluations.parquet"));
-    assert_eq!(a.height(), 16);
+    assert_eq!(a.height(), 32);
     assert_frames_equal(&a, &parquet_no_wall(&o2.join("evaluations.parquet")));
     assert_eq!(
         std::fs::read(o1.join("best.toml")).unwrap(),

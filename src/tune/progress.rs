@@ -116,19 +116,18 @@ impl Progress {
     pub fn with_target(target: ProgressDrawTarget, total: u64) -> Self {
         const BAR: &str = "evaluations {pos}/{len} {wide_bar} {per_sec}  ETA {eta}  {msg}";
         const SPINNER: &str = "{spinner} evaluations {pos}  {per_sec}  {elapsed}  {msg}";
-        let (len, template) = if total > 0 {
-            (Some(total), BAR)
-        } else {
-            (None, SPINNER)
-        };
         // Parsed once per process: an unlogged evaluation (one `evaluate` from Python) builds
         // a hidden progress bar, and parsing its template cost more than the rest of its setup.
         static STYLES: std::sync::OnceLock<[ProgressStyle; 2]> = std::sync::OnceLock::new();
-        let styles = STYLES.get_or_init(|| {
+        let [bar, spinner] = STYLES.get_or_init(|| {
             [BAR, SPINNER]
                 .map(|t| ProgressStyle::with_template(t).expect("the templates are valid"))
         });
-        let style = styles[usize::from(template == SPINNER)].clone();
+        let (len, style) = if total > 0 {
+            (Some(total), bar.clone())
+        } else {
+            (None, spinner.clone())
+        };
         let bar = ProgressBar::with_draw_target(len, target).with_style(style);
         bar.set_message("best -");
         Progress { bar, lines: None }

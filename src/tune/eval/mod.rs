@@ -255,8 +255,13 @@ impl<'s> Evaluator<'s> {
             .iter()
             .map(|(id, values)| (*id, values.as_slice(), None))
             .collect();
+        self.records_of(&items)
+    }
+
+    /// The records of `items`, in their order ([`Evaluator::evaluate_items`], no logging).
+    fn records_of(&self, items: &[Item]) -> Vec<Record> {
         let out: Vec<Mutex<Option<Record>>> = items.iter().map(|_| Mutex::new(None)).collect();
-        self.evaluate_items(&items, |k, r| {
+        self.evaluate_items(items, |k, r| {
             *out[k].lock().unwrap() = Some(r);
             Ok(())
         })
@@ -269,13 +274,8 @@ impl<'s> Evaluator<'s> {
     /// [`Evaluator::evaluate`], stopped once the first objective is known to be at least `cap`
     /// (or the run infeasible; with capping on): `eval --cap`.
     pub fn evaluate_capped(&self, id: u64, values: &[f64], cap: Option<f64>) -> Record {
-        let out = Mutex::new(None);
-        self.evaluate_items(&[(id, values, cap)], |_, r| {
-            *out.lock().unwrap() = Some(r);
-            Ok(())
-        })
-        .expect("no logging");
-        out.into_inner().unwrap().expect("one record")
+        let mut records = self.records_of(&[(id, values, cap)]);
+        records.pop().expect("one record")
     }
 
     /// Evaluate `(id, values)` items (cached ones taken from the resumed log): their (item,

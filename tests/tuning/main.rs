@@ -9,6 +9,7 @@ mod capping;
 mod capping_bounds;
 mod eval_outside;
 mod race;
+mod speculation;
 mod tune_check_eval;
 mod tune_determinism;
 mod tune_gait;

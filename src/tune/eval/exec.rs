@@ -9,6 +9,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde_json::Value;
 
+use super::speculate::{is_capped, Speculation};
 use super::Evaluator;
 use crate::config::Origin;
 use crate::core::cap::CapCheck;
@@ -151,35 +152,69 @@ impl Evaluator<'_> {
         // or the penalty), and its later patients do not run; as that depends only on the
         // earlier patients' results, it does not depend on the threads.
         // The patients run in [`Evaluator::patient_order`]: the one that usually decides first.
+        // When every run has a thread of its own (a solver's one point, a polish), the
+        // patients run side by side instead, a run per thread, and are settled in that order
+        // ([`Speculation`]): the same records.
         let threads = if self.inline {
             1
         } else {
             rayon::current_num_threads().max(1)
         };
         let slices = if threads == 1 { 1 } else { 2 * threads };
-        let order = self.patient_order(patients.len());
-        for (k, &p) in order.iter().enumerate() {
+        let np = patients.len();
+        let order = self.patient_order(np);
+        let speculate = self.capping && np > 1 && threads > 1 && jobs.len() <= threads;
+        let passes: Vec<&[usize]> = if speculate {
+            vec![&order[..]]
+        } else {
+            order.chunks(1).collect()
+        };
+        let spec = Speculation::new(items.len(), &order);
+        let mut job_at: Vec<Option<usize>> = vec![None; items.len() * np];
+        for (j, job) in jobs.iter().enumerate() {
+            job_at[job.0 * np + job.1] = Some(j);
+        }
+        let marker = |job: &Job| {
+            let of = self.study.system.duration(&job.2).unwrap_or(0.0);
+            serde_json::json!({"status": "capped", "capped_at": 0.0, "duration": of})
+        };
+        // A speculative item's runs settled in the patients' order.
+        let settle = |ii: usize, slot: &mut Slot| {
+            if !speculate {
+                return;
+            }
+            let job = |p: usize| job_at[ii * np + p].map(|j| &jobs[j]);
+            spec.settle(
+                ii,
+                &mut slot.runs,
+                |p| job(p).map(marker),
+                |p| {
+                    let job = job(p).expect("a run that ran has its job");
+                    let rule = job.3.as_ref().map(|r| move |m: &Value| r.stop(m));
+                    let cap = rule.as_ref().map(|f| f as &CapCheck);
+                    self.run_chunk(&[&job.2], &[cap]).pop().expect("one run")
+                },
+            );
+        };
+        for (k, pass) in passes.iter().enumerate() {
             let earlier = &order[..k];
             let mut group: Vec<&Job> = Vec::new();
-            for job in jobs.iter().filter(|j| j.1 == p) {
-                let decided = self.capping
-                    && {
-                        let slots = slots.lock().unwrap();
-                        earlier.iter().map(|&q| &slots[job.0].runs[q]).any(|r| {
-                        matches!(r, Some(Ok(m)) if m.get("status").and_then(Value::as_str) == Some("capped"))
-                    })
-                    };
+            for job in pass
+                .iter()
+                .flat_map(|&p| jobs.iter().filter(move |j| j.1 == p))
+            {
+                let decided = self.capping && {
+                    let slots = slots.lock().unwrap();
+                    earlier.iter().any(|&q| is_capped(&slots[job.0].runs[q]))
+                };
                 if !decided {
                     group.push(job);
                     continue;
                 }
-                let of = self.study.system.duration(&job.2).unwrap_or(0.0);
-                let marker =
-                    serde_json::json!({"status": "capped", "capped_at": 0.0, "duration": of});
                 let finished = {
                     let mut slots = slots.lock().unwrap();
                     let slot = &mut slots[job.0];
-                    slot.runs[p] = Some(Ok(marker));
+                    slot.runs[job.1] = Some(Ok(marker(job)));
                     slot.left -= 1;
                     (slot.left == 0).then(|| std::mem::take(slot))
                 };
@@ -195,9 +230,20 @@ impl Evaluator<'_> {
             let work = |chunk: &[&Job]| {
                 let t = Instant::now();
                 let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
+                let spec = &spec;
                 let rules: Vec<_> = chunk
                     .iter()
-                    .map(|j| j.3.as_ref().map(|r| move |m: &Value| r.stop(m)))
+                    .map(|&&(ii, pi, _, ref rule)| {
+                        rule.as_ref().map(move |r| {
+                            move |m: &Value| {
+                                if speculate {
+                                    spec.stop(ii, pi, r, m)
+                                } else {
+                                    r.stop(m)
+                                }
+                            }
+                        })
+                    })
                     .collect();
                 let caps: Vec<Option<&CapCheck>> = rules
                     .iter()
@@ -218,9 +264,10 @@ impl Evaluator<'_> {
                         }
                     }
                 }
-                finished
-                    .into_iter()
-                    .try_for_each(|(ii, slot)| finish(ii, slot))
+                finished.into_iter().try_for_each(|(ii, mut slot)| {
+                    settle(ii, &mut slot);
+                    finish(ii, slot)
+                })
             };
             // On the calling thread (one thread, no pool to hand the work to), or a chunk per
             // task of the current rayon pool; the records are the same.

@@ -18,6 +18,7 @@ use super::progress::Progress;
 use super::study::Study;
 
 mod exec;
+mod speculate;
 
 /// An item to evaluate: its id, its point (values) and its cap.
 type Item<'a> = (u64, &'a [f64], Option<f64>);

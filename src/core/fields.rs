@@ -1,8 +1,8 @@
-//! A model's struct made a lane value from one list of its fields: [`lane_fields!`] derives
+//! A model's struct made a lane value from one list of its fields: [`lane_fields!`](crate::lane_fields) derives
 //! [`Gather`](super::Gather), [`LaneSplice`](super::LaneSplice) and [`Keep`](super::Keep)
 //! for a struct generic over `F: Real`, so that building a batch from one-lane values, refilling
 //! a lane and keeping the old state outside a mask are written once, not field by field in
-//! each model; [`lane_splice!`] derives [`LaneSplice`](super::LaneSplice) alone (a struct
+//! each model; [`lane_splice!`](crate::lane_splice) derives [`LaneSplice`](super::LaneSplice) alone (a struct
 //! that is not gathered, such as one borrowing its configuration).
 
 /// [`Gather`](crate::core::Gather), [`LaneSplice`](crate::core::LaneSplice) and

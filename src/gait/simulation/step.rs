@@ -330,7 +330,8 @@ impl<F: Real> LaneSystem<F, N> for GaitSim<'_, F> {
 
 impl<F: Real> GaitSim<'_, F> {
     /// The cap check at a reference cycle's end of the lanes in `due` at their times `t1`
-    /// ([`RunCap::check`]): each run's metrics so far. Returns the lanes capped here.
+    /// ([`crate::gait::cap::RunCap::check`]): each run's metrics so far. Returns the lanes
+    /// capped here.
     fn cap_check(&mut self, t1: F, due: F::Mask) -> F::Mask {
         let mut capped = F::Mask::splat(false);
         let omega = self.omega;

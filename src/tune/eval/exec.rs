@@ -44,9 +44,9 @@ impl Evaluator<'_> {
         layers.build().map_err(|e| e.to_string())
     }
 
-    /// Run a chunk of configurations through [`System::run_batch_capped`] at `lanes`. A failed
-    /// run and a panicking model are `Err`; if the batch panics, its configurations are run
-    /// again one by one so that only the panicking one fails.
+    /// Run a chunk of configurations through [`crate::tune::System::run_batch_capped`] at
+    /// `lanes`. A failed run and a panicking model are `Err`; if the batch panics, its
+    /// configurations are run again one by one so that only the panicking one fails.
     pub(super) fn run_chunk(
         &self,
         configs: &[&Config],

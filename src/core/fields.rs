@@ -1,9 +1,10 @@
-//! A model's struct made a lane value from one list of its fields: [`lane_fields!`](crate::lane_fields) derives
-//! [`Gather`](super::Gather), [`LaneSplice`](super::LaneSplice) and [`Keep`](super::Keep)
-//! for a struct generic over `F: Real`, so that building a batch from one-lane values, refilling
-//! a lane and keeping the old state outside a mask are written once, not field by field in
-//! each model; [`lane_splice!`](crate::lane_splice) derives [`LaneSplice`](super::LaneSplice) alone (a struct
-//! that is not gathered, such as one borrowing its configuration).
+//! A model's struct made a lane value from one list of its fields:
+//! [`lane_fields!`](crate::lane_fields) derives [`Gather`](super::Gather),
+//! [`LaneSplice`](super::LaneSplice) and [`Keep`](super::Keep) for a struct generic over
+//! `F: Real`, so that building a batch from one-lane values, refilling a lane and keeping the
+//! old state outside a mask are written once, not field by field in each model;
+//! [`lane_splice!`](crate::lane_splice) derives [`LaneSplice`](super::LaneSplice) alone (a
+//! struct that is not gathered, such as one borrowing its configuration).
 
 /// [`Gather`](crate::core::Gather), [`LaneSplice`](crate::core::LaneSplice) and
 /// [`Keep`](crate::core::Keep) for a struct `S<F: Real>` from its fields: `lanes` are per lane

@@ -12,51 +12,46 @@ use std::path::Path;
 use serde_json::Value;
 use tune_common::*;
 
-/// The log's records without their wall times, in log order.
+/// The log's records without their wall times, by (phase, id) (the log's own order is the
+/// order in which records finished, which threads may change).
 fn records(dir: &Path) -> Vec<Value> {
     let text = std::fs::read_to_string(dir.join("evaluations.jsonl")).unwrap();
-    text.lines()
+    let mut v: Vec<Value> = text
+        .lines()
         .skip(1)
         .map(|l| {
             let mut v: Value = serde_json::from_str(l).unwrap();
             v.as_object_mut().unwrap().remove("wall_time");
             v
         })
-        .collect()
+        .collect();
+    v.sort_by_key(|r| (r["phase"].as_u64().unwrap_or(0), r["id"].as_u64().unwrap()));
+    v
 }
 
-/// Run `text` at one and at two threads (one lane, so that each patient's run is its own);
-/// assert the same log and return the records and how many were capped.
+/// The records of the study `file` run at `threads` into `dir/name-t<threads>`.
+fn log_at(dir: &Path, name: &str, file: &Path, threads: &str) -> Vec<Value> {
+    let out = dir.join(format!("{name}-t{threads}"));
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let quiet = ["--quiet", "--no-plots", "--no-sensitivity"];
+    let mut args = vec!["study", f, "--out", o, "--threads", threads];
+    args.extend(quiet);
+    run_expect(&args, 0);
+    records(&out)
+}
+
+/// Run `text` at one and at two threads; assert the same log and return the records and how
+/// many were capped.
 fn same_at_one_and_two_threads(dir: &Path, name: &str, text: &str) -> (Vec<Value>, usize) {
     let file = write(dir, &format!("{name}.toml"), text);
-    let f = file.to_str().unwrap();
-    let logs: Vec<Vec<Value>> = ["1", "2"]
-        .iter()
-        .map(|threads| {
-            let out = dir.join(format!("{name}-t{threads}"));
-            run_expect(
-                &[
-                    "study",
-                    f,
-                    "--out",
-                    out.to_str().unwrap(),
-                    "--threads",
-                    threads,
-                    "--quiet",
-                    "--no-plots",
-                    "--no-sensitivity",
-                ],
-                0,
-            );
-            records(&out)
-        })
-        .collect();
-    assert_eq!(logs[0].len(), logs[1].len(), "{name}: evaluations");
-    for (a, b) in logs[0].iter().zip(&logs[1]) {
+    let one = log_at(dir, name, &file, "1");
+    let two = log_at(dir, name, &file, "2");
+    assert_eq!(one.len(), two.len(), "{name}: evaluations");
+    for (a, b) in one.iter().zip(&two) {
         assert_eq!(a, b, "{name}: a record differs at two threads");
     }
-    let capped = logs[0].iter().filter(|r| r["status"] == "capped").count();
-    (logs.into_iter().next().unwrap(), capped)
+    let capped = one.iter().filter(|r| r["status"] == "capped").count();
+    (one, capped)
 }
 
 #[test]
@@ -92,21 +87,6 @@ fn nelder_mead_on_a_three_patient_population_logs_the_same_at_one_and_two_thread
     let (log, capped) = same_at_one_and_two_threads(&dir, "syn-nm", &text);
     assert!(log.len() > 30, "{} evaluations", log.len());
     assert!(capped > 0, "nothing capped of {}", log.len());
-    let file = dir.join("syn-nm.toml");
-    let out = dir.join("syn-nm-t4");
-    run_expect(
-        &[
-            "study",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            "4",
-            "--quiet",
-            "--no-plots",
-            "--no-sensitivity",
-        ],
-        0,
-    );
-    assert_eq!(records(&out), log, "a record differs at four threads");
+    let four = log_at(&dir, "syn-nm", &dir.join("syn-nm.toml"), "4");
+    assert_eq!(four, log, "a record differs at four threads");
 }

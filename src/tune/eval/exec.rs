@@ -169,21 +169,16 @@ impl Evaluator<'_> {
         } else {
             order.chunks(1).collect()
         };
-        let spec = Speculation::new(items.len(), &order);
-        let mut job_at: Vec<Option<usize>> = vec![None; items.len() * np];
-        for (j, job) in jobs.iter().enumerate() {
-            job_at[job.0 * np + job.1] = Some(j);
-        }
+        let spec = speculate.then(|| Speculation::new(items.len(), &order));
         let marker = |job: &Job| {
             let of = self.study.system.duration(&job.2).unwrap_or(0.0);
             serde_json::json!({"status": "capped", "capped_at": 0.0, "duration": of})
         };
-        // A speculative item's runs settled in the patients' order.
+        // A speculative item's runs settled in the patients' order (a batch of at most one
+        // run per thread: its jobs are found by a look through them).
         let settle = |ii: usize, slot: &mut Slot| {
-            if !speculate {
-                return;
-            }
-            let job = |p: usize| job_at[ii * np + p].map(|j| &jobs[j]);
+            let Some(spec) = &spec else { return };
+            let job = |p: usize| jobs.iter().find(|j| (j.0, j.1) == (ii, p));
             spec.settle(
                 ii,
                 &mut slot.runs,
@@ -230,17 +225,14 @@ impl Evaluator<'_> {
             let work = |chunk: &[&Job]| {
                 let t = Instant::now();
                 let configs: Vec<&Config> = chunk.iter().map(|j| &j.2).collect();
-                let spec = &spec;
+                let spec = spec.as_ref();
                 let rules: Vec<_> = chunk
                     .iter()
                     .map(|&&(ii, pi, _, ref rule)| {
                         rule.as_ref().map(move |r| {
-                            move |m: &Value| {
-                                if speculate {
-                                    spec.stop(ii, pi, r, m)
-                                } else {
-                                    r.stop(m)
-                                }
+                            move |m: &Value| match spec {
+                                Some(spec) => spec.stop(ii, pi, r, m),
+                                None => r.stop(m),
                             }
                         })
                     })

@@ -120,6 +120,38 @@ fn a_chain_logs_its_phases_and_each_phase_starts_from_the_best() {
 }
 
 #[test]
+fn a_phase_with_best_0_starts_afresh() {
+    // Nelder–Mead twice, the second with `best = 0`: it starts at the study's start point, not
+    // at the first's best, so (deterministic) it makes the first's moves again; then a swarm
+    // afresh: one particle at the start point, the others its own seeded points.
+    let dir = tmp("phases-fresh");
+    let chain = "[[phase]]\nname = \"nelder-mead\"\nmax_evaluations = 20\n\
+                 [[phase]]\nname = \"nelder-mead\"\nmax_evaluations = 20\nbest = 0\n\
+                 [[phase]]\nname = \"pso\"\nparticles = 6\nmax_evaluations = 12\nbest = 0\n";
+    let file = write(&dir, "fresh.toml", &synthetic(XY, chain));
+    let out = dir.join("out");
+    study(&file, &out, &["--threads", "2"]);
+    let a = parquet_no_wall(&out.join("evaluations.parquet"));
+    let x = column_f64(&a, "gait.waveform.gains.hip.k_s");
+    let y = column_f64(&a, "gait.waveform.gains.knee.k_s");
+    let f = column_f64(&a, "f");
+    assert_eq!(x.len(), 52);
+    for i in 0..20 {
+        assert_eq!(
+            (x[20 + i].to_bits(), y[20 + i].to_bits()),
+            (x[i].to_bits(), y[i].to_bits()),
+            "evaluation {i} of the second Nelder–Mead"
+        );
+    }
+    // The first phase moved off its start: the second did not start at the first's best.
+    let best = (0..20).min_by(|&i, &j| f[i].total_cmp(&f[j])).unwrap();
+    assert_ne!(best, 0);
+    assert_eq!((x[40], y[40]), (x[0], y[0]), "the swarm's first particle");
+    let own = (41..46).filter(|&i| (0..40).all(|j| (x[i], y[i]) != (x[j], y[j])));
+    assert_eq!(own.count(), 5, "the swarm's other particles are its own");
+}
+
+#[test]
 fn a_chain_killed_in_its_second_phase_resumes_exactly() {
     let dir = tmp("phases-resume");
     let file = write(&dir, "chain.toml", &synthetic(XY, CHAIN));

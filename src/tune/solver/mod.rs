@@ -65,7 +65,8 @@ pub fn run(ev: &Evaluator, shard: Option<Shard>) -> anyhow::Result<StopReason> {
     for (i, spec) in phases.iter().enumerate() {
         // The best points the later phases start from: what this phase's caps leave exact.
         ev.set_keep(phases[i + 1..].iter().map(|p| p.best).max().unwrap_or(0));
-        let starts = if i == 0 {
+        // `best = 0`: a fresh start, from the restart's start point as a first phase.
+        let starts = if i == 0 || spec.best == 0 {
             Vec::new()
         } else {
             ev.best_units(spec.best)

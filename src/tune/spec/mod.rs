@@ -199,7 +199,8 @@ pub struct PhaseSpec {
     pub solver: SolverSpec,
     /// The phase's budget (`None`: a sampling phase's plan, or the study's limit).
     pub max_evaluations: Option<u64>,
-    /// Start from this many of the best earlier points (1 unless a chain says otherwise).
+    /// Start from this many of the best earlier points (1 unless a chain says otherwise; 0: a
+    /// fresh start from the restart's start point, as a first phase, e.g. a second swarm).
     pub best: usize,
     /// The phase's own wall-clock limit, s (`None`: only the study's).
     pub wall_clock: Option<f64>,

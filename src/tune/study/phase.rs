@@ -132,7 +132,7 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
         message,
     };
     let max = integer(t, i, "max_evaluations", 1, MAX_EVALUATIONS as i64)?;
-    let best = integer(t, i, "best", 1, MAX_EVALUATIONS as i64)?;
+    let best = integer(t, i, "best", 0, MAX_EVALUATIONS as i64)?;
     let wall_clock = match t.get("wall_clock") {
         None => None,
         Some(v) => match v.as_float().or(v.as_integer().map(|k| k as f64)) {
@@ -214,8 +214,8 @@ fn read_phase(t: &toml::Table, i: usize, dim: usize) -> Result<PhaseSpec, PhaseE
                 return Err(refuse(
                     "best",
                     format!(
-                        "best = {k}; allowed for `{name}`: an integer in [1, {l}] (the points \
-                         it can start from)"
+                        "best = {k}; allowed for `{name}`: an integer in [0, {l}] (the points \
+                         it can start from; 0: a fresh start, as a first phase)"
                     ),
                 ))
             }
@@ -270,12 +270,20 @@ mod tests {
         let e = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\n[[phase]]\nname = \"pso\"\nmax_evaluations = 20\nbest = 15\n")
             .unwrap_err();
         assert_eq!((e.key.as_str(), e.n), ("phase[1].best", 1));
-        assert!(e.message.contains("[1, 14]"), "{}", e.message);
+        assert!(e.message.contains("[0, 14]"), "{}", e.message);
         let e = chain("[[phase]]\nname = \"random\"\n").unwrap_err();
         assert_eq!(e.key, "phase[0].name");
         assert!(e.message.contains("`samples` or max_evaluations"));
         let e = chain("[[phase]]\nname = \"grid\"\nbest = 2\n").unwrap_err();
         assert_eq!(e.key, "phase[0].best");
+        // `best = 0` (a fresh start) is a later local phase's; below 0 is refused.
+        let two_swarms = "[[phase]]\nname = \"pso\"\nmax_evaluations = 20\n[[phase]]\nname = \
+                          \"pso\"\nmax_evaluations = 20\nbest = ";
+        let (_, c) = chain(&format!("{two_swarms}0\n")).unwrap();
+        assert_eq!(c[1].best, 0);
+        let e = chain(&format!("{two_swarms}-1\n")).unwrap_err();
+        assert_eq!(e.key, "phase[1].best");
+        assert!(e.message.contains("[0, 1000000]"), "{}", e.message);
         let e = chain("[[phase]]\nname = \"lhs\"\nsamples = 8\nmax_evaluations = \"many\"\n")
             .unwrap_err();
         assert!(e.message.contains("allowed: an integer in [1, 1000000]"));

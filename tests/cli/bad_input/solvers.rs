@@ -172,12 +172,12 @@ fn study_files_solvers_and_phases() {
         case(
             "phase_best_over_the_simplex",
             phases("name = \"nelder-mead\"\nmax_evaluations = 10\nbest = 4\n"),
-            &["phase[1].best", "allowed for `nelder-mead`: an integer in [1, 3]"],
+            &["phase[1].best", "allowed for `nelder-mead`: an integer in [0, 3]"],
         ),
         case(
             "phase_best_of_cmaes",
             phases("name = \"cmaes\"\nmax_evaluations = 10\nbest = 2\n"),
-            &["phase[1].best", "[1, 1]"],
+            &["phase[1].best", "[0, 1]"],
         ),
         case(
             "phase_best_of_the_first",

@@ -136,7 +136,7 @@ def simulate_batch(
     lanes: Optional[int] = None,
 ) -> list[dict]:
     """Run many configurations of ``system`` (each a dict of overrides over one ``preset`` and
-    ``config_file``) in SIMD lanes (``lanes`` 1, 2 or 4; default the CPU's) over ``threads``
+    ``config_file``) in SIMD lanes (``lanes`` 1, 2, 4 or 8; default the CPU's) over ``threads``
     worker threads (default all cores), the GIL released: their metrics, in order, each bit for
     bit what :func:`simulate` gives. A run that failed is ``{"status": "failed", "message":
     …}``. Ctrl-C stops the batch within about a second (``KeyboardInterrupt``).
@@ -306,7 +306,7 @@ class Study:
         progress: Union[bool, ProgressCallback, None] = None,
     ) -> list[dict]:
         """Evaluate many points — dicts as for :meth:`evaluate`, or an array whose rows are
-        points and columns the :attr:`parameters` — in SIMD lanes (``lanes`` 1, 2 or 4) over
+        points and columns the :attr:`parameters` — in SIMD lanes (``lanes`` 1, 2, 4 or 8) over
         ``threads`` worker threads (default all cores), the GIL released: one dict per point,
         in order, each bit for bit what :meth:`evaluate` gives. ``progress``: True for a
         progress line, or a callback ``(done, total, best)``. Ctrl-C stops it within about a

@@ -7,7 +7,7 @@ from typing import Any, Callable, Optional, Union
 _Progress = Optional[Callable[[int, Optional[int], Optional[float]], Any]]
 
 __version__: str
-#: Configurations the CPU runs in one SIMD lockstep (4 with AVX2).
+#: Configurations the CPU runs in one SIMD lockstep (8 with AVX-512, 4 with AVX2).
 lane_width: int
 
 class RefusedError(ValueError):

@@ -38,7 +38,7 @@ pub fn pool(threads: Option<usize>) -> PyResult<Arc<rayon::ThreadPool>> {
     Ok(p)
 }
 
-/// `lanes`: 1, 2 or 4 (default the CPU's SIMD width), refused as `--lanes` is.
+/// `lanes`: 1, 2, 4 or 8 (default the CPU's SIMD width), refused as `--lanes` is.
 pub fn lanes(lanes: Option<usize>) -> PyResult<usize> {
     rehabtune::cli::study::parse_lanes(lanes).map_err(|e| error(e.into()))
 }

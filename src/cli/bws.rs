@@ -39,7 +39,8 @@ pub struct BenchArgs {
     /// Repetitions.
     #[arg(long, default_value_t = 10)]
     pub repeat: usize,
-    /// Lane width of the batch figure, 1, 2 or 4 (default: the CPU's, 4 with AVX2).
+    /// Lane width of the batch figure, 1, 2, 4 or 8 (default: the CPU's, 8 with AVX-512,
+    /// 4 with AVX2).
     #[arg(long, value_name = "N")]
     pub lanes: Option<usize>,
     /// Configuration file and `--set` overrides (default: the walking scenario).

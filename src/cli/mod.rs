@@ -85,7 +85,8 @@ pub enum BenchTarget {
         /// Repetitions per benchmark.
         #[arg(long, alias = "repeat", default_value_t = 20)]
         repeats: usize,
-        /// Lane width of the batch figure, 1, 2 or 4 (default: the CPU's, 4 with AVX2).
+        /// Lane width of the batch figure, 1, 2, 4 or 8 (default: the CPU's, 8 with AVX-512,
+        /// 4 with AVX2).
         #[arg(long, value_name = "N")]
         lanes: Option<usize>,
     },

@@ -37,8 +37,8 @@ pub struct StudyArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Configurations simulated together in lockstep, 1, 2 or 4 (1: one by one; default: what
-    /// the CPU runs in SIMD registers, 4 with AVX2). Results do not depend on it.
+    /// Configurations simulated together in lockstep, 1, 2, 4 or 8 (1: one by one; default: what
+    /// the CPU runs in SIMD registers, 8 with AVX-512, 4 with AVX2). Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub lanes: Option<usize>,
     /// Continue the study in `--out` from its evaluation log.
@@ -160,7 +160,7 @@ pub fn parse_lanes(lanes: Option<usize>) -> Result<usize, UsageError> {
     match lanes {
         None => Ok(crate::core::lane_width()),
         Some(n) if crate::core::LANE_WIDTHS.contains(&n) => Ok(n),
-        Some(n) => Err(UsageError(format!("--lanes {n}: allowed: 1, 2 or 4"))),
+        Some(n) => Err(UsageError(format!("--lanes {n}: allowed: 1, 2, 4 or 8"))),
     }
 }
 

@@ -3,21 +3,27 @@
 //! configurations share a batch) and [`dispatch`], which compiles a [`LaneKernel`] for the
 //! width it runs at.
 //!
-//! The lane width is chosen at run time by [`lane_width`] (4 where the CPU has AVX2, 2 with
-//! SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the AVX2 instance
-//! is a `#[target_feature(enable = "avx2,fma")]` function into which the models' per-step code
-//! is inlined (`#[inline(always)]`), and the narrower ones enable FMA where the CPU has it (the
-//! fused multiply-adds of exp and sin_cos are then one instruction, not a libm call; the bits
-//! are the same either way), so the binary stays portable to any x86-64 and aarch64.
+//! The lane width is chosen at run time by [`lane_width`] (8 where the CPU has AVX-512, 4 with
+//! AVX2, 2 with SSE2 or NEON) and the batch kernel is compiled for it by [`dispatch`]: the
+//! AVX-512 instance is a `#[target_feature(enable = "avx512f,…,fma")]` function into which the
+//! models' per-step code is inlined (`#[inline(always)]`), 8 lanes of `f64` to one 512-bit
+//! register; the AVX2 instance likewise with 4 lanes to a 256-bit register; the narrower ones
+//! enable FMA where the CPU has it (the fused multiply-adds of exp and sin_cos are then one
+//! instruction, not a libm call; the bits are the same either way), so the binary stays
+//! portable to any x86-64 and aarch64. Every instance computes each lane with the same IEEE
+//! operations in the same order, so a lane's bits do not depend on the width it ran at.
 
 use super::lanes::Lanes;
 use super::real::Real;
 
-/// The widest lane count this CPU runs in SIMD registers: 4 with AVX2, 2 with SSE2 (every
-/// x86-64) or NEON (every aarch64), else 1.
+/// The widest lane count this CPU runs in SIMD registers: 8 with AVX-512 (F, DQ, VL) and FMA,
+/// 4 with AVX2, 2 with SSE2 (every x86-64) or NEON (every aarch64), else 1.
 pub fn lane_width() -> usize {
     #[cfg(target_arch = "x86_64")]
     {
+        if has_avx512() {
+            return 8;
+        }
         if std::is_x86_feature_detected!("avx2") {
             return 4;
         }
@@ -34,7 +40,7 @@ pub fn lane_width() -> usize {
 }
 
 /// The lane counts [`dispatch`] runs: `--lanes` takes one of them.
-pub const LANE_WIDTHS: [usize; 3] = [1, 2, 4];
+pub const LANE_WIDTHS: [usize; 4] = [1, 2, 4, 8];
 
 /// The width to run `n` configurations at when up to `width` lanes are allowed: the narrowest
 /// of [`LANE_WIDTHS`] that holds them, at most `width` (one configuration runs on the scalar
@@ -90,17 +96,21 @@ pub trait LaneKernel {
     fn run<F: Real>(self) -> Self::Output;
 }
 
-/// Run `kernel` at `width` lanes (1, 2 or 4; anything else runs at 1): the 4-lane instance in
-/// AVX2 registers where the CPU has them, the others in the baseline instruction set; each with
-/// FMA where the CPU has it (the same bits, [`super::exp`]).
+/// Run `kernel` at `width` lanes (1, 2, 4 or 8; anything else runs at 1): the 8-lane instance
+/// in AVX-512 registers and the 4-lane one in AVX2 registers where the CPU has them, the others
+/// in the baseline instruction set; each with FMA where the CPU has it (the same bits,
+/// [`super::exp`]).
 pub fn dispatch<K: LaneKernel>(width: usize, kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
     {
         let fma = std::is_x86_feature_detected!("fma");
         let avx2 = std::is_x86_feature_detected!("avx2");
+        let avx512 = has_avx512();
         // SAFETY: each instance runs only where the CPU has its features, checked just above.
         unsafe {
             match width {
+                8 if avx512 => return run_avx512_fma(kernel),
+                8 if avx2 && fma => return run_avx2_fma_wide(kernel),
                 4 if avx2 && fma => return run_avx2_fma(kernel),
                 4 if avx2 => return run_avx2(kernel),
                 2 if fma => return run_fma::<K, Lanes<2>>(kernel),
@@ -110,6 +120,7 @@ pub fn dispatch<K: LaneKernel>(width: usize, kernel: K) -> K::Output {
         }
     }
     match width {
+        8 => kernel.run::<Lanes<8>>(),
         4 => kernel.run::<Lanes<4>>(),
         2 => kernel.run::<Lanes<2>>(),
         _ => kernel.run::<f64>(),
@@ -122,6 +133,31 @@ pub fn dispatch<K: LaneKernel>(width: usize, kernel: K) -> K::Output {
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_avx2_fma<K: LaneKernel>(kernel: K) -> K::Output {
     kernel.run::<Lanes<4>>()
+}
+
+/// The 8-lane instance compiled for AVX-512 and FMA: what the kernel inlines runs in 512-bit
+/// registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn run_avx512_fma<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.run::<Lanes<8>>()
+}
+
+/// The 8-lane instance on a CPU with AVX2 but not AVX-512 (`--lanes 8` asked for): two 256-bit
+/// registers per value.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2_fma_wide<K: LaneKernel>(kernel: K) -> K::Output {
+    kernel.run::<Lanes<8>>()
+}
+
+/// Does the CPU run the 8-lane instance ([`run_avx512_fma`]): AVX-512 F, DQ and VL, and FMA?
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx512dq")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::is_x86_feature_detected!("fma")
 }
 
 /// The 4-lane instance compiled for AVX2 (a CPU without FMA).
@@ -177,6 +213,9 @@ mod tests {
         assert_eq!(width_for(9, 4), 4);
         assert_eq!(width_for(3, 2), 2);
         assert_eq!(width_for(5, 1), 1);
+        assert_eq!(width_for(5, 8), 8);
+        assert_eq!(width_for(4, 8), 4);
+        assert_eq!(width_for(20, 8), 8);
     }
 
     /// exp gives the same bits in every instance [`dispatch`] runs (with FMA instructions or

@@ -200,7 +200,7 @@ pub fn simulate(cfg: &Config, record: bool) -> anyhow::Result<FullRun> {
     })
 }
 
-/// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4,
+/// Simulate a batch of configurations without recording, up to `width` (1, 2, 4 or 8,
 /// [`crate::core::lanes`]) in lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`.
 /// The gaits run through [`gait::simulate_models_batch`] (recording, for the coupling; grouped
 /// by their time step, each lane for its own duration), each is coupled and its series dropped,

@@ -198,7 +198,7 @@ fn one_lockstep_of_different_scenarios_and_durations_equals_the_scalar_runs() {
 
 /// Streaming lanes: 64 seeded configurations that share one lockstep (plant step, control rate,
 /// laws' shape) over steps, squats and walks of mixed durations, with emergency stops and
-/// divergences, run through lockstep of 2 and 4 lanes in which every lane is refilled many
+/// divergences, run through lockstep of 2, 4 and 8 lanes in which every lane is refilled many
 /// times (the next run starts in a lane on the control tick after its run ended, with its own
 /// time and scenario): each equals its one-lane run bit for bit, and the lanes did work for
 /// most of their steps.
@@ -240,7 +240,7 @@ fn refilled_lanes_of_mixed_scenarios_and_early_ends_equal_the_scalar_runs() {
         ends.len()
     );
     let refs: Vec<&BwsConfig> = cfgs.iter().collect();
-    for w in [2, 4] {
+    for w in [2, 4, 8] {
         let before = rehabtune::core::stream::utilisation();
         let batch = simulate_batch(&refs, w);
         let after = rehabtune::core::stream::utilisation();

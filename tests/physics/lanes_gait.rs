@@ -305,7 +305,7 @@ fn lanes_sharing_the_desired_signal_and_a_spasm() {
 
 /// Streaming lanes: 64 seeded configurations on one time grid (one lockstep queue) of mixed
 /// durations (2–12 s), spasms, fits and early ends (runaways, non-finite states, failed refits,
-/// a model that cannot be built) run through lockstep of 2 and 4 lanes in which every lane is
+/// a model that cannot be built) run through lockstep of 2, 4 and 8 lanes in which every lane is
 /// refilled many times (each time a run ends, the next one of the queue starts in it with its
 /// own time): each result equals its one-lane run bit for bit, and the lanes did work for most
 /// of their steps (they would idle for much of them if a lane waited for the longest of its
@@ -354,7 +354,7 @@ fn refilled_lanes_of_mixed_durations_and_early_ends_equal_the_scalar_runs() {
     assert!(scalar.iter().any(|r| r.is_err()));
     let want: Vec<String> = scalar.iter().map(fingerprint).collect();
     let refs: Vec<&GaitConfig> = cases.iter().map(|(_, c)| c).collect();
-    for width in [2, 4] {
+    for width in [2, 4, 8] {
         let before = rehabtune::core::stream::utilisation();
         let got = gait::simulate_batch(&refs, width);
         let after = rehabtune::core::stream::utilisation();

@@ -127,7 +127,14 @@ fn a_full_study_is_identical_at_every_lane_width_and_thread_count() {
     let dir = tmp("determinism-lanes-full");
     let file = write(&dir, "joint.toml", &short_full_joint(20));
     let f = file.to_str().unwrap();
-    let runs = [("1", "1"), ("2", "2"), ("4", "1"), ("4", "2")];
+    let runs = [
+        ("1", "1"),
+        ("2", "2"),
+        ("4", "1"),
+        ("4", "2"),
+        ("8", "1"),
+        ("8", "2"),
+    ];
     for (lanes, threads) in runs {
         let o = dir.join(format!("l{lanes}-t{threads}"));
         run_expect(
@@ -168,7 +175,14 @@ fn a_bws_study_is_identical_at_every_lane_width_and_thread_count() {
     let text = short_bws_force(24);
     let file = write(&dir, "force.toml", &text);
     let f = file.to_str().unwrap();
-    let runs = [("1", "1"), ("2", "2"), ("4", "1"), ("4", "2")];
+    let runs = [
+        ("1", "1"),
+        ("2", "2"),
+        ("4", "1"),
+        ("4", "2"),
+        ("8", "1"),
+        ("8", "2"),
+    ];
     for (lanes, threads) in runs {
         let o = dir.join(format!("l{lanes}-t{threads}"));
         run_expect(

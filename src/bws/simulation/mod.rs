@@ -78,7 +78,7 @@ fn lockstep_key(cfg: &BwsConfig) -> LockstepKey {
     )
 }
 
-/// Simulate a batch of configurations, up to `width` (1, 2 or 4, [`crate::core::lanes`]) in
+/// Simulate a batch of configurations, up to `width` (1, 2, 4 or 8, [`crate::core::lanes`]) in
 /// lockstep: result `i` is bit for bit [`simulate`]`(cfgs[i], false)`. The runs stream through
 /// the lanes ([`crate::core::stream`]): grouped by what the lockstep shares
 /// (`lockstep_key`), the runs of one scenario together and the longest first, a lane taking
@@ -123,7 +123,7 @@ fn plant_steps(cfg: &BwsConfig, scenario: &Scenario) -> usize {
 }
 
 /// Simulate configurations each on its own scenario (the coupled gaits of [`crate::full`]),
-/// up to `width` (1, 2 or 4) in lockstep, each `(cfg, scenario, name)` as in
+/// up to `width` (1, 2, 4 or 8) in lockstep, each `(cfg, scenario, name)` as in
 /// [`simulate_scenario`]: result `i` is bit for bit
 /// [`simulate_scenario`]`(cfg, scenario, name, false)`. The lanes of a lockstep may run
 /// different scenarios; they share the `lockstep_key`. No time series is recorded.

@@ -63,7 +63,7 @@ fn lockstep_key(cfg: &GaitConfig) -> u64 {
     cfg.dt.to_bits()
 }
 
-/// Simulate a batch of configurations without recording, up to `width` (1, 2 or 4, see
+/// Simulate a batch of configurations without recording, up to `width` (1, 2, 4 or 8, see
 /// [`crate::core::LANE_WIDTHS`]) in lockstep at a time; result `i` is bit for bit
 /// `simulate(cfgs[i], false)`. The runs stream through the lanes ([`crate::core::stream`]):
 /// those of one time step (`lockstep_key`) share a lockstep, the longest first, and a lane

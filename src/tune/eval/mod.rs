@@ -57,7 +57,7 @@ pub struct Evaluator<'s> {
     budget: Budget,
     state: Mutex<State>,
     progress: Progress,
-    /// Configurations run together in lockstep ([`crate::core::lanes`]): 1, 2 or 4.
+    /// Configurations run together in lockstep ([`crate::core::lanes`]): 1, 2, 4 or 8.
     lanes: usize,
     /// Stop runs once their answer is decided ([`super::bound`]; `--no-cap`: false).
     capping: bool,

@@ -23,7 +23,7 @@ fn command_lines() {
             Some(dir.join("threads_1e6")),
         ),
         (
-            case("lanes_3", "--lanes 3", &["--lanes 3", "1, 2 or 4"]),
+            case("lanes_3", "--lanes 3", &["--lanes 3", "1, 2, 4 or 8"]),
             vec![s("--lanes"), s("3")],
             Some(dir.join("lanes_3")),
         ),
@@ -90,9 +90,9 @@ fn command_lines() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
     let c = case("missing_study_file", "", &["/nonexistent/study.toml"]);
     expect(&c, &[s("study"), s("/nonexistent/study.toml")], None);
-    let c = case("bench_lanes_8", "", &["--lanes 8", "1, 2 or 4"]);
-    expect(&c, &[s("bench"), s("bws"), s("--lanes"), s("8")], None);
-    let c = case("bench_gait_lanes_3", "", &["--lanes 3", "1, 2 or 4"]);
+    let c = case("bench_lanes_16", "", &["--lanes 16", "1, 2, 4 or 8"]);
+    expect(&c, &[s("bench"), s("bws"), s("--lanes"), s("16")], None);
+    let c = case("bench_gait_lanes_3", "", &["--lanes 3", "1, 2, 4 or 8"]);
     expect(&c, &[s("bench"), s("gait"), s("--lanes"), s("3")], None);
     // The refused `--threads 0` left nothing: the corrected command runs.
     let out = dir.join("threads_0");

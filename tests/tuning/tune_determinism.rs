@@ -120,6 +120,17 @@ fn a_robust_gait_study_is_identical_at_one_and_two_threads() {
     );
 }
 
+/// The (`--lanes`, `--threads`) runs the identity tests compare with the first: every lane width
+/// at one and two threads.
+const LANES_AND_THREADS: [(&str, &str); 6] = [
+    ("1", "1"),
+    ("2", "2"),
+    ("4", "1"),
+    ("4", "2"),
+    ("8", "1"),
+    ("8", "2"),
+];
+
 #[test]
 fn a_full_study_is_identical_at_every_lane_width_and_thread_count() {
     // The shipped joint study of the full system, 20 samples of short runs: gait gains differ
@@ -127,14 +138,7 @@ fn a_full_study_is_identical_at_every_lane_width_and_thread_count() {
     let dir = tmp("determinism-lanes-full");
     let file = write(&dir, "joint.toml", &short_full_joint(20));
     let f = file.to_str().unwrap();
-    let runs = [
-        ("1", "1"),
-        ("2", "2"),
-        ("4", "1"),
-        ("4", "2"),
-        ("8", "1"),
-        ("8", "2"),
-    ];
+    let runs = LANES_AND_THREADS;
     for (lanes, threads) in runs {
         let o = dir.join(format!("l{lanes}-t{threads}"));
         run_expect(
@@ -175,14 +179,7 @@ fn a_bws_study_is_identical_at_every_lane_width_and_thread_count() {
     let text = short_bws_force(24);
     let file = write(&dir, "force.toml", &text);
     let f = file.to_str().unwrap();
-    let runs = [
-        ("1", "1"),
-        ("2", "2"),
-        ("4", "1"),
-        ("4", "2"),
-        ("8", "1"),
-        ("8", "2"),
-    ];
+    let runs = LANES_AND_THREADS;
     for (lanes, threads) in runs {
         let o = dir.join(format!("l{lanes}-t{threads}"));
         run_expect(
